@@ -82,7 +82,7 @@ fi
 # Inputs that need a rebuild: everything in the packages except Python modules and
 # tests (--symlink-install links those, so edits are live without a build).
 build_hash=$(cd "$ROOT" && find msgs src -type f \
-    ! -path '*/__pycache__/*' ! -path '*/test/*' ! -name '*.pyc' \
+    ! -path '*/__pycache__/*' ! -path '*/test/*' ! -name '*.pyc' ! -name '*.so' \
     \( ! -name '*.py' -o -name setup.py \) -print0 | sort -z | xargs -0 sha256sum \
     | (cat; echo "$VENV $MODE") | sha256sum | cut -d' ' -f1)
 bstamp="$WS/install/.amphibot-build.sha256"

@@ -1,4 +1,4 @@
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 package_name = "cpg_node"
 
@@ -6,6 +6,8 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
+    # The MCU firmware in C, the default backend of cpg_node.fixed_point.FixedPointCpg.
+    ext_modules=[Extension("cpg_node._mcu_c", ["cpg_node/_mcu_c.c"])],
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),

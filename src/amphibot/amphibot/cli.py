@@ -4,6 +4,8 @@
     amphibot optimize --world flat --frequency 1.0 --optimizer powell [--mode lockstep|realtime|inprocess]
                       [--protocol online|reset|swim] [--budget N] [--seed S] [--json] [--attach] [--out DIR]
     amphibot sweep    --world W --frequency F [--jobs N] [--json] [--overlay RUN_DIR]
+    amphibot reproduce [--list] [--conditions C,...] [--runs 5] [--jobs N] [--scheduler ADDR|local]
+                       [--mode inprocess|lockstep] [--out DIR] [--json]
     amphibot bench    [--json]
 """
 
@@ -14,6 +16,7 @@ import math
 import sys
 
 from amphibot.graph import MODES, TRACKERS, Graph, graph_specs, supervise
+from optimizer_node.protocols import PROTOCOL_NAMES
 
 WORLDS = ("flat", "slope_up", "slope_down", "water", "ground_to_water")
 
@@ -44,6 +47,12 @@ def _sweep(args: argparse.Namespace) -> int:
     return run_sweep(args)
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    from amphibot.reproduce import run_reproduce
+
+    return run_reproduce(args)
+
+
 def _bench(args: argparse.Namespace) -> int:
     from amphibot.bench import run_bench
 
@@ -66,8 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frequency", type=float, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--optimizer", choices=("powell", "grid"), default="powell")
     p.add_argument("--mode", choices=("lockstep", "realtime", "inprocess"), default="lockstep")
-    p.add_argument("--protocol", choices=("online", "reset", "swim"), default=None,
-                   help="evaluation protocol (default: swim in water and ground_to_water, online elsewhere)")
+    p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None,
+                   help="evaluation protocol (default: swim in water and ground_to_water, online elsewhere; "
+                        "simulation: the seed's simulated protocol, from the start pose, never voided)")
     p.add_argument("--budget", type=int, default=0, help="max valid evaluations (0: the optimizer's default)")
     p.add_argument("--start", type=_start_point, default=None, metavar="A_DEG,PHI,ALPHA1",
                    help="Powell's start point (default: the seed's centre point 30,0.75,0.5)")
@@ -83,12 +93,18 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="the seed's systematic grid through the in-process runner")
     p.add_argument("--world", choices=WORLDS, default="flat")
     p.add_argument("--frequency", type=float, default=1.0)
-    p.add_argument("--protocol", choices=("online", "reset", "swim"), default=None)
+    p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None)
     p.add_argument("--jobs", type=int, default=0, help="parallel processes (0: one per core)")
     p.add_argument("--overlay", default=None, help="run folder whose evaluations are drawn on the heatmap")
     p.add_argument("--out", default="runs", help="folder for the sweep folder")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_sweep)
+
+    p = sub.add_parser("reproduce", help="seed 000's whole study: ten conditions, grid and Powell runs, a report")
+    from amphibot.reproduce import add_arguments
+
+    add_arguments(p)
+    p.set_defaults(func=_reproduce)
 
     p = sub.add_parser("bench", help="speed and accuracy ratios measured side by side")
     p.add_argument("--json", action="store_true")

@@ -40,12 +40,15 @@ class InProcessLab:
 
     def __init__(self, world: str = "flat", gait: GaitParams = OPERATOR_GAIT, *, integrator: str = "fixed_point",
                  noise_std_m: float = 0.0, seed: int = 0, physics_dt_s: float = 0.001,
-                 spec: RobotSpec | None = None, frame_rate_hz: float = 15.0) -> None:
+                 spec: RobotSpec | None = None, frame_rate_hz: float = 15.0, follow: bool = False) -> None:
+        """``follow``: the tracker follows the robot (no arena edge), as the ``simulation`` protocol needs."""
         w = get_world(world)
-        self.sim = Simulation(w, spec or RobotSpec(), physics_dt_s=physics_dt_s)
+        # Nobody renders this sim: the model without visual-only geoms (same dynamics, cheaper steps).
+        self.sim = Simulation(w, spec or RobotSpec(), physics_dt_s=physics_dt_s, visuals=False)
         self.mcu = HeadMcu(gait, integrator)  # type: ignore[arg-type]
-        bounds = ArenaBounds(w.arena_x_m[0], w.arena_x_m[1], w.arena_y_m[0], w.arena_y_m[1])
+        bounds = None if follow else ArenaBounds(w.arena_x_m[0], w.arena_x_m[1], w.arena_y_m[0], w.arena_y_m[1])
         self.tracker = HeadTracker(frame_rate_hz, noise_std_m, seed, bounds)
+        self._frame_tick = 0  # the tick of the next frame: between frames the LED is not read
 
     @property
     def tick(self) -> int:
@@ -57,8 +60,13 @@ class InProcessLab:
 
     def observe(self) -> Observation | None:
         """Step 1: the tracker's frame of the current tick, if one is due."""
+        if self.sim.tick < self._frame_tick:
+            return None
         x, y, _ = self.sim.led_position()
-        return self.tracker.sample(self.sim.tick * TICK_NS / NS_PER_S, float(x), float(y))
+        obs = self.tracker.sample(self.sim.tick * TICK_NS / NS_PER_S, float(x), float(y))
+        clock = self.tracker.clock
+        self._frame_tick = clock.first_tick_of_frame(clock.last_index + 1, TICK_NS)
+        return obs
 
     def send_gait(self, gait: GaitParams, not_before_tick: int | None = None) -> None:
         """Step 2: the radio link; by default the gait applies from the next tick."""
@@ -101,8 +109,8 @@ def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float 
 
     Starts at tick 0 like a lockstep graph whose optimizer holds the sim while idle.
     """
-    lab = InProcessLab(request.world, noise_std_m=noise_std_m, seed=seed)
     driver = open_driver(store, request)
+    lab = InProcessLab(request.world, noise_std_m=noise_std_m, seed=seed, follow=not driver.protocol.voids)
 
     def carry_out(commands: list) -> Finished | None:
         queue = list(commands)

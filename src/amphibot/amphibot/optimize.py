@@ -81,7 +81,23 @@ def run_optimize(args: argparse.Namespace) -> int:
 
 
 def _optimize_graph(args, request, store_path: Path, folder: Path, bar, task):
-    """Drive the Optimize action; launch the graph first unless --attach."""
+    """Drive the Optimize action with a progress bar; launch the graph first unless --attach."""
+
+    def on_status(completed: int, status: str) -> None:
+        bar.update(task, status=status, **({"completed": completed} if completed >= 0 else {}))
+
+    return optimize_graph(request, mode=args.mode, tracker=args.tracker, noise_std_m=args.noise, seed=args.seed,
+                          store_path=store_path, log_dir=folder / "logs", attach=args.attach, on_status=on_status)
+
+
+def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed: int, store_path: Path,
+                   log_dir: Path, attach: bool = False, on_status=lambda completed, status: None):
+    """Run ``request`` through the Optimize action of a graph and return the action's result.
+
+    Launches the four nodes in ``mode`` first (their logs in ``log_dir``) unless ``attach``; the
+    optimizer node stores the run in ``store_path``. ``on_status(completed, status)`` gets the
+    valid evaluations so far (-1: unchanged) and a one-line status.
+    """
     import rclpy
     from action_msgs.msg import GoalStatus
     from amphibot_msgs.action import Optimize
@@ -93,11 +109,11 @@ def _optimize_graph(args, request, store_path: Path, folder: Path, bar, task):
     from optimizer_node.space import SEED_START
 
     graph = None
-    if not args.attach:
-        specs = graph_specs(args.mode, args.world, args.tracker, optimizer=True, optimizer_parameters={
-            "store_path": str(store_path.resolve()), "hold_when_idle": args.mode == "lockstep"},
-            extra={"tracker_node": {"noise_std_m": args.noise, "seed": args.seed}})
-        graph = Graph(specs, sink=lambda _line: None, log_dir=folder / "logs").start()
+    if not attach:
+        specs = graph_specs(mode, request.world, tracker, optimizer=True, optimizer_parameters={
+            "store_path": str(store_path.resolve()), "hold_when_idle": mode == "lockstep"},
+            extra={"tracker_node": {"noise_std_m": noise_std_m, "seed": seed, "follow": request.tracker_follows}})
+        graph = Graph(specs, sink=lambda _line: None, log_dir=log_dir).start()
     rclpy.init()
     node = rclpy.create_node("amphibot_optimize")
     client = ActionClient(node, Optimize, "/optimize")
@@ -107,16 +123,16 @@ def _optimize_graph(args, request, store_path: Path, folder: Path, bar, task):
 
     def check_graph() -> None:
         if graph is not None and (dead := graph.dead()) is not None:
-            raise RuntimeError(f"node {dead[0]} exited with code {dead[1]} (logs in {folder / 'logs'})")
+            raise RuntimeError(f"node {dead[0]} exited with code {dead[1]} (logs in {log_dir})")
 
     def feedback(fb) -> None:
         f = fb.feedback
         speed = None if f.evaluation.voided or math.isnan(f.evaluation.speed_mps) else f.evaluation.speed_mps
-        bar.update(task, completed=f.evaluations_used, status=_status(speed, f.best_speed_mps))
+        on_status(f.evaluations_used, _status(speed, f.best_speed_mps))
 
     try:
         while True:  # (re)send the goal until a result arrives; a restarted optimizer resumes the run
-            bar.update(task, status="waiting for the optimizer node")
+            on_status(-1, "waiting for the optimizer node")
             while not client.wait_for_server(timeout_sec=0.5):
                 check_graph()
             send = client.send_goal_async(goal, feedback_callback=feedback)

@@ -18,10 +18,11 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from amphibot.report import BODY_LENGTH_M, rows_from_store
+from optimizer_node.grid import SEED_AMPLITUDE_GAIN, SEED_AMPLITUDES_RAD, SEED_PHASE_LAGS
 
-GRID_AMPLITUDES_DEG = (10.0, 20.0, 30.0, 40.0, 50.0, 60.0)
-GRID_PHASE_LAGS = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5)
-GRID_GAIN = 1.0
+GRID_AMPLITUDES_DEG = tuple(round(math.degrees(a), 9) for a in SEED_AMPLITUDES_RAD)
+GRID_PHASE_LAGS = SEED_PHASE_LAGS
+GRID_GAIN = SEED_AMPLITUDE_GAIN
 
 
 def evaluate_cell(world: str, frequency_hz: float, protocol: str | None, amplitude_deg: float,
@@ -85,33 +86,54 @@ def _overlay_rows(run_dir: str) -> list[dict]:
 
 
 def plot_landscape(results: list[dict], path: Path, title: str, overlay: list[dict]) -> None:
-    """Heatmap of speed over (A, Phi) in the style of seed fig. 8, optimizer evaluations on top."""
+    """Heatmap of speed over (A, Phi) in the style of seed fig. 8, one run's evaluations on top."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
 
-    grid = np.full((len(GRID_PHASE_LAGS), len(GRID_AMPLITUDES_DEG)), np.nan)
-    for r in results:
-        if r["speed_mps"] is not None:
-            grid[GRID_PHASE_LAGS.index(r["phase_lag"]), GRID_AMPLITUDES_DEG.index(r["amplitude_deg"])] = r["speed_mps"]
     fig, ax = plt.subplots(figsize=(6.5, 5))
-    da, dp = 5.0, 0.125
-    im = ax.imshow(grid, origin="lower", cmap="viridis", aspect="auto",
-                   extent=(GRID_AMPLITUDES_DEG[0] - da, GRID_AMPLITUDES_DEG[-1] + da,
-                           GRID_PHASE_LAGS[0] - dp, GRID_PHASE_LAGS[-1] + dp))
-    fig.colorbar(im, ax=ax, label="speed [m/s]")
-    if overlay:
-        a = [math.degrees(r["amplitude_rad"]) for r in overlay]
-        p = [r["phase_lag"] for r in overlay]
-        ax.plot(a, p, "w.-", lw=0.7, ms=6, label="optimizer evaluations")
-        best = max(overlay, key=lambda r: r["speed_mps"])
-        ax.plot(math.degrees(best["amplitude_rad"]), best["phase_lag"], "r*", ms=14, label="optimizer best")
-        ax.legend(loc="upper left", fontsize=8)
-    ax.set_xlabel("A [deg]")
-    ax.set_ylabel("Φ [cycles]")
+    draw_landscape(fig, ax, results, [overlay] if overlay else [])
     ax.set_title(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def draw_landscape(fig, ax, results: list[dict], overlays: list[list[dict]]) -> None:
+    """Draw the grid's speeds over (A, Phi) as a heatmap on ``ax``, each overlaid run's valid evaluations on top.
+
+    ``results``: grid cells (``amplitude_deg``, ``phase_lag``, ``speed_mps``); ``overlays``: runs, each a
+    list of evaluations (``amplitude_rad``, ``phase_lag``, ``speed_mps``), drawn as dots with the run's best as a star.
+    """
+    import numpy as np
+
+    grid = np.full((len(GRID_PHASE_LAGS), len(GRID_AMPLITUDES_DEG)), np.nan)
+    for r in results:
+        if r["speed_mps"] is not None and r["amplitude_deg"] in GRID_AMPLITUDES_DEG and r["phase_lag"] in GRID_PHASE_LAGS:
+            grid[GRID_PHASE_LAGS.index(r["phase_lag"]), GRID_AMPLITUDES_DEG.index(r["amplitude_deg"])] = r["speed_mps"]
+    da, dp = 5.0, 0.125
+    im = ax.imshow(grid, origin="lower", cmap="viridis", aspect="auto",
+                   extent=(GRID_AMPLITUDES_DEG[0] - da, GRID_AMPLITUDES_DEG[-1] + da,
+                           GRID_PHASE_LAGS[0] - dp, GRID_PHASE_LAGS[-1] + dp))
+    fig.colorbar(im, ax=ax, label="grid speed [m/s] (α1 = 1)")
+    single = len(overlays) == 1
+    for k, run in enumerate(overlays):
+        valid = [r for r in run if not r.get("voided") and r["speed_mps"] is not None]
+        if not valid:
+            continue
+        colour = "w" if single else f"C{k}"
+        a = [math.degrees(r["amplitude_rad"]) for r in valid]
+        p = [r["phase_lag"] for r in valid]
+        label = "optimizer evaluations" if single else f"run {k}"
+        ax.plot(a, p, ".-" if single else ".", color=colour, lw=0.7, ms=6 if single else 4, label=label)
+        best = max(valid, key=lambda r: r["speed_mps"])
+        ax.plot(math.degrees(best["amplitude_rad"]), best["phase_lag"], "*", color="r" if single else colour,
+                ms=14 if single else 11, markeredgecolor="k", markeredgewidth=0.5,
+                label="optimizer best" if single else None)
+    if overlays:
+        ax.legend(loc="upper left", fontsize=7)
+    ax.set_xlim(0.0, GRID_AMPLITUDES_DEG[-1] + da)  # the search box starts at A = 0, left of the grid
+    ax.set_ylim(0.0, GRID_PHASE_LAGS[-1] + dp)
+    ax.set_xlabel("A [deg]")
+    ax.set_ylabel("Φ [cycles]")

@@ -1,10 +1,15 @@
 """The head microcontroller's CPG integrator: explicit Euler at 10 ms in integers.
 
 The same equations as :mod:`cpg_node.model`, integrated the way a 32-bit MCU
-would: the state and every step are integers (numpy int64 arrays used as 32-bit
-registers with 64-bit products), so runs are bit-identical on every machine.
-Floats appear only where the MCU would talk to the outside: converting a gait
-once in :meth:`FixedPointCpg.set_params`, and the rad outputs.
+would: the state and every step are integers, so runs are bit-identical on every
+machine. Floats appear only where the MCU would talk to the outside: converting
+a gait once in :meth:`FixedPointCpg.set_params`, and the rad outputs.
+
+The integer program exists twice, bit for bit the same: as the MCU firmware is
+written, in C with 32-bit registers and 64-bit products (:mod:`cpg_node._mcu_c`,
+built with the package; the default, as one numpy step costs as much as the
+physics of a tick), and as :class:`NumpyFirmware`, numpy int64 arrays used as
+32-bit registers: the readable reference that the tests hold the C against.
 
 Number formats (every value fits a 32-bit register: θ as uint32, the rest int32):
 
@@ -41,6 +46,7 @@ rounding for negative values too. Parameter conversion rounds half to even
 from __future__ import annotations
 
 import dataclasses
+from typing import Literal
 
 import numpy as np
 
@@ -67,6 +73,9 @@ _INTERP_MASK = (1 << _INTERP_BITS) - 1
 
 GAIN_FRACTION_BITS = 16
 _GAIN_HALF = 1 << (GAIN_FRACTION_BITS - 1)
+
+Backend = Literal["c", "numpy"]
+BACKENDS: tuple[str, ...] = ("c", "numpy")
 
 
 def _pi_scaled(bits: int) -> int:
@@ -139,6 +148,79 @@ class FixedPointState:
         )
 
 
+class NumpyFirmware:
+    """The MCU's integer program in numpy int64 arrays: the reference of the C firmware.
+
+    :class:`cpg_node._mcu_c.Firmware` is the same program with 32-bit registers
+    and has the same methods; :class:`FixedPointCpg` drives either. All
+    arguments are int64 arrays (shape (2N, 3) for topology and bias, (2N,) for
+    state and target, (N,) for setpoints) and are copied, never kept.
+    """
+
+    def __init__(self, n_joints: int, senders: np.ndarray, gains: np.ndarray, k_a: int, k_b: int) -> None:
+        """Topology ``senders``, coupling ``gains`` [turn/tick per unit sine] and the Q16.16 amplitude gains."""
+        self._n_joints = n_joints
+        self._senders = senders.copy()
+        self._coupling_gain = gains.copy()
+        self._k_a = k_a
+        self._k_b = k_b
+        # gait and state start at 0, as the C firmware's zeroed registers
+        zeros = np.zeros(2 * n_joints, dtype=np.int64)
+        self.set_gait(0, np.zeros_like(gains), zeros)
+        self.load(zeros, zeros, zeros)
+
+    def set_gait(self, frequency_increment: int, bias: np.ndarray, target: np.ndarray) -> None:
+        """The gait of the next steps: f [turn/tick], φ_ij [turn], R_i [Q8.24 rad]."""
+        self._frequency_increment = frequency_increment
+        self._bias = bias.copy()
+        self._target = target.copy()
+
+    def load(self, theta: np.ndarray, r: np.ndarray, v: np.ndarray) -> None:
+        """Set the state."""
+        self._theta, self._r, self._v = theta.copy(), r.copy(), v.copy()
+
+    def read_state(self, theta: np.ndarray, r: np.ndarray, v: np.ndarray) -> None:
+        """Copy the state into ``theta``, ``r``, ``v``."""
+        theta[:], r[:], v[:] = self._theta, self._r, self._v
+
+    def read_setpoints(self, raw: np.ndarray) -> None:
+        """Write the setpoints of the current state [Q8.24 rad] into ``raw``."""
+        raw[:] = self.setpoints_raw()
+
+    def step(self, setpoints_rad: np.ndarray) -> None:
+        """One Euler step, then write the setpoints of the new state [rad] into ``setpoints_rad``."""
+        self.euler_step()
+        setpoints_rad[:] = self.setpoints_raw() / SETPOINT_SCALE
+
+    def setpoints_raw(self) -> np.ndarray:
+        """φ_i = x_i − x_{N+i} of the current state in Q8.24 rad, shape (N,)."""
+        cos = sin_q30((self._theta + QUARTER_TURN) & PHASE_MASK)
+        x = self._r + ((self._r * cos + _SINE_HALF) >> SINE_FRACTION_BITS)
+        return x[: self._n_joints] - x[self._n_joints :]
+
+    def euler_step(self) -> None:
+        """Advance 10 ms: one explicit Euler step in integer arithmetic only."""
+        theta, r, v = self._theta, self._r, self._v
+        phase_error = (theta[self._senders] - theta[:, None] - self._bias) & PHASE_MASK
+        coupling = (self._coupling_gain * sin_q30(phase_error)).sum(axis=1)
+        increment = self._frequency_increment + ((coupling + _SINE_HALF) >> SINE_FRACTION_BITS)
+        self._theta = (theta + increment) & PHASE_MASK
+        self._r = r + v
+        self._v = v + ((self._k_b * (self._target - r) - self._k_a * v + _GAIN_HALF) >> GAIN_FRACTION_BITS)
+
+
+def _c_firmware() -> type:
+    """The C firmware's class; the workspace build always compiles it, so its absence is an error."""
+    try:
+        from cpg_node import _mcu_c
+    except ImportError as error:
+        raise ImportError(
+            "cpg_node._mcu_c, the C build of the MCU firmware, is missing: build the workspace "
+            "(bash ros_ws/bootstrap.sh) or use FixedPointCpg(..., backend='numpy')"
+        ) from error
+    return _mcu_c.Firmware
+
+
 class FixedPointCpg:
     """The MCU integrator: explicit Euler at exactly 10 ms in integer arithmetic.
 
@@ -149,21 +231,39 @@ class FixedPointCpg:
     the outputs stay continuous. The start state is that of
     :func:`cpg_node.model.initial_state` for the current gait: phases on its travelling
     wave (left −(i−1)·Δφ, right +π), r = v = 0.
+
+    ``backend`` picks the implementation of the integer program, bit-identical
+    either way: ``"c"`` (default) the firmware in C, :mod:`cpg_node._mcu_c`, about
+    1 µs per step; ``"numpy"`` :class:`NumpyFirmware`, the reference, about 80 µs.
     """
 
-    def __init__(self, params: GaitParams, dt_s: float = CONTROL_PERIOD_S, topology: Topology = TOPOLOGY) -> None:
+    def __init__(
+        self,
+        params: GaitParams,
+        dt_s: float = CONTROL_PERIOD_S,
+        topology: Topology = TOPOLOGY,
+        backend: Backend = "c",
+    ) -> None:
         """Start at tick 0 with gait ``params``.
 
         Raises:
-            ValueError: if dt_s is not the MCU's period, 0.01 s.
+            ValueError: if dt_s is not the MCU's period, 0.01 s, or backend is unknown.
+            ImportError: for backend "c" if the extension was not built.
         """
         if dt_s != CONTROL_PERIOD_S:
             raise ValueError(f"dt_s = {dt_s!r}: the fixed-point MCU integrator runs at exactly {CONTROL_PERIOD_S} s")
+        if backend not in BACKENDS:
+            raise ValueError(f"backend = {backend!r}, allowed: {', '.join(BACKENDS)}")
         self._topology = topology
-        self._coupling_gain = np.rint(topology.weights * (dt_s / (2.0 * np.pi) * 2.0**PHASE_BITS)).astype(np.int64)
+        coupling_gain = np.rint(topology.weights * (dt_s / (2.0 * np.pi) * 2.0**PHASE_BITS)).astype(np.int64)
         gain_one = 1 << GAIN_FRACTION_BITS
-        self._k_a = round(AMPLITUDE_RATE * dt_s * gain_one)
-        self._k_b = round((AMPLITUDE_RATE * dt_s) ** 2 / 4.0 * gain_one)
+        k_a = round(AMPLITUDE_RATE * dt_s * gain_one)
+        k_b = round((AMPLITUDE_RATE * dt_s) ** 2 / 4.0 * gain_one)
+        senders = topology.senders.astype(np.int64)
+        if backend == "c":
+            self._firmware = _c_firmware()(topology.n_joints, senders, coupling_gain, k_a, k_b, SINE_TABLE)
+        else:
+            self._firmware = NumpyFirmware(topology.n_joints, senders, coupling_gain, k_a, k_b)
         self.set_params(params)
         self.reset()
 
@@ -183,9 +283,10 @@ class FixedPointCpg:
         lag = round(params.phase_lag_cycles / topology.n_joints * 2.0**PHASE_BITS)
         self._params = params
         self._lag = lag
-        self._frequency_increment = round(params.frequency_hz * CONTROL_PERIOD_S * 2.0**PHASE_BITS)
-        self._bias = (topology.lag_sign * lag + topology.cross * HALF_TURN).astype(np.int64)
-        self._target = np.rint(target_amplitudes(params, topology.n_joints) * SETPOINT_SCALE).astype(np.int64)
+        frequency_increment = round(params.frequency_hz * CONTROL_PERIOD_S * 2.0**PHASE_BITS)
+        bias = (topology.lag_sign * lag + topology.cross * HALF_TURN).astype(np.int64) & PHASE_MASK
+        target = np.rint(target_amplitudes(params, topology.n_joints) * SETPOINT_SCALE).astype(np.int64)
+        self._firmware.set_gait(frequency_increment, bias, target)
 
     @property
     def tick(self) -> int:
@@ -195,38 +296,33 @@ class FixedPointCpg:
     @property
     def state(self) -> FixedPointState:
         """A copy of the raw integer state."""
-        return FixedPointState(self._theta.copy(), self._r.copy(), self._v.copy())
+        theta, r, v = (np.empty(2 * self._topology.n_joints, dtype=np.int64) for _ in range(3))
+        self._firmware.read_state(theta, r, v)
+        return FixedPointState(theta, r, v)
 
     @property
     def setpoints_raw(self) -> np.ndarray:
         """Joint setpoints of the current state in Q8.24 rad (int64, shape (N,)); rad = raw / SETPOINT_SCALE."""
-        cos = sin_q30((self._theta + QUARTER_TURN) & PHASE_MASK)
-        x = self._r + ((self._r * cos + _SINE_HALF) >> SINE_FRACTION_BITS)
-        n_joints = self._topology.n_joints
-        return x[:n_joints] - x[n_joints:]
+        raw = np.empty(self._topology.n_joints, dtype=np.int64)
+        self._firmware.read_setpoints(raw)
+        return raw
 
     @property
     def setpoints_rad(self) -> np.ndarray:
-        """Joint setpoints of the current state [rad], shape (N,), head to tail."""
-        return self.setpoints_raw / SETPOINT_SCALE
+        """Joint setpoints of the current state [rad], shape (N,), head to tail (a fresh array)."""
+        return self._setpoints_rad.copy()
 
     def reset(self) -> None:
         """Back to the start state of the current gait and tick 0; the gait is kept."""
         n_joints = self._topology.n_joints
         # the travelling wave of the current gait, as model.initial_state
         left = (-self._lag * np.arange(n_joints, dtype=np.int64)) & PHASE_MASK
-        self._theta = np.concatenate([left, (left + HALF_TURN) & PHASE_MASK])
-        self._r = np.zeros(2 * n_joints, dtype=np.int64)
-        self._v = np.zeros(2 * n_joints, dtype=np.int64)
+        zeros = np.zeros(2 * n_joints, dtype=np.int64)
+        self._firmware.load(np.concatenate([left, (left + HALF_TURN) & PHASE_MASK]), zeros, zeros)
+        self._setpoints_rad = self.setpoints_raw / SETPOINT_SCALE
         self._tick = 0
 
     def step(self) -> None:
         """Advance 10 ms: one explicit Euler step in integer arithmetic only."""
-        theta, r, v = self._theta, self._r, self._v
-        phase_error = (theta[self._topology.senders] - theta[:, None] - self._bias) & PHASE_MASK
-        coupling = (self._coupling_gain * sin_q30(phase_error)).sum(axis=1)
-        increment = self._frequency_increment + ((coupling + _SINE_HALF) >> SINE_FRACTION_BITS)
-        self._theta = (theta + increment) & PHASE_MASK
-        self._r = r + v
-        self._v = v + ((self._k_b * (self._target - r) - self._k_a * v + _GAIN_HALF) >> GAIN_FRACTION_BITS)
+        self._firmware.step(self._setpoints_rad)
         self._tick += 1

@@ -11,12 +11,14 @@ import pytest
 
 from cpg_node.compare import JUMP_INTERVAL_S, JUMP_SCHEDULE, fixed_point_max_error_deg, setpoint_difference_rad
 from cpg_node.fixed_point import (
+    BACKENDS,
     PHASE_MASK,
     SETPOINT_SCALE,
     SINE_ONE,
     SINE_TABLE,
     TABLE_SIZE,
     FixedPointCpg,
+    NumpyFirmware,
     sin_q30,
 )
 from cpg_node.model import FloatCpg, initial_state
@@ -29,8 +31,8 @@ GOLDEN_SHA256 = "deea653e943f019661494516fd82dac78cdf00c5c371204b26c00987086486a
 numpy version or refactoring that changes a single bit of the MCU's arithmetic fails here."""
 
 
-def run_schedule(seconds: float) -> FixedPointCpg:
-    cpg = FixedPointCpg(JUMP_SCHEDULE[0])
+def run_schedule(seconds: float, backend: str = "c") -> FixedPointCpg:
+    cpg = FixedPointCpg(JUMP_SCHEDULE[0], backend=backend)
     ticks_per_gait = round(JUMP_INTERVAL_S / CONTROL_PERIOD_S)
     for tick in range(round(seconds / CONTROL_PERIOD_S)):
         if tick % ticks_per_gait == 0:
@@ -69,8 +71,9 @@ def test_two_runs_are_bit_identical() -> None:
     np.testing.assert_array_equal(first.setpoints_raw, second.setpoints_raw)
 
 
-def test_golden_state_digest() -> None:
-    assert state_digest(run_schedule(20.0)) == GOLDEN_SHA256
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_golden_state_digest(backend: str) -> None:
+    assert state_digest(run_schedule(20.0, backend)) == GOLDEN_SHA256
 
 
 def test_state_stays_integer_and_inside_32_bit_registers() -> None:
@@ -93,7 +96,7 @@ def function_tree(function: object) -> ast.AST:
     return ast.parse(textwrap.dedent(inspect.getsource(function)))
 
 
-@pytest.mark.parametrize("function", [FixedPointCpg.step, sin_q30, FixedPointCpg.setpoints_raw.fget])
+@pytest.mark.parametrize("function", [NumpyFirmware.euler_step, sin_q30, NumpyFirmware.setpoints_raw])
 def test_integer_code_has_no_float_operations(function: object) -> None:
     for node in ast.walk(function_tree(function)):
         assert not isinstance(node, ast.Div), "true division makes floats"
@@ -103,9 +106,8 @@ def test_integer_code_has_no_float_operations(function: object) -> None:
 
 
 def test_gait_constants_are_integers() -> None:
-    cpg = FixedPointCpg(JUMP_SCHEDULE[2])
-    integer_state = {name: value for name, value in vars(cpg).items() if name not in {"_params", "_topology"}}
-    for name, value in integer_state.items():
+    firmware = FixedPointCpg(JUMP_SCHEDULE[2], backend="numpy")._firmware
+    for name, value in vars(firmware).items():
         assert isinstance(value, int) or value.dtype == np.int64, name
 
 

@@ -57,6 +57,11 @@ class Request:
             return self.protocol
         return "swim" if get_world(self.world).end_line_x_m is not None else "online"
 
+    @property
+    def tracker_follows(self) -> bool:
+        """Whether the tracker must follow the robot beyond the arena (a protocol that never voids)."""
+        return not make_protocol(self.protocol_name, **self.protocol_settings()).voids
+
     def optimizer_settings(self) -> dict[str, Any]:
         settings: dict[str, Any] = {}
         if self.budget:

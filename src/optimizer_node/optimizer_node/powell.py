@@ -126,8 +126,10 @@ class PowellOptimizer(AskTellOptimizer):
         self._lower = np.array(self._settings.lower)
         self._span = np.array(self._settings.upper) - self._lower
         u0 = (np.array(self._settings.x0) - self._lower) / self._span
+        self._iterations = [0]  # advanced by the search generator as it starts each iteration
         self._search = _powell(
-            np.clip(u0, 0.0, 1.0), self._settings.xtol, self._settings.ftol, self._settings.initial_step
+            np.clip(u0, 0.0, 1.0), self._settings.xtol, self._settings.ftol, self._settings.initial_step,
+            self._iterations,
         )
         self._cache: dict[bytes, float] = {}
         self._pending_u: np.ndarray | None = None
@@ -136,6 +138,11 @@ class PowellOptimizer(AskTellOptimizer):
     def settings(self) -> dict[str, Any]:
         """JSON-able settings (``make_optimizer("powell", **settings)`` rebuilds it)."""
         return self._settings.to_dict()
+
+    @property
+    def iterations(self) -> int:
+        """Powell iterations begun so far (one = a line search along every direction; the seed counts them)."""
+        return self._iterations[0]
 
     def _first_point(self) -> np.ndarray | None:
         return self._resume(lambda: next(self._search))
@@ -162,13 +169,14 @@ class PowellOptimizer(AskTellOptimizer):
         return self._lower + u * self._span
 
 
-def _powell(u0: np.ndarray, xtol: float, ftol: float, step: float) -> _Search:
-    """Powell's method minimizing over ``[0, 1]^d``; yields points, receives values."""
+def _powell(u0: np.ndarray, xtol: float, ftol: float, step: float, iterations: list[int]) -> _Search:
+    """Powell's method minimizing over ``[0, 1]^d``; yields points, receives values; counts ``iterations[0]``."""
     dimension = u0.size
     directions = list(np.eye(dimension))
     u = u0.copy()
     fu = yield u.copy()
     while True:
+        iterations[0] += 1
         u_start, f_start = u.copy(), fu
         largest_drop, largest_index = 0.0, 0
         for i, direction in enumerate(directions):

@@ -23,8 +23,14 @@ Protocols:
   the window; the 10 s window spans a whole number of cycles at both of the seed's
   frequencies (4 and 10), so the head's lateral oscillation barely biases the net
   displacement.
-- ``reset`` (:func:`reset`): reposition, settle 10 s, measure 20 s (the seed's
-  simulated crawling).
+- ``reset`` (:func:`reset`): reposition, settle 10 s, measure 20 s, voiding like
+  ``online``: the seed's simulated timing run as a real-robot protocol would be.
+- ``simulation`` (:func:`simulation`): the seed's simulated crawling as the seed ran
+  it (sec. VII-C, D): every evaluation from the initial pose, settle 10 s, measure
+  20 s, score = signed displacement of the head along the world's forward axis (+x:
+  uphill on ``slope_up``, downhill on ``slope_down``) over the measuring time. It
+  never voids: the simulated plane has no edge (the tracker follows the robot), and a
+  slide backwards is a valid negative speed.
 - ``swim`` (:func:`swim`): reposition at the aquarium entrance, skip a 1.5 s
   acceleration, then measure until the tracked point is 15 cm before the aquarium's
   end or the run has lasted 10 s since the parameters went out, whichever comes
@@ -39,13 +45,16 @@ negative speed). Duration is the sim time between those two observations, and sp
 = distance / duration. The tracked point is the head LED; its lateral oscillation
 over a non-integer number of cycles is part of the measurement noise, as in the seed.
 
-Voiding: an observation with ``visible`` false, or ``in_arena`` false, at any time
+Voiding (``online``, ``reset``, ``swim``: the real-robot protocols): an observation with ``visible`` false, or ``in_arena`` false, at any time
 from ``begin`` to the end of the window voids the evaluation (seed: "whenever the
 robot left the experimental surface or when it was not anymore visible ... the
 measure was automatically stopped and then restarted ... after ... repositioning");
 so does a gap between observations longer than ``gap_timeout_s`` (the tracker stalled:
 the window's end point would be late and unknown). Observations stamped before
 ``begin`` belong to the previous gait and are ignored, as are out-of-order ones.
+The ``simulation`` protocol (``voids`` false) ignores ``in_arena`` and skips a frame
+without the robot instead of voiding; only a tracker that stays blind longer than
+``gap_timeout_s`` voids it (a fault of the lab, not a measurement).
 """
 
 from __future__ import annotations
@@ -114,14 +123,17 @@ class WindowSettings:
     axis_rad: float | None = None
     """None: Euclidean net displacement; else the signed displacement along this heading
     [rad, 0 = +x] (on a slope: uphill or downhill, so sliding back counts as negative)."""
+    voids: bool = True
+    """Void on lost visibility or leaving the arena (real-robot protocols); False: never."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "settle_s", validate.number("settle_s", self.settle_s, 0.0))
         object.__setattr__(self, "measure_s", validate.positive("measure_s", self.measure_s))
         gap = validate.positive("gap_timeout_s", self.gap_timeout_s)
         object.__setattr__(self, "gap_timeout_s", gap)
-        if not isinstance(self.reposition, bool):
-            raise ValueError(f"reposition must be true or false, got {self.reposition!r}")
+        for flag in ("reposition", "voids"):
+            if not isinstance(getattr(self, flag), bool):
+                raise ValueError(f"{flag} must be true or false, got {getattr(self, flag)!r}")
         if self.axis_rad is not None:
             object.__setattr__(self, "axis_rad", validate.number("axis_rad", self.axis_rad, -math.pi, math.pi))
 
@@ -165,11 +177,13 @@ class Protocol(ABC):
 
     Subclasses define when the measuring window opens and closes and how far the
     robot went. ``name`` is the registry name, ``needs_reposition`` whether the robot
-    is repositioned before every evaluation.
+    is repositioned before every evaluation, ``voids`` whether losing the robot (out of
+    view, off the arena) voids the evaluation.
     """
 
     name: str
     needs_reposition: bool
+    voids: bool = True
 
     def __init__(self, gap_timeout_s: float) -> None:
         self._gap_timeout_s = gap_timeout_s
@@ -209,10 +223,12 @@ class Protocol(ABC):
         stalled = self.check_timeout(t_s)
         if stalled is not None:
             return stalled
+        if not self.voids and not visible:
+            return None
         self._t_last = t_s
-        if not visible:
+        if self.voids and not visible:
             return self._void(t_s, (x_m, y_m), f"visibility lost at t = {t_s:.3f} s")
-        if not in_arena:
+        if self.voids and not in_arena:
             return self._void(t_s, (x_m, y_m), f"left the arena at t = {t_s:.3f} s")
         if self._phase is _Phase.SETTLING:
             return self._settling(t_s, x_m, y_m)
@@ -287,6 +303,7 @@ class WindowProtocol(Protocol):
         super().__init__(settings.gap_timeout_s)
         self.name = name
         self.needs_reposition = settings.reposition
+        self.voids = settings.voids
         self._settings = settings
 
     def settings(self) -> dict[str, Any]:
@@ -351,7 +368,7 @@ class SwimProtocol(Protocol):
         return self._complete(t_s, x_m, y_m, along - self._along(x0, y0))
 
 
-PROTOCOL_NAMES: tuple[str, ...] = ("online", "reset", "swim")
+PROTOCOL_NAMES: tuple[str, ...] = ("online", "reset", "swim", "simulation")
 """Names accepted by :func:`make_protocol`."""
 
 
@@ -367,6 +384,13 @@ def reset(settle_s: float = 10.0, measure_s: float = 20.0, gap_timeout_s: float 
     return WindowProtocol("reset", WindowSettings(settle_s, measure_s, True, gap_timeout_s, axis_rad))
 
 
+def simulation(settle_s: float = 10.0, measure_s: float = 20.0, gap_timeout_s: float = 1.0,
+               axis_rad: float = 0.0) -> WindowProtocol:
+    """The ``simulation`` protocol: from the start pose, settle ``settle_s`` [s], measure ``measure_s`` [s]
+    along heading ``axis_rad`` [rad, 0 = the world's forward axis +x], never voided."""
+    return WindowProtocol("simulation", WindowSettings(settle_s, measure_s, True, gap_timeout_s, axis_rad, voids=False))
+
+
 def swim(**settings: Any) -> SwimProtocol:
     """The ``swim`` protocol with :class:`SwimSettings` fields as keywords."""
     return SwimProtocol(SwimSettings(**settings))
@@ -379,11 +403,8 @@ def make_protocol(name: str, **settings: Any) -> Protocol:
     keywords of :func:`online`, :func:`reset`, :func:`swim`. Raises ``ValueError``
     for an unknown name or setting, or a value out of range.
     """
-    allowed = {
-        "online": {"settle_s", "measure_s", "gap_timeout_s", "reposition", "axis_rad"},
-        "reset": {"settle_s", "measure_s", "gap_timeout_s", "reposition", "axis_rad"},
-        "swim": set(SwimSettings.__dataclass_fields__),
-    }
+    window = {"settle_s", "measure_s", "gap_timeout_s", "reposition", "axis_rad", "voids"}
+    allowed = {"online": window, "reset": window, "simulation": window, "swim": set(SwimSettings.__dataclass_fields__)}
     if name not in allowed:
         raise ValueError(f"protocol must be one of {list(PROTOCOL_NAMES)}, got {name!r}")
     unknown = sorted(set(settings) - allowed[name])
@@ -391,7 +412,10 @@ def make_protocol(name: str, **settings: Any) -> Protocol:
         raise ValueError(f"unknown {name} setting(s) {unknown}; known: {sorted(allowed[name])}")
     if name == "swim":
         return swim(**settings)
-    expected = name == "reset"
-    if settings.pop("reposition", expected) != expected:
-        raise ValueError(f"reposition is fixed to {expected} for the {name} protocol")
-    return online(**settings) if name == "online" else reset(**settings)
+    fixed = {"reposition": name != "online", "voids": name != "simulation"}
+    for flag, expected in fixed.items():
+        if settings.pop(flag, expected) != expected:
+            raise ValueError(f"{flag} is fixed to {expected} for the {name} protocol")
+    if name == "simulation" and settings.get("axis_rad", 0.0) is None:
+        raise ValueError("axis_rad must be a heading [rad] for the simulation protocol (signed displacement), got None")
+    return {"online": online, "reset": reset, "simulation": simulation}[name](**settings)

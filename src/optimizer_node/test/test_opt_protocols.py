@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from optimizer_node.protocols import BODY_LENGTH_M, PROTOCOL_NAMES, make_protocol, online, reset, swim
+from optimizer_node.protocols import BODY_LENGTH_M, PROTOCOL_NAMES, make_protocol, online, reset, simulation, swim
 
 FPS = 15.0
 
@@ -187,8 +187,48 @@ def test_settings_round_trip(name):
         ("swim", {"stop_margin_m": -0.1}, "stop_margin_m"),
         ("swim", {"settle_s": 3.0}, "settle_s"),
         ("crawl", {}, "online"),
+        ("simulation", {"voids": True}, "voids"),
+        ("simulation", {"reposition": False}, "reposition"),
+        ("simulation", {"axis_rad": None}, "axis_rad"),
+        ("reset", {"voids": False}, "voids"),
     ],
 )
 def test_invalid_protocol_settings_are_rejected_naming_the_field(name, settings, field):
     with pytest.raises(ValueError, match=field):
         make_protocol(name, **settings)
+
+
+def test_simulation_protocol_from_the_start_pose_settle_10_s_measure_20_s_signed_along_x():
+    protocol = simulation()
+    assert protocol.needs_reposition and not protocol.voids
+    protocol.begin(50.0)
+    outcome = feed(protocol, 50.0, straight(0.3, heading=0.5, t_origin=50.0))
+    assert not outcome.voided
+    assert outcome.t_start_s == pytest.approx(60.0) and outcome.duration_s == pytest.approx(20.0)
+    # Signed displacement along +x only: the lateral drift does not count.
+    assert outcome.speed_mps == pytest.approx(0.3 * math.cos(0.5))
+
+
+def test_simulation_protocol_scores_a_slide_back_as_a_negative_speed_and_never_voids():
+    protocol = simulation()
+    protocol.begin(0.0)
+    # Sliding down a slope backwards, far off any arena, with frames where the robot is out of view.
+    outcome = feed(protocol, 0.0, straight(-2.0), in_arena=lambda t: False, visible=lambda t: int(t * FPS) % 7 != 3)
+    assert not outcome.voided
+    assert outcome.speed_mps == pytest.approx(-2.0)
+    assert outcome.distance_m == pytest.approx(-40.0, rel=0.01)
+
+
+def test_simulation_protocol_voids_only_a_tracker_that_stays_blind():
+    protocol = simulation()
+    protocol.begin(0.0)
+    outcome = feed(protocol, 0.0, straight(0.1), visible=lambda t: t < 12.0)
+    assert outcome.voided and "no observation" in outcome.reason
+
+
+def test_real_robot_protocols_still_void_when_the_robot_leaves():
+    for protocol in (online(), reset(), swim()):
+        assert protocol.voids
+        protocol.begin(0.0)
+        outcome = feed(protocol, 0.0, straight(0.1), in_arena=lambda t: t < 5.0)
+        assert outcome.voided and "left the arena" in outcome.reason

@@ -350,9 +350,9 @@ def root_joint_values(
     return (x - back * math.cos(yaw) - x0, y - back * math.sin(yaw) - y0, yaw)
 
 
-def _robot_xml(spec: RobotSpec, world: World) -> str:
+def _robot_xml(spec: RobotSpec, world: World, visuals: bool = True) -> str:
     """Nested bodies element_7 (the root, carrying the planar joints) -> head, straight along +x."""
-    wheels = world.floor_contact
+    wheels = world.floor_contact and visuals
     fluid = world.water_x_m is not None
     pitch = spec.element_length_m
     lim = spec.joint_limit_rad
@@ -372,26 +372,27 @@ def _robot_xml(spec: RobotSpec, world: World) -> str:
             f'range="{_v(-lim, lim)}" armature="{_f(spec.armature_kg_m2)}"/>',
             element_contents_xml(spec, BODY_NAMES[i], wheels=wheels, fluid=fluid),
         ]
-    out += [
-        f'<site name="{LED_SITE}" pos="{_v(0, 0, led_z)}" size="{_f(_LED_RADIUS_M / 2)}"/>',
-        f'<geom name="{LED_GEOM}" type="sphere" size="{_f(_LED_RADIUS_M)}" pos="{_v(0, 0, led_z)}" '
-        'material="led" contype="0" conaffinity="0"/>',
-    ]
+    out.append(f'<site name="{LED_SITE}" pos="{_v(0, 0, led_z)}" size="{_f(_LED_RADIUS_M / 2)}"/>')
+    if visuals:
+        out.append(f'<geom name="{LED_GEOM}" type="sphere" size="{_f(_LED_RADIUS_M)}" pos="{_v(0, 0, led_z)}" '
+                   'material="led" contype="0" conaffinity="0"/>')
     out += ["</body>"] * N_ELEMENTS
     return "\n".join(out)
 
 
-def _world_geoms_xml(world: World) -> str:
-    """Floor, light, overhead camera and the water volume; all visual."""
+def _world_geoms_xml(world: World, visuals: bool = True) -> str:
+    """Light, overhead camera and (with ``visuals``) the floor and the water volume; all visual."""
     (x0, x1), (y0, y1) = world.arena_x_m, world.arena_y_m
     margin = 0.5
     out = [
-        f'<geom name="{FLOOR_GEOM}" type="plane" material="floor" contype="0" conaffinity="0" '
-        f'pos="{_v((x0 + x1) / 2, (y0 + y1) / 2, 0)}" size="{_v((x1 - x0) / 2 + margin, (y1 - y0) / 2 + margin, 0.1)}"/>',
         '<light name="sun" directional="true" pos="0 0 10" dir="0 0 -1" castshadow="false" diffuse="0.5 0.5 0.5"/>',
         _overhead_camera_xml(world),
     ]
-    if world.water_x_m is not None:
+    if visuals:
+        out.insert(0, f'<geom name="{FLOOR_GEOM}" type="plane" material="floor" contype="0" conaffinity="0" '
+                   f'pos="{_v((x0 + x1) / 2, (y0 + y1) / 2, 0)}" '
+                   f'size="{_v((x1 - x0) / 2 + margin, (y1 - y0) / 2 + margin, 0.1)}"/>')
+    if visuals and world.water_x_m is not None:
         w0, w1 = world.water_x_m
         d = world.water_depth_m
         out.append(
@@ -401,7 +402,7 @@ def _world_geoms_xml(world: World) -> str:
     return "\n".join(out)
 
 
-def build_mjcf(spec: RobotSpec, world: World, physics_dt_s: float = 0.001) -> str:
+def build_mjcf(spec: RobotSpec, world: World, physics_dt_s: float = 0.001, visuals: bool = True) -> str:
     """MJCF text of AmphiBot II in ``world``.
 
     Contents: the robot (module docstring), straight, its head at the world's
@@ -411,17 +412,25 @@ def build_mjcf(spec: RobotSpec, world: World, physics_dt_s: float = 0.001) -> st
     acting on the casings); the fixed ``overhead`` camera framing the arena;
     a keyframe ``start`` = the world's start pose with the body straight.
 
+    Contact detection is switched off: nothing collides (the surface is the planar
+    joints, the wheels are the dampers), so MuJoCo's collision pass would only cost time.
+
     Args:
         spec: robot parameters.
         world: the environment; its slope tilts gravity (see ``sim_bridge.worlds``).
         physics_dt_s: MuJoCo time step, s.
+        visuals: include the geoms that only a renderer sees (wheels, LED sphere, floor,
+            water volume). Without them the dynamics are the same to the bit (the bodies'
+            inertias are explicit and nothing collides) and a physics step is cheaper:
+            the model for runs nobody watches.
     """
     if not (0.0 < physics_dt_s <= 0.01):
         raise ValueError(f"physics_dt_s must be in (0, 0.01] s, got {physics_dt_s!r}")
     fluid = world.fluid
     fluid_opt = f' density="{_f(fluid.density_kg_m3)}" viscosity="{_f(fluid.viscosity_pa_s)}"' if fluid else ""
     option = (
-        f'<option timestep="{_f(physics_dt_s)}" integrator="Euler" gravity="{_v(*world.gravity_m_s2)}"{fluid_opt}/>'
+        f'<option timestep="{_f(physics_dt_s)}" integrator="Euler" gravity="{_v(*world.gravity_m_s2)}"{fluid_opt}>'
+        '<flag contact="disable"/></option>'
     )
     servos = [
         f'<position name="{a}" joint="{j}" kp="{_f(kp)}" kv="{_f(kd)}" forcelimited="true" '
@@ -443,8 +452,8 @@ def build_mjcf(spec: RobotSpec, world: World, physics_dt_s: float = 0.001) -> st
             '<visual><global offwidth="800" offheight="600"/></visual>',
             asset_xml(),
             "<worldbody>",
-            _world_geoms_xml(world),
-            _robot_xml(spec, world),
+            _world_geoms_xml(world, visuals),
+            _robot_xml(spec, world, visuals),
             "</worldbody>",
             f"<actuator>\n{actuators}\n</actuator>",
             f'<keyframe><key name="{START_KEY}" qpos="{key_qpos}"/></keyframe>',

@@ -82,6 +82,8 @@ class Simulation:
             crawl, climb and swim speeds are within 1.3 % of those at 0.25 ms.
         control_period_s: control tick, s (the head MCU's 10 ms); an integer
             multiple of ``physics_dt_s``.
+        visuals: build the geoms only a renderer sees (``build_mjcf``); False for
+            runs nobody renders: the same trajectory to the bit, cheaper steps.
 
     Raises:
         ValueError: unknown world, or a control period that the physics step does not divide.
@@ -93,13 +95,14 @@ class Simulation:
         spec: RobotSpec | None = None,
         physics_dt_s: float = 0.001,
         control_period_s: float = 0.01,
+        visuals: bool = True,
     ) -> None:
         self._world = get_world(world)
         self._spec = spec if spec is not None else RobotSpec()
         self._n_substeps = compute_n_substeps(control_period_s, physics_dt_s)
         self._physics_dt_s = physics_dt_s
         self._control_period_s = control_period_s
-        self._model = mujoco.MjModel.from_xml_string(build_mjcf(self._spec, self._world, physics_dt_s))
+        self._model = mujoco.MjModel.from_xml_string(build_mjcf(self._spec, self._world, physics_dt_s, visuals))
         self._data = mujoco.MjData(self._model)
         m = self._model
         body_ids = [m.body(b).id for b in BODY_NAMES]
@@ -132,6 +135,7 @@ class Simulation:
             np.array([m.geom(f"{b}_casing").id for b in BODY_NAMES], dtype=np.intp) * m.geom_fluid.shape[1]
         )
         self._tick = 0
+        self._stale = False  # kinematics lag the state until a reader asks (see step)
         self.reset(time=True)
 
     # --- configuration -------------------------------------------------------------------------
@@ -154,6 +158,15 @@ class Simulation:
     @property
     def data(self) -> mujoco.MjData:
         """The MuJoCo state; its kinematics match the current state after every ``step``/``reset``."""
+        return self._current()
+
+    def _current(self) -> mujoco.MjData:
+        """The data with kinematics of the current state (computed on the first read after a step)."""
+        if self._stale:
+            # mj_step leaves the kinematics of the state before its last integration.
+            mujoco.mj_kinematics(self._model, self._data)
+            mujoco.mj_comPos(self._model, self._data)
+            self._stale = False
         return self._data
 
     @property
@@ -215,6 +228,7 @@ class Simulation:
         else:
             d.time = keep
         mujoco.mj_forward(self._model, d)
+        self._stale = False
         self._update_environment()
 
     def step(self, setpoints_rad: NDArray[np.float64]) -> None:
@@ -234,10 +248,9 @@ class Simulation:
         self._servo_ctrl[:] = sp
         self._update_environment()
         mujoco.mj_step(self._model, d, nstep=self._n_substeps)
-        # mj_step leaves the kinematics of the state before its last
-        # integration; bring them to the current state for readers and renderers.
-        mujoco.mj_kinematics(self._model, d)
-        mujoco.mj_comPos(self._model, d)
+        # Kinematics are brought to the new state only when read (most ticks nobody
+        # reads them: the tracker samples 15 of 100 ticks per second).
+        self._stale = True
         self._tick += 1
 
     def _update_environment(self) -> None:
@@ -265,28 +278,28 @@ class Simulation:
 
     def head_pose(self) -> tuple[float, float, float]:
         """Head element centre and heading (x m, y m, yaw rad in (-pi, pi]) in the surface frame."""
-        d = self._data
+        d = self._current()
         x, y = d.xpos[self._head_id, :2]
         r = d.xmat[self._head_id]
         return (float(x), float(y), math.atan2(r[3], r[0]))
 
     def led_position(self) -> tuple[float, float, float]:
         """Tracking LED on top of the head (x, y, z), m, in the surface frame (z above the floor)."""
-        x, y, z = self._data.site_xpos[self._led_id]
+        x, y, z = self._current().site_xpos[self._led_id]
         return (float(x), float(y), float(z))
 
     def com_position(self) -> tuple[float, float, float]:
         """Whole-robot centre of mass (x, y, z), m, in the surface frame."""
-        x, y, z = self._data.subtree_com[self._root_id]
+        x, y, z = self._current().subtree_com[self._root_id]
         return (float(x), float(y), float(z))
 
     def element_positions(self) -> NDArray[np.float64]:
         """Element centres (8, 2), m, head first, in the surface frame."""
-        return self._data.xpos[self._bodies, :2].copy()
+        return self._current().xpos[self._bodies, :2].copy()
 
     def in_arena(self) -> bool:
         """True while every element centre is inside the arena rectangle."""
-        p = self._data.xpos[self._bodies]
+        p = self._current().xpos[self._bodies]
         (x0, x1), (y0, y1) = self._world.arena_x_m, self._world.arena_y_m
         return bool(np.all((p[:, 0] >= x0) & (p[:, 0] <= x1) & (p[:, 1] >= y0) & (p[:, 1] <= y1)))
 
@@ -297,6 +310,7 @@ class Simulation:
             return np.zeros(N_ELEMENTS)
         # Share of [x - L/2, x + L/2] past the pool's near edge minus the share past its far
         # edge; clipping makes both exactly 0 or 1 away from the edges.
+        self._current()
         x = self._element_x
         length = self._spec.element_length_m
         entered = np.clip((x - water[0]) / length + 0.5, 0.0, 1.0)
@@ -308,7 +322,7 @@ class Simulation:
         water = self._world.water_x_m
         if water is None:
             return np.zeros(N_ELEMENTS, dtype=bool)
-        p = self._data.xpos[self._bodies]
+        p = self._current().xpos[self._bodies]
         y0, y1 = self._world.arena_y_m
         return (p[:, 0] >= water[0]) & (p[:, 0] <= water[1]) & (p[:, 1] >= y0) & (p[:, 1] <= y1)
 

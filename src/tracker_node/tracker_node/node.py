@@ -55,7 +55,7 @@ class TrackerNode(Node):
     Parameters:
         mode (head|camera), world, rate_hz (15), noise_std_m (head mode, 0), seed (0),
         width/height/threshold (camera: 800, 600, 192), tcp_port (-1 off, 0 ephemeral),
-        tcp_host (127.0.0.1), lockstep (false).
+        tcp_host (127.0.0.1), lockstep (false), follow (false: head mode, no arena edge).
     Also serves the seed's TCP line protocol (tracker_node.tcp_server) when tcp_port >= 0.
     """
 
@@ -76,8 +76,11 @@ class TrackerNode(Node):
         tcp_port = d("tcp_port", -1, "TCP server port; -1 off, 0 any free port")
         tcp_host = d("tcp_host", "127.0.0.1", "TCP server address (loopback by default)")
         self._lockstep = d("lockstep", False, "acknowledge every frame on /lockstep/ack")
+        follow = d("follow", False, "head mode: follow the robot beyond the arena's edge (simulation protocol)")
         if mode not in ("head", "camera"):
             raise ValueError(f"mode = {mode!r}, allowed: head, camera")
+        if follow and mode != "head":
+            raise ValueError("follow = true needs mode = head: the overhead camera is fixed to the arena")
 
         from sim_bridge.worlds import get_world  # the world is the bridge's: one definition
 
@@ -91,7 +94,7 @@ class TrackerNode(Node):
             host, port = self._server.address
             self.get_logger().info(f"TCP observation server on {host}:{port}")
         if mode == "head":
-            self._tracker = HeadTracker(rate_hz, noise, seed, bounds)
+            self._tracker = HeadTracker(rate_hz, noise, seed, None if follow else bounds)
             self.create_subscription(PointStamped, "/sim/led", self._on_led, RELIABLE)
         else:
             self._camera = CameraFrontend(world, width, height, threshold, rate_hz, bounds)

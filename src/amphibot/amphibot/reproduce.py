@@ -1,0 +1,269 @@
+"""`amphibot reproduce`: seed 000's whole study (sec. VII) in one command, with a report beside the seed.
+
+For each condition (``amphibot.conditions``): the seed's grid (A 10..60 deg x Phi
+0.25..1.5 at alpha_1 = 1, each cell a fresh lab, noise-free: the landscape) and
+``--runs`` Powell runs from the seed's start point (30 deg, 0.75, 0.5) that differ only
+by the seed of the tracker's measurement noise (run k uses seed ``--seed + k``).
+
+Noise model: the tracker reports the head LED with independent Gaussian errors of
+``--noise`` [m] standard deviation per axis and frame (default 0.01 m, about one
+camera pixel on the 10 m arena: 800 px over 10 m is 1.25 cm/px). A speed is the
+displacement between two frames over the window, so its error is about
+sqrt(2) * noise / window (0.7 mm/s over 20 s, 1.4 mm/s over 10 s); on top of it
+the online protocol carries each gait's start from the previous one (no reset),
+which the seed's real-robot runs had too.
+
+Work units (grid cells, Powell runs) run in a process pool over the local cores
+(``--jobs``), or on a Dask distributed cluster (``--scheduler tcp://HOST:PORT``, or
+``local`` for a LocalCluster on this machine). ``--mode lockstep`` runs the Powell runs
+through the four-node lockstep graph instead of the in-process runner (one graph after
+the other; same numbers bit for bit); the grid cells stay in process (the Optimize
+action has no goal for a single cell). Every Powell run's store is kept in
+``<report>/stores/`` and every unit's result in ``<report>/units.jsonl`` as it arrives.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import time
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+from amphibot.conditions import CONDITIONS, get_conditions
+from amphibot.sweep import GRID_AMPLITUDES_DEG, GRID_PHASE_LAGS
+
+DEFAULT_NOISE_STD_M = 0.01
+"""Default tracker noise per axis [m] (see the module docstring)."""
+
+DEFAULT_BUDGET = 40
+"""Powell's evaluation budget per run (the issue's bound; the seed used 9 to 37)."""
+
+
+@dataclass(frozen=True)
+class Unit:
+    """One piece of work: a grid cell or a Powell run of one condition (picklable: plain fields only)."""
+
+    condition: str
+    kind: str
+    """``grid`` or ``powell``."""
+    run: int = 0
+    amplitude_deg: float = 0.0
+    phase_lag: float = 0.0
+    noise_std_m: float = 0.0
+    seed: int = 0
+    budget: int = DEFAULT_BUDGET
+    store_dir: str = ""
+    mode: str = "inprocess"
+
+    @property
+    def cost(self) -> float:
+        """Rough sim seconds, to start the longest units first."""
+        per_eval = {"simulation": 30.0, "online": 13.0, "swim": 10.0}[CONDITIONS[self.condition].protocol]
+        return per_eval * (30 if self.kind == "powell" else 1)
+
+
+def run_unit(unit: Unit) -> dict:
+    """Carry out one unit and return its result as plain data (see :func:`_grid_cell`, :func:`_powell_run`)."""
+    t0 = time.monotonic()
+    out = _grid_cell(unit) if unit.kind == "grid" else _powell_run(unit)
+    out["wall_s"] = time.monotonic() - t0
+    return out
+
+
+def _grid_cell(unit: Unit) -> dict:
+    from amphibot.sweep import evaluate_cell
+
+    cond = CONDITIONS[unit.condition]
+    cell = evaluate_cell(cond.world, cond.frequency_hz, cond.protocol, unit.amplitude_deg, unit.phase_lag)
+    return {"condition": unit.condition, "kind": "grid", **cell}
+
+
+def _powell_run(unit: Unit) -> dict:
+    from amphibot.report import rows_from_store, summary
+    from optimizer_node.campaign import Request
+    from optimizer_node.driver import resume_optimizer
+    from optimizer_node.store import RunStore
+
+    cond = CONDITIONS[unit.condition]
+    run_id = f"{cond.name}-run{unit.run}"
+    request = Request(world=cond.world, frequency_hz=cond.frequency_hz, optimizer="powell", protocol=cond.protocol,
+                      budget=unit.budget, run_id=run_id)
+    store_path = Path(unit.store_dir) / f"{run_id}.sqlite"
+    for stale in store_path.parent.glob(store_path.name + "*"):
+        stale.unlink()  # a fresh run: the report folder is rewritten as a whole
+    if unit.mode == "lockstep":
+        from amphibot.optimize import optimize_graph
+
+        optimize_graph(request, mode="lockstep", tracker="head", noise_std_m=unit.noise_std_m, seed=unit.seed,
+                       store_path=store_path, log_dir=store_path.parent / f"{run_id}-logs")
+    else:
+        from amphibot.inprocess import optimize_inprocess
+
+        with RunStore(store_path) as store:
+            optimize_inprocess(store, request, noise_std_m=unit.noise_std_m, seed=unit.seed)
+    with RunStore(store_path) as store:
+        info = store.run(run_id)
+        rows = rows_from_store(store, run_id)
+        iterations = resume_optimizer(store, run_id).iterations
+    out = summary(rows, status=info.status.name, message=info.message)
+    return {"condition": unit.condition, "kind": "powell", "run": unit.run, "seed": unit.seed,
+            "noise_std_m": unit.noise_std_m, "status": out["status"], "message": out["message"],
+            "best": out["best"], "evaluations": out["evaluations"], "voided": out["voided"],
+            "iterations": iterations, "sim_s": out["sim_s"], "store": str(store_path.resolve()),
+            "rows": [asdict(r) for r in rows]}
+
+
+def plan(conditions: list, runs: int, noise_std_m: float, seed: int, budget: int, store_dir: Path,
+         amplitudes_deg: tuple[float, ...] = GRID_AMPLITUDES_DEG,
+         phase_lags: tuple[float, ...] = GRID_PHASE_LAGS) -> list[Unit]:
+    """Every unit of a study, longest first (so the pool's last units are short)."""
+    units = []
+    for cond in conditions:
+        units += [Unit(cond.name, "powell", run=k, noise_std_m=noise_std_m, seed=seed + k, budget=budget,
+                       store_dir=str(store_dir)) for k in range(runs)]
+        units += [Unit(cond.name, "grid", amplitude_deg=a, phase_lag=p) for a in amplitudes_deg for p in phase_lags]
+    return sorted(units, key=lambda u: -u.cost)
+
+
+def execute(units: list[Unit], jobs: int, scheduler: str | None) -> Iterator[dict]:
+    """Run ``units`` in parallel and yield their results as they complete.
+
+    ``scheduler``: None for a local process pool of ``jobs`` workers; ``local`` for a
+    Dask LocalCluster of ``jobs`` single-threaded worker processes; ``tcp://HOST:PORT``
+    for an existing Dask scheduler.
+    """
+    if not units:
+        return
+    if scheduler is None:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(jobs) as pool:
+            for future in as_completed([pool.submit(run_unit, u) for u in units]):
+                yield future.result()
+        return
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None) \
+        if scheduler == "local" else None
+    try:
+        with Client(cluster if cluster is not None else scheduler) as client:
+            # pure=False: two equal units (never planned, but cheap to allow) must both run.
+            for future in as_completed([client.submit(run_unit, u, pure=False) for u in units]):
+                yield future.result()
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def _floats(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated numbers") from None
+    if not values:
+        raise argparse.ArgumentTypeError("expected at least one number")
+    return values
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``amphibot reproduce`` options."""
+    p.add_argument("--list", action="store_true", help="list the conditions and exit")
+    p.add_argument("--conditions", default="", help="comma-separated condition names (default: all ten)")
+    p.add_argument("--runs", type=int, default=5, help="Powell runs per condition (differing by noise seed)")
+    p.add_argument("--budget", type=int, default=DEFAULT_BUDGET, help="max valid evaluations per Powell run")
+    p.add_argument("--noise", type=float, default=DEFAULT_NOISE_STD_M, help="tracker noise per axis [m]")
+    p.add_argument("--seed", type=int, default=0, help="noise seed of run 0 (run k: seed + k)")
+    p.add_argument("--jobs", type=int, default=0, help="parallel worker processes (0: one per core)")
+    p.add_argument("--scheduler", default=None, metavar="ADDR|local",
+                   help="run on a Dask cluster: tcp://HOST:PORT, or 'local' for a LocalCluster")
+    p.add_argument("--mode", choices=("inprocess", "lockstep"), default="inprocess",
+                   help="lockstep: the Powell runs go through the four-node lockstep graph")
+    p.add_argument("--grid-amplitudes", type=_floats, default=GRID_AMPLITUDES_DEG, metavar="DEG,...",
+                   help="grid amplitudes [deg] (default: the seed's 10..60)")
+    p.add_argument("--grid-phase-lags", type=_floats, default=GRID_PHASE_LAGS, metavar="PHI,...",
+                   help="grid total phase lags [cycles] (default: the seed's 0.25..1.5)")
+    p.add_argument("--out", default="", help="report folder (default: runs/reproduce-<time>)")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+
+
+def run_reproduce(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from amphibot.reproduce_report import write_report
+
+    if args.list:
+        for c in CONDITIONS.values():
+            print(f"{c.name:14s} world={c.world:10s} {c.frequency_hz:.1f} Hz protocol={c.protocol:10s} "
+                  f"seed fig. {c.seed_figure}: {c.description}")
+        return 0
+    conditions = get_conditions(args.conditions)
+    if not 1 <= args.runs <= 100:
+        raise ValueError(f"--runs = {args.runs}, allowed 1..100")
+    if not (math.isfinite(args.noise) and 0.0 <= args.noise <= 1.0):
+        raise ValueError(f"--noise = {args.noise} m, allowed 0..1 m")
+    if args.jobs < 0:
+        raise ValueError(f"--jobs = {args.jobs}, allowed 0 (one per core) or more")
+    if args.scheduler is not None and args.scheduler != "local" and not args.scheduler.startswith("tcp://"):
+        raise ValueError(f"--scheduler = {args.scheduler!r}: expected tcp://HOST:PORT or local")
+    jobs = args.jobs or os.cpu_count() or 1
+    out = Path(args.out or time.strftime("runs/reproduce-%Y%m%d-%H%M%S"))
+    store_dir = out / "stores"
+    store_dir.mkdir(parents=True, exist_ok=True)
+    units = plan(conditions, args.runs, args.noise, args.seed, args.budget, store_dir,
+                 args.grid_amplitudes, args.grid_phase_lags)
+    pooled = [u for u in units if u.kind == "grid" or args.mode == "inprocess"]
+    graphed = [replace(u, mode="lockstep") for u in units if u not in pooled]
+    t0 = time.monotonic()
+    results: list[dict] = []
+    console = Console(stderr=True)
+    # Each result is appended to units.jsonl as it arrives: a crash later loses nothing measured.
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TextColumn("{task.fields[last]}"), TimeElapsedColumn(), console=console) as bar, \
+            open(out / "units.jsonl", "w") as log:
+        task = bar.add_task(f"reproduce: {len(conditions)} conditions", total=len(units), last="")
+        for result in _chain(execute(pooled, jobs, args.scheduler), map(run_unit, graphed)):
+            results.append(result)
+            log.write(json.dumps(result) + "\n")
+            log.flush()
+            bar.update(task, advance=1, last=_describe(result))
+    wall_s = time.monotonic() - t0
+    summary = write_report(out, conditions, results, {
+        "wall_s": wall_s, "jobs": jobs, "scheduler": args.scheduler or "process pool", "mode": args.mode,
+        "runs": args.runs, "budget": args.budget, "noise_std_m": args.noise, "seed": args.seed})
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for c in summary["conditions"]:
+            print(_condition_line(c))
+        print(f"{len(results)} units in {wall_s:.0f} s wall; report {out / 'report.md'}")
+    return 0 if all(r["status"] != "FAILED" for c in summary["conditions"] for r in c["runs"]) else 1
+
+
+def _chain(*iterables: Iterator[dict]) -> Iterator[dict]:
+    for it in iterables:
+        yield from it
+
+
+def _describe(result: dict) -> str:
+    if result["kind"] == "grid":
+        speed = result["speed_mps"]
+        return f"{result['condition']} grid {result['amplitude_deg']:.0f} deg, {result['phase_lag']:.2f}: " + (
+            "voided" if speed is None else f"{speed:.3f} m/s")
+    best = result["best"]
+    return f"{result['condition']} run {result['run']}: {result['status']}, " + (
+        "no valid evaluation" if best is None else f"{best['speed_mps']:.3f} m/s in {result['evaluations']} evaluations")
+
+
+def _condition_line(c: dict) -> str:
+    grid = c["grid_best"]
+    med = c["median_best_speed_mps"]
+    grid_text = "no grid" if grid is None else f"grid max {grid['speed_mps']:.3f} m/s"
+    med_text = "no run" if med is None else f"median Powell best {med:.3f} m/s"
+    return (f"{c['name']:14s} {grid_text}, {med_text} ({c['median_evaluations']} evaluations), "
+            f"{'meets' if c['meets_target'] else 'misses'} the 95 % / 40 evaluations target")
+

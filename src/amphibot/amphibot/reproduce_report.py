@@ -1,0 +1,330 @@
+"""The report folder of `amphibot reproduce`: tables beside the seed's, figures, and the findings of sec. VIII.
+
+Files: ``report.md`` (one table per condition, this emulator beside the seed; the
+findings with true/false and their numbers), ``results.csv`` (one row per grid maximum
+and per Powell run), ``evaluations.csv`` (every Powell evaluation), ``grid.csv`` (every
+grid cell), ``summary.json`` (what ``--json`` prints), and one figure per experiment in
+the style of the seed's figures 8, 10, 11, 13, 14 (``fig08_crawl.png``, ...): the grid
+landscape as a heatmap with the runs' evaluations overlaid, and speed per evaluation,
+one row per frequency.
+
+A condition's optimum is the best measured gait of its runs (what an operator keeps);
+"median" is the median over the runs of each run's best speed.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import statistics
+from pathlib import Path
+from typing import Any
+
+from amphibot.conditions import CONDITIONS, MEDIA, Condition, seed_results
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER
+
+TARGET_FRACTION = 0.95
+"""The median Powell run must reach this share of the grid maximum ..."""
+
+TARGET_EVALUATIONS = 40
+"""... with at most this many evaluations."""
+
+MOVED_FRACTION = 0.1
+"""Two optima differ when one parameter differs by more than this share of its search range."""
+
+
+def summarize_condition(cond: Condition, grid: list[dict], runs: list[dict]) -> dict[str, Any]:
+    """Grid maximum, runs, medians and the target check of one condition."""
+    cells = [g for g in grid if g["speed_mps"] is not None]
+    grid_best = max(cells, key=lambda g: g["speed_mps"]) if cells else None
+    runs = sorted(runs, key=lambda r: r["run"])
+    bests = [r["best"]["speed_mps"] for r in runs if r["best"] is not None]
+    median_best = statistics.median(bests) if bests else None
+    median_evals = statistics.median([r["evaluations"] for r in runs]) if runs else None
+    best_run = max((r for r in runs if r["best"] is not None), key=lambda r: r["best"]["speed_mps"], default=None)
+    meets = (grid_best is not None and median_best is not None and median_evals is not None
+             and all(r["status"] != "FAILED" for r in runs)
+             and median_best >= grid_best["speed_mps"] - (1.0 - TARGET_FRACTION) * abs(grid_best["speed_mps"])
+             and median_evals <= TARGET_EVALUATIONS)
+    return {
+        "name": cond.name, "medium": cond.medium, "world": cond.world, "frequency_hz": cond.frequency_hz,
+        "protocol": cond.protocol, "description": cond.description,
+        "grid_best": None if grid_best is None else {k: grid_best[k] for k in ("amplitude_deg", "phase_lag", "amplitude_gain", "speed_mps", "speed_blps")},
+        "grid_cells": len(grid), "grid_voided": sum(g["voided"] for g in grid),
+        "runs": [{k: r[k] for k in ("run", "seed", "status", "best", "evaluations", "voided", "iterations", "sim_s", "store")}
+                 for r in runs],
+        "best": None if best_run is None else best_run["best"],
+        "median_best_speed_mps": median_best,
+        "median_vs_grid": None if grid_best is None or median_best is None or grid_best["speed_mps"] <= 0
+        else median_best / grid_best["speed_mps"],
+        "median_evaluations": median_evals,
+        "median_iterations": statistics.median([r["iterations"] for r in runs]) if runs else None,
+        "meets_target": bool(meets),
+        "seed": cond.seed(),
+    }
+
+
+def _moved(a: dict, b: dict) -> list[str]:
+    """Parameters in which gaits ``a`` and ``b`` (best dicts) differ by more than MOVED_FRACTION of the range."""
+    spans = {"amplitude_deg": math.degrees(DEFAULT_UPPER[0] - DEFAULT_LOWER[0]),
+             "phase_lag": DEFAULT_UPPER[1] - DEFAULT_LOWER[1], "amplitude_gain": DEFAULT_UPPER[2] - DEFAULT_LOWER[2]}
+    return [k for k, span in spans.items() if abs(a[k] - b[k]) > MOVED_FRACTION * span]
+
+
+def _gait(best: dict | None) -> str:
+    if best is None:
+        return "none"
+    return (f"A = {best['amplitude_deg']:.1f} deg, Phi = {best['phase_lag']:.2f}, alpha_1 = {best['amplitude_gain']:.2f} "
+            f"({best['speed_mps']:.3f} m/s)")
+
+
+def findings(summaries: dict[str, dict], grid: list[dict]) -> list[dict[str, Any]]:
+    """The claims of seed sec. VIII, each evaluated on these results: ``claim``, ``holds`` (bool or None), ``evidence``."""
+    out: list[dict[str, Any]] = []
+
+    def add(claim: str, holds: bool | None, evidence: str) -> None:
+        out.append({"claim": claim, "holds": holds, "evidence": evidence})
+
+    def best(name: str) -> dict | None:
+        s = summaries.get(name)
+        return None if s is None else s["best"]
+
+    freqs = ("0.4", "1.0")
+    # 1. Optima differ between media.
+    pairs, differ = [], []
+    for f in freqs:
+        present = [m for m in MEDIA if best(f"{m}_{f}") is not None]
+        for i, m in enumerate(present):
+            for n in present[i + 1:]:
+                moved = _moved(best(f"{m}_{f}"), best(f"{n}_{f}"))
+                pairs.append(f"{m} vs {n} at {f} Hz: {', '.join(moved) or 'same'}")
+                differ.append(bool(moved))
+    add("The fastest gaits differ from one medium to the other",
+        None if not differ else sum(differ) >= 0.8 * len(differ),
+        f"{sum(differ)} of {len(differ)} pairs of media differ by > {MOVED_FRACTION:.0%} of a parameter's range"
+        + (f" ({'; '.join(pairs)})" if pairs else ""))
+    # 2. Climbing wants larger amplitudes, descending very small ones.
+    parts, ok = [], []
+    for f in freqs:
+        flat, up, down = best(f"sim_flat_{f}"), best(f"sim_up_{f}"), best(f"sim_down_{f}")
+        if flat and up:
+            ok.append(up["amplitude_deg"] > flat["amplitude_deg"])
+            parts.append(f"{f} Hz: A up {up['amplitude_deg']:.1f} vs flat {flat['amplitude_deg']:.1f} deg")
+        if flat and down:
+            ok.append(down["amplitude_deg"] < 0.5 * flat["amplitude_deg"])
+            parts.append(f"{f} Hz: A down {down['amplitude_deg']:.1f} vs flat {flat['amplitude_deg']:.1f} deg")
+    add("Crawling up a slope needs larger amplitudes than on flat ground, down a slope very small ones (< half)",
+        all(ok) if ok else None, "; ".join(parts) or "needs sim_flat with sim_up or sim_down")
+    # 3. Slow swimming uses shorter phase lags than slow crawling.
+    swim, crawl = best("swim_0.4"), best("crawl_0.4")
+    add("At 0.4 Hz swimming uses a shorter phase lag than crawling",
+        None if not (swim and crawl) else swim["phase_lag"] < crawl["phase_lag"],
+        "needs swim_0.4 and crawl_0.4" if not (swim and crawl)
+        else f"Phi swim {swim['phase_lag']:.2f} vs crawl {crawl['phase_lag']:.2f}")
+    # 4. Speed rises with the frequency at fixed other parameters (the grids of both frequencies, cell by cell).
+    parts, fractions = [], []
+    for m in MEDIA:
+        cells = {}
+        for g in grid:
+            cond = CONDITIONS[g["condition"]]
+            if cond.medium == m and g["speed_mps"] is not None:
+                cells.setdefault((g["amplitude_deg"], g["phase_lag"]), {})[cond.frequency_hz] = g["speed_mps"]
+        both = [v for v in cells.values() if len(v) == 2]
+        if both:
+            faster = sum(v[1.0] > v[0.4] for v in both)
+            fractions.append(faster / len(both))
+            parts.append(f"{m}: {faster}/{len(both)} cells faster at 1.0 Hz")
+    add("With the other parameters fixed, a higher frequency (0.4 -> 1.0 Hz) generally gives a higher speed",
+        None if not fractions else min(fractions) >= 0.75, "; ".join(parts) or "needs the grids of both frequencies"
+        + " (holds: at least 75 % of the cells in every medium)")
+    # 5. The optimum moves with the frequency.
+    parts, moved_any = [], []
+    for m in MEDIA:
+        a, b = best(f"{m}_0.4"), best(f"{m}_1.0")
+        if a and b:
+            moved = _moved(a, b)
+            moved_any.append(bool(moved))
+            parts.append(f"{m}: {', '.join(moved) or 'none'} moved ({_gait(a)} -> {_gait(b)})")
+    add("The optimal gait changes with the frequency",
+        None if not moved_any else sum(moved_any) >= 0.8 * len(moved_any), "; ".join(parts) or "needs both frequencies")
+    # 6. Optima are peaked: the grid neighbours of the best cell are much slower.
+    parts, drops = [], []
+    for name, s in summaries.items():
+        g = s["grid_best"]
+        if g is None or g["speed_mps"] <= 0:
+            continue
+        cells = {(c["amplitude_deg"], c["phase_lag"]): c["speed_mps"] for c in grid
+                 if c["condition"] == name and c["speed_mps"] is not None}
+        a_step, p_step = 10.0, 0.25
+        neighbours = [cells.get((round(g["amplitude_deg"] + da, 9), round(g["phase_lag"] + dp, 9)))
+                      for da, dp in ((-a_step, 0), (a_step, 0), (0, -p_step), (0, p_step))]
+        neighbours = [v for v in neighbours if v is not None]
+        if neighbours:
+            drop = 1.0 - statistics.mean(neighbours) / g["speed_mps"]
+            drops.append(drop)
+            parts.append(f"{name}: -{drop:.0%}")
+    add("Optima are peaked: one grid step away from the best cell the speed drops markedly (median drop >= 20 %)",
+        None if not drops else statistics.median(drops) >= 0.2,
+        "mean speed of the 4 grid neighbours below the best cell: " + ("; ".join(parts) or "no grid"))
+    # 7. Powell needs an order of magnitude fewer evaluations than a 6^3 grid.
+    evals = [r["evaluations"] for s in summaries.values() for r in s["runs"]]
+    full = seed_results()["grid_3d_evaluations"]
+    add(f"Powell needs an order of magnitude fewer evaluations than a 6 x 6 x 6 grid ({full})",
+        None if not evals else statistics.median(evals) <= full / 10,
+        "no run" if not evals else f"median {statistics.median(evals):g} evaluations per run "
+        f"(range {min(evals)}..{max(evals)}; seed: 9..37), {full / statistics.median(evals):.1f}x fewer than {full}")
+    # 8. Powell's best is within a few % of the grid maximum.
+    parts, ok = [], []
+    for name, s in summaries.items():
+        g, med = s["grid_best"], s["median_best_speed_mps"]
+        if g is None or med is None:
+            continue
+        ok.append(med >= g["speed_mps"] - (1.0 - TARGET_FRACTION) * abs(g["speed_mps"]))
+        parts.append(f"{name}: {med:.3f} vs {g['speed_mps']:.3f} m/s")
+    add(f"Powell's best (median run) is within {1 - TARGET_FRACTION:.0%} of the grid maximum in every condition",
+        all(ok) if ok else None, "; ".join(parts) or "no condition")
+    return out
+
+
+def write_report(folder: Path, conditions: list[Condition], results: list[dict], meta: dict) -> dict[str, Any]:
+    """Write the report folder from the units' results; returns the summary (the ``--json`` object)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    grid = [r for r in results if r["kind"] == "grid"]
+    runs = [r for r in results if r["kind"] == "powell"]
+    summaries = {c.name: summarize_condition(c, [g for g in grid if g["condition"] == c.name],
+                                             [r for r in runs if r["condition"] == c.name]) for c in conditions}
+    found = findings(summaries, grid)
+    figures = _figures(folder, conditions, grid, runs)
+    for s in summaries.values():
+        s["figure"] = figures.get(CONDITIONS[s["name"]].medium)
+    out = {**meta, "conditions": list(summaries.values()), "findings": found, "report": str((folder / "report.md").resolve())}
+    _write_csvs(folder, summaries, grid, runs)
+    (folder / "summary.json").write_text(json.dumps(out, indent=1) + "\n")
+    (folder / "report.md").write_text(_markdown(out))
+    return out
+
+
+def _write_csvs(folder: Path, summaries: dict[str, dict], grid: list[dict], runs: list[dict]) -> None:
+    with open(folder / "results.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["condition", "source", "amplitude_deg", "phase_lag", "amplitude_gain", "speed_mps", "speed_blps",
+                    "evaluations", "voided", "iterations", "status"])
+        for name, s in summaries.items():
+            g = s["grid_best"]
+            if g is not None:
+                w.writerow([name, "grid_max", g["amplitude_deg"], g["phase_lag"], g["amplitude_gain"], g["speed_mps"],
+                            g["speed_blps"], s["grid_cells"], s["grid_voided"], "", ""])
+            for r in s["runs"]:
+                b = r["best"] or {}
+                w.writerow([name, f"powell_run_{r['run']}", b.get("amplitude_deg"), b.get("phase_lag"),
+                            b.get("amplitude_gain"), b.get("speed_mps"), b.get("speed_blps"), r["evaluations"],
+                            r["voided"], r["iterations"], r["status"]])
+    with open(folder / "evaluations.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["condition", "run", "index", "attempt", "amplitude_deg", "phase_lag", "amplitude_gain", "speed_mps",
+                    "voided", "reason", "sim_time_end_s"])
+        for r in sorted(runs, key=lambda r: (r["condition"], r["run"])):
+            for e in r["rows"]:
+                w.writerow([r["condition"], r["run"], e["index"], e["attempt"], math.degrees(e["amplitude_rad"]),
+                            e["phase_lag"], e["amplitude_gain"], e["speed_mps"], e["voided"], e["reason"],
+                            e["sim_time_end_s"]])
+    with open(folder / "grid.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["condition", "amplitude_deg", "phase_lag", "amplitude_gain", "speed_mps", "speed_blps", "voided"])
+        for g in sorted(grid, key=lambda g: (g["condition"], g["amplitude_deg"], g["phase_lag"])):
+            w.writerow([g["condition"], g["amplitude_deg"], g["phase_lag"], g["amplitude_gain"], g["speed_mps"],
+                        g["speed_blps"], g["voided"]])
+
+
+def _figures(folder: Path, conditions: list[Condition], grid: list[dict], runs: list[dict]) -> dict[str, str]:
+    """One figure per medium (the seed's figure number in the file name); returns medium -> file name."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from amphibot.sweep import draw_landscape
+
+    names: dict[str, str] = {}
+    for medium in dict.fromkeys(c.medium for c in conditions):
+        rows = [c for c in conditions if c.medium == medium]
+        fig, axes = plt.subplots(len(rows), 2, figsize=(12, 4.6 * len(rows)), squeeze=False)
+        for (ax_map, ax_speed), cond in zip(axes, rows, strict=True):
+            cells = [g for g in grid if g["condition"] == cond.name]
+            cond_runs = sorted((r for r in runs if r["condition"] == cond.name), key=lambda r: r["run"])
+            draw_landscape(fig, ax_map, cells, [r["rows"] for r in cond_runs])
+            ax_map.set_title(f"{cond.description}, {cond.frequency_hz:.1f} Hz")
+            for r in cond_runs:
+                speeds = [e["speed_mps"] for e in r["rows"] if not e["voided"]]
+                ax_speed.plot(range(len(speeds)), speeds, ".-", ms=3, lw=0.7, color=f"C{r['run']}",
+                              label=f"run {r['run']} (seed {r['seed']})")
+            seed = cond.seed()
+            ax_speed.axhline(seed["grid_max"]["speed_mps"], color="0.4", ls=":", label="seed's grid max")
+            valid = [g["speed_mps"] for g in cells if g["speed_mps"] is not None]
+            if valid:
+                ax_speed.axhline(max(valid), color="k", ls="--", label="grid max (this emulator)")
+            ax_speed.set_xlabel("evaluation")
+            ax_speed.set_ylabel("speed [m/s]")
+            ax_speed.set_title(f"speed per evaluation (seed fig. {cond.seed_figure})")
+            ax_speed.legend(fontsize=7, loc="lower right")
+        fig.tight_layout()
+        name = f"fig{rows[0].seed_figure:02d}_{medium}.png"
+        fig.savefig(folder / name, dpi=90)
+        plt.close(fig)
+        names[medium] = name
+    return names
+
+
+def _num(v: Any, fmt: str = ".3f") -> str:
+    return "–" if v is None else format(v, fmt)
+
+
+def _markdown(out: dict) -> str:
+    lines = ["# Seed 000 reproduced: every condition, this emulator beside the seed", "",
+             f"`amphibot reproduce`: {len(out['conditions'])} conditions, {out['runs']} Powell runs each (budget "
+             f"{out['budget']} evaluations, tracker noise {out['noise_std_m']} m per axis, seeds {out['seed']}.."
+             f"{out['seed'] + out['runs'] - 1}), grid at alpha_1 = 1 without noise; {out['wall_s']:.0f} s wall on "
+             f"{out['jobs']} workers ({out['scheduler']}, {out['mode']}).", "",
+             "Emulator rows: *best* is the best measured gait of the runs, *median* the median of the runs' best "
+             "speeds. Seed rows: the optimum the text gives (see `optimum_is` in `seed_results.yaml`).", ""]
+    for c in out["conditions"]:
+        seed, g, b = c["seed"], c["grid_best"], c["best"]
+        so = seed["optimum"]
+        lines += [f"## {c['name']}: {c['description']}, {c['frequency_hz']:.1f} Hz (seed sec. {seed['section']}, "
+                  f"fig. {seed['figure']})", "",
+                  f"World `{c['world']}`, protocol `{c['protocol']}`. Target (median ≥ {TARGET_FRACTION:.0%} of the grid "
+                  f"maximum with ≤ {TARGET_EVALUATIONS} evaluations, no run failed): "
+                  f"**{'met' if c['meets_target'] else 'missed'}**"
+                  + ("" if c["median_vs_grid"] is None else f" (median / grid max = {c['median_vs_grid']:.3f})") + ".",
+                  "", "| | A [deg] | Φ | α₁ | speed [m/s] | [BL/s] | evaluations | iterations | grid max [m/s] |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        if b is not None:
+            lines.append(f"| emulator, best | {b['amplitude_deg']:.1f} | {b['phase_lag']:.2f} | {b['amplitude_gain']:.2f} "
+                         f"| {b['speed_mps']:.3f} | {b['speed_blps']:.3f} | {_num(c['median_evaluations'], 'g')} (median) "
+                         f"| {_num(c['median_iterations'], 'g')} (median) | {_num(g and g['speed_mps'])} |")
+        lines.append(f"| emulator, median | | | | {_num(c['median_best_speed_mps'])} | "
+                     f"{_num(c['median_best_speed_mps'] and c['median_best_speed_mps'] / seed_results()['body_length_m'])} "
+                     f"| | | |")
+        lines.append(f"| seed | {so['amplitude_deg']} | {so['phase_lag']} | {so['amplitude_gain']} | {so['speed_mps']} | "
+                     f"{so['speed_blps']} | {seed['evaluations']} | {seed['iterations']} | {seed['grid_max']['speed_mps']} |")
+        if g is not None:
+            lines += ["", f"Grid maximum here: A = {g['amplitude_deg']:.0f} deg, Φ = {g['phase_lag']:.2f} at "
+                          f"{g['speed_mps']:.3f} m/s ({g['speed_blps']:.3f} BL/s); {c['grid_voided']} voided cell attempts."]
+        lines += ["", "| run | seed | status | A [deg] | Φ | α₁ | best [m/s] | evaluations | voided | iterations |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for r in c["runs"]:
+            rb = r["best"] or {}
+            lines.append(f"| {r['run']} | {r['seed']} | {r['status']} | {_num(rb.get('amplitude_deg'), '.1f')} | "
+                         f"{_num(rb.get('phase_lag'), '.2f')} | {_num(rb.get('amplitude_gain'), '.2f')} | "
+                         f"{_num(rb.get('speed_mps'))} | {r['evaluations']} | {r['voided']} | {r['iterations']} |")
+        if seed["uncertain"]:
+            lines += ["", "Uncertain seed readings: " + "; ".join(seed["uncertain"])]
+        if c.get("figure"):
+            lines += ["", f"![{c['name']}]({c['figure']})"]
+        lines.append("")
+    lines += ["## Findings of seed sec. VIII on these results", ""]
+    for f in out["findings"]:
+        verdict = {True: "TRUE", False: "FALSE", None: "NOT TESTED"}[f["holds"]]
+        lines.append(f"- **{verdict}** — {f['claim']}: {f['evidence']}")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,107 @@
+"""`amphibot reproduce`: the seed-figures data file, a small study end to end, the Dask and lockstep paths."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from amphibot.conditions import CONDITIONS, MEDIA, get_conditions, seed_results
+
+SMALL = ["--runs", "2", "--budget", "3", "--grid-amplitudes", "10,40", "--grid-phase-lags", "0.75"]
+
+
+def _reproduce(tmp_path, name, *args):
+    out = tmp_path / name
+    proc = subprocess.run([sys.executable, "-m", "amphibot.cli", "reproduce", "--out", str(out), "--json", *args],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads(proc.stdout), out
+
+
+def test_seed_results_cover_the_ten_conditions_and_every_speed_pair_checks_with_the_body_length():
+    data = seed_results()
+    assert set(data["conditions"]) == set(CONDITIONS) and len(CONDITIONS) == 10
+    length = data["body_length_m"]
+    assert length == pytest.approx(0.77)
+    for name, entry in data["conditions"].items():
+        assert entry["figure"] == CONDITIONS[name].seed_figure
+        assert entry["section"].startswith("VII-")
+        pairs = [entry["optimum"], entry["grid_max"], *entry["other_optima"]]
+        if "average_speed" in entry:
+            pairs.append(entry["average_speed"])
+        for pair in pairs:
+            # The paper rounds both to 3 significant digits: BL/s = m/s / 0.77 to that rounding.
+            assert pair["speed_blps"] == pytest.approx(pair["speed_mps"] / length, rel=6e-3, abs=1.5e-3), (name, pair)
+        optimum = entry["optimum"]
+        assert 0.0 <= optimum["amplitude_deg"] <= 60.0 and 0.0 < optimum["phase_lag"] <= 1.5
+        assert 0.0 < optimum["amplitude_gain"] <= 1.0
+        assert 9 <= entry["evaluations"] <= 37 and entry["iterations"] in (1, 2)
+
+
+def test_condition_names_are_checked():
+    assert [c.name for c in get_conditions("swim_0.4,sim_up_1.0")] == ["swim_0.4", "sim_up_1.0"]
+    assert len(get_conditions("")) == 10 and {c.medium for c in CONDITIONS.values()} == set(MEDIA)
+    with pytest.raises(ValueError, match="unknown condition 'swim_2.0'.*allowed: sim_flat_0.4"):
+        get_conditions("swim_2.0")
+
+
+def test_reproduce_list_and_bad_input(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "amphibot.cli", "reproduce", "--list"], capture_output=True, text=True)
+    assert run.returncode == 0 and len(run.stdout.splitlines()) == 10 and "sim_down_0.4" in run.stdout
+    bad = subprocess.run([sys.executable, "-m", "amphibot.cli", "reproduce", "--runs", "0", "--out", str(tmp_path)],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "--runs = 0, allowed 1..100" in bad.stderr
+
+
+@pytest.fixture(scope="module")
+def small_study(tmp_path_factory):
+    return _reproduce(tmp_path_factory.mktemp("reproduce"), "pool", "--conditions", "sim_down_1.0,crawl_1.0", *SMALL)
+
+
+def test_small_reproduce_writes_the_report_beside_the_seed(small_study):
+    summary, out = small_study
+    assert [c["name"] for c in summary["conditions"]] == ["sim_down_1.0", "crawl_1.0"]
+    assert summary["wall_s"] > 0
+    for name in ("report.md", "results.csv", "evaluations.csv", "grid.csv", "summary.json",
+                 "fig14_sim_down.png", "fig08_crawl.png"):
+        assert (out / name).stat().st_size > 0, name
+    report = (out / "report.md").read_text()
+    assert "## sim_down_1.0" in report and "| seed | 0.3 | 1.41 | 0.11 | 118.7" in report
+    assert "Findings of seed sec. VIII" in report
+    for c in summary["conditions"]:
+        assert c["grid_cells"] == 2 and c["grid_best"] is not None
+        assert c["seed"]["figure"] in (8, 14)
+        assert len(c["runs"]) == 2
+        for r in c["runs"]:
+            assert r["status"] in ("BUDGET_EXHAUSTED", "CONVERGED") and 1 <= r["evaluations"] <= 3
+        # The runs differ only by their noise seed, and that changes the measurements.
+        assert c["runs"][0]["best"]["speed_mps"] != c["runs"][1]["best"]["speed_mps"]
+    down = summary["conditions"][0]
+    # Down a -15 deg slope the body slides: the simulation protocol scores it (never voids) ...
+    assert down["grid_voided"] == 0 and all(r["voided"] == 0 for r in down["runs"])
+    assert down["grid_best"]["speed_mps"] > 1.0
+    # ... and the findings are evaluated where the results allow, and marked untested elsewhere.
+    holds = {f["claim"][:40]: f["holds"] for f in summary["findings"]}
+    assert len(holds) == 8 and None in holds.values()
+
+
+def test_reproduce_on_a_local_dask_cluster_gives_the_same_numbers(small_study, tmp_path):
+    summary, _ = small_study
+    dask_summary, _ = _reproduce(tmp_path, "dask", "--conditions", "sim_down_1.0,crawl_1.0", *SMALL,
+                                 "--scheduler", "local", "--jobs", "2")
+    assert dask_summary["scheduler"] == "local"
+    for a, b in zip(summary["conditions"], dask_summary["conditions"], strict=True):
+        assert a["grid_best"] == b["grid_best"]
+        assert [r["best"] for r in a["runs"]] == [r["best"] for r in b["runs"]]
+
+
+@pytest.mark.graph
+def test_reproduce_through_the_lockstep_graph_gives_the_same_numbers(small_study, tmp_path):
+    summary, _ = small_study
+    graph_summary, _ = _reproduce(tmp_path, "lockstep", "--conditions", "sim_down_1.0", *SMALL, "--mode", "lockstep")
+    (a,), (b,) = [c for c in summary["conditions"] if c["name"] == "sim_down_1.0"], graph_summary["conditions"]
+    assert [r["best"] for r in a["runs"]] == [r["best"] for r in b["runs"]]
+    assert [r["evaluations"] for r in a["runs"]] == [r["evaluations"] for r in b["runs"]]
