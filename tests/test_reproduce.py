@@ -105,3 +105,28 @@ def test_reproduce_through_the_lockstep_graph_gives_the_same_numbers(small_study
     (a,), (b,) = [c for c in summary["conditions"] if c["name"] == "sim_down_1.0"], graph_summary["conditions"]
     assert [r["best"] for r in a["runs"]] == [r["best"] for r in b["runs"]]
     assert [r["evaluations"] for r in a["runs"]] == [r["evaluations"] for r in b["runs"]]
+
+
+def test_compare_scores_each_optimizer_against_the_grid_of_the_same_command(tmp_path):
+    out = tmp_path / "compare"
+    proc = subprocess.run([sys.executable, "-m", "amphibot.cli", "compare", "--world", "slope_down", "--optimizers",
+                           "powell,grid", "--seeds", "2", "--budget", "4", "--out", str(out), "--json"],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    summary = json.loads(proc.stdout)
+    assert summary["protocol"] == "simulation" and summary["grid_best"]["speed_mps"] > 1.0
+    names = [o["name"] for o in summary["optimizers"]]
+    assert names == ["powell", "grid"]
+    for o in summary["optimizers"]:
+        assert o["runs"] == 2 and o["evaluations_median"] == 4
+        assert set(o) >= {"evals_to_95_median", "final_fraction_median", "evaluations_median"}
+        # Evaluations-to-95 % agree with the final best: a run reached it iff its final best did.
+        for n, final in zip(o["evals_to_95"], o["final_best_mps"], strict=True):
+            target = 0.95 * summary["grid_best"]["speed_mps"]
+            assert (n is not None) == (final >= target) and (n is None or 1 <= n <= 4)
+        assert o["reached_95"] == sum(n is not None for n in o["evals_to_95"])
+    for name in ("compare.md", "compare.json", "runs.csv", "best_so_far.png"):
+        assert (out / name).stat().st_size > 0
+    bad = subprocess.run([sys.executable, "-m", "amphibot.cli", "compare", "--optimizers", "simplex"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "unknown optimizer 'simplex'" in bad.stderr

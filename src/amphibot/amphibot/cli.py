@@ -6,6 +6,7 @@
     amphibot sweep    --world W --frequency F [--jobs N] [--json] [--overlay RUN_DIR]
     amphibot reproduce [--list] [--conditions C,...] [--runs 5] [--jobs N] [--scheduler ADDR|local]
                        [--mode inprocess|lockstep] [--out DIR] [--json]
+    amphibot compare  [--world W] [--frequency F] [--optimizers a,b,...] [--seeds 5] [--budget 40] [--json]
     amphibot bench    [--json]
 """
 
@@ -16,6 +17,7 @@ import math
 import sys
 
 from amphibot.graph import MODES, TRACKERS, Graph, graph_specs, supervise
+from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
 
 WORLDS = ("flat", "slope_up", "slope_down", "water", "ground_to_water")
@@ -53,6 +55,12 @@ def _reproduce(args: argparse.Namespace) -> int:
     return run_reproduce(args)
 
 
+def _compare(args: argparse.Namespace) -> int:
+    from amphibot.compare import run_compare
+
+    return run_compare(args)
+
+
 def _bench(args: argparse.Namespace) -> int:
     from amphibot.bench import run_bench
 
@@ -73,7 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("optimize", help="run one online gait optimization")
     p.add_argument("--world", choices=WORLDS, default="flat")
     p.add_argument("--frequency", type=float, default=1.0, help="CPG frequency [Hz]")
-    p.add_argument("--optimizer", choices=("powell", "grid"), default="powell")
+    p.add_argument("--optimizer", choices=OPTIMIZER_NAMES, default="powell")
     p.add_argument("--mode", choices=("lockstep", "realtime", "inprocess"), default="lockstep")
     p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None,
                    help="evaluation protocol (default: swim in water and ground_to_water, online elsewhere; "
@@ -105,6 +113,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_arguments(p)
     p.set_defaults(func=_reproduce)
+
+    p = sub.add_parser("compare", help="the optimizers side by side against the grid, several seeds each")
+    from amphibot.compare import add_arguments as add_compare_arguments
+
+    add_compare_arguments(p)
+    p.set_defaults(func=_compare)
 
     p = sub.add_parser("bench", help="speed and accuracy ratios measured side by side")
     p.add_argument("--json", action="store_true")

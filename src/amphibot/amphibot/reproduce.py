@@ -45,11 +45,18 @@ DEFAULT_BUDGET = 40
 
 @dataclass(frozen=True)
 class Unit:
-    """One piece of work: a grid cell or a Powell run of one condition (picklable: plain fields only)."""
+    """One piece of work: a grid cell or an optimization run (picklable: plain fields only).
 
-    condition: str
+    ``label`` groups the units of one condition (its name) or of one comparison.
+    """
+
+    label: str
+    world: str
+    frequency_hz: float
+    protocol: str
     kind: str
-    """``grid`` or ``powell``."""
+    """``grid`` or ``run``."""
+    optimizer: str = "powell"
     run: int = 0
     amplitude_deg: float = 0.0
     phase_lag: float = 0.0
@@ -62,14 +69,14 @@ class Unit:
     @property
     def cost(self) -> float:
         """Rough sim seconds, to start the longest units first."""
-        per_eval = {"simulation": 30.0, "online": 13.0, "swim": 10.0}[CONDITIONS[self.condition].protocol]
-        return per_eval * (30 if self.kind == "powell" else 1)
+        per_eval = {"simulation": 30.0, "online": 13.0, "reset": 30.0, "swim": 10.0}[self.protocol]
+        return per_eval * (30 if self.kind == "run" else 1)
 
 
 def run_unit(unit: Unit) -> dict:
-    """Carry out one unit and return its result as plain data (see :func:`_grid_cell`, :func:`_powell_run`)."""
+    """Carry out one unit and return its result as plain data (see :func:`_grid_cell`, :func:`_run`)."""
     t0 = time.monotonic()
-    out = _grid_cell(unit) if unit.kind == "grid" else _powell_run(unit)
+    out = _grid_cell(unit) if unit.kind == "grid" else _run(unit)
     out["wall_s"] = time.monotonic() - t0
     return out
 
@@ -77,21 +84,22 @@ def run_unit(unit: Unit) -> dict:
 def _grid_cell(unit: Unit) -> dict:
     from amphibot.sweep import evaluate_cell
 
-    cond = CONDITIONS[unit.condition]
-    cell = evaluate_cell(cond.world, cond.frequency_hz, cond.protocol, unit.amplitude_deg, unit.phase_lag)
-    return {"condition": unit.condition, "kind": "grid", **cell}
+    cell = evaluate_cell(unit.world, unit.frequency_hz, unit.protocol, unit.amplitude_deg, unit.phase_lag)
+    return {"condition": unit.label, "kind": "grid", **cell}
 
 
-def _powell_run(unit: Unit) -> dict:
+def _run(unit: Unit) -> dict:
     from amphibot.report import rows_from_store, summary
     from optimizer_node.campaign import Request
     from optimizer_node.driver import resume_optimizer
+    from optimizer_node.optimizers import SEEDED_OPTIMIZERS
     from optimizer_node.store import RunStore
 
-    cond = CONDITIONS[unit.condition]
-    run_id = f"{cond.name}-run{unit.run}"
-    request = Request(world=cond.world, frequency_hz=cond.frequency_hz, optimizer="powell", protocol=cond.protocol,
-                      budget=unit.budget, run_id=run_id)
+    run_id = f"{unit.label}-{unit.optimizer}-run{unit.run}"
+    # The optimizer's own randomness (where it has any) is seeded like the tracker's noise.
+    extra = (("seed", unit.seed),) if unit.optimizer in SEEDED_OPTIMIZERS else ()
+    request = Request(world=unit.world, frequency_hz=unit.frequency_hz, optimizer=unit.optimizer,
+                      protocol=unit.protocol, budget=unit.budget, run_id=run_id, extra_settings=extra)
     store_path = Path(unit.store_dir) / f"{run_id}.sqlite"
     for stale in store_path.parent.glob(store_path.name + "*"):
         stale.unlink()  # a fresh run: the report folder is rewritten as a whole
@@ -108,24 +116,32 @@ def _powell_run(unit: Unit) -> dict:
     with RunStore(store_path) as store:
         info = store.run(run_id)
         rows = rows_from_store(store, run_id)
-        iterations = resume_optimizer(store, run_id).iterations
+        iterations = getattr(resume_optimizer(store, run_id), "iterations", None)
     out = summary(rows, status=info.status.name, message=info.message)
-    return {"condition": unit.condition, "kind": "powell", "run": unit.run, "seed": unit.seed,
+    return {"condition": unit.label, "kind": "run", "optimizer": unit.optimizer, "run": unit.run, "seed": unit.seed,
             "noise_std_m": unit.noise_std_m, "status": out["status"], "message": out["message"],
             "best": out["best"], "evaluations": out["evaluations"], "voided": out["voided"],
             "iterations": iterations, "sim_s": out["sim_s"], "store": str(store_path.resolve()),
             "rows": [asdict(r) for r in rows]}
 
 
+def grid_units(label: str, world: str, frequency_hz: float, protocol: str,
+               amplitudes_deg: tuple[float, ...] = GRID_AMPLITUDES_DEG,
+               phase_lags: tuple[float, ...] = GRID_PHASE_LAGS) -> list[Unit]:
+    """The seed's grid (or the given cells) of one world, frequency and protocol."""
+    return [Unit(label, world, frequency_hz, protocol, "grid", amplitude_deg=a, phase_lag=p)
+            for a in amplitudes_deg for p in phase_lags]
+
+
 def plan(conditions: list, runs: int, noise_std_m: float, seed: int, budget: int, store_dir: Path,
          amplitudes_deg: tuple[float, ...] = GRID_AMPLITUDES_DEG,
          phase_lags: tuple[float, ...] = GRID_PHASE_LAGS) -> list[Unit]:
-    """Every unit of a study, longest first (so the pool's last units are short)."""
+    """Every unit of the study, longest first (so the pool's last units are short)."""
     units = []
-    for cond in conditions:
-        units += [Unit(cond.name, "powell", run=k, noise_std_m=noise_std_m, seed=seed + k, budget=budget,
-                       store_dir=str(store_dir)) for k in range(runs)]
-        units += [Unit(cond.name, "grid", amplitude_deg=a, phase_lag=p) for a in amplitudes_deg for p in phase_lags]
+    for c in conditions:
+        units += [Unit(c.name, c.world, c.frequency_hz, c.protocol, "run", run=k, noise_std_m=noise_std_m,
+                       seed=seed + k, budget=budget, store_dir=str(store_dir)) for k in range(runs)]
+        units += grid_units(c.name, c.world, c.frequency_hz, c.protocol, amplitudes_deg, phase_lags)
     return sorted(units, key=lambda u: -u.cost)
 
 
@@ -255,7 +271,7 @@ def _describe(result: dict) -> str:
         return f"{result['condition']} grid {result['amplitude_deg']:.0f} deg, {result['phase_lag']:.2f}: " + (
             "voided" if speed is None else f"{speed:.3f} m/s")
     best = result["best"]
-    return f"{result['condition']} run {result['run']}: {result['status']}, " + (
+    return f"{result['condition']} {result['optimizer']} run {result['run']}: {result['status']}, " + (
         "no valid evaluation" if best is None else f"{best['speed_mps']:.3f} m/s in {result['evaluations']} evaluations")
 
 

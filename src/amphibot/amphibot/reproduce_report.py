@@ -191,7 +191,7 @@ def write_report(folder: Path, conditions: list[Condition], results: list[dict],
     """Write the report folder from the units' results; returns the summary (the ``--json`` object)."""
     folder.mkdir(parents=True, exist_ok=True)
     grid = [r for r in results if r["kind"] == "grid"]
-    runs = [r for r in results if r["kind"] == "powell"]
+    runs = [r for r in results if r["kind"] == "run"]
     summaries = {c.name: summarize_condition(c, [g for g in grid if g["condition"] == c.name],
                                              [r for r in runs if r["condition"] == c.name]) for c in conditions}
     found = findings(summaries, grid)

@@ -13,7 +13,7 @@ from typing import Any
 
 from cpg_node.params import GaitParams
 from optimizer_node.driver import EvaluationDriver
-from optimizer_node.optimizers import OPTIMIZER_NAMES
+from optimizer_node.optimizers import OPTIMIZER_NAMES, STARTED_OPTIMIZERS
 from optimizer_node.protocols import PROTOCOL_NAMES, make_protocol
 from optimizer_node.space import SEED_START
 from optimizer_node.store import EvaluationRecord, RunStore
@@ -66,7 +66,7 @@ class Request:
         settings: dict[str, Any] = {}
         if self.budget:
             settings["max_evaluations"] = self.budget
-        if self.optimizer == "powell":
+        if self.optimizer in STARTED_OPTIMIZERS:
             settings["x0"] = tuple(self.start) if self.start is not None else SEED_START
         settings.update(self.extra_settings)
         return settings

@@ -26,6 +26,17 @@ OPTIMIZER_NAMES: tuple[str, ...] = tuple(_REGISTRY)
 """Names accepted by :func:`make_optimizer`."""
 
 
+def _with_setting(name: str) -> tuple[str, ...]:
+    return tuple(n for n, (settings_type, _) in _REGISTRY.items() if name in {f.name for f in fields(settings_type)})
+
+
+SEEDED_OPTIMIZERS: tuple[str, ...] = _with_setting("seed")
+"""Optimizers with randomness of their own, seeded by a ``seed`` setting."""
+
+STARTED_OPTIMIZERS: tuple[str, ...] = _with_setting("x0")
+"""Optimizers that start from a point ``x0`` (the seed's centre point by default)."""
+
+
 def make_optimizer(name: str, **settings: Any) -> AskTellOptimizer:
     """A fresh optimizer ``name`` with ``settings``.
 

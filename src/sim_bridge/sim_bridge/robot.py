@@ -100,6 +100,11 @@ is ``-mu N v / v_reg``. 2 cm/s is small against the element speeds of a gait
 _CASING_GAP_M = 0.006  # visual gap between casings, where the compliant connection piece sits
 _WHEEL_RADIUS_M = 0.01
 _WHEEL_WIDTH_M = 0.004
+_WALL_THICKNESS_M = 0.02
+_WALL_HEIGHT_M = 0.3
+_WALL_FRICTION = "0.1 0.005 0.0001"  # wet glass: the casings slide along it
+WALL_CONTACT_BIT = 2
+"""contype/conaffinity bit shared by the casings and the aquarium walls, and nothing else."""
 _LED_RADIUS_M = 0.018  # the LED glow as the camera sees it: about 2.6 px across at 1.4 cm/px
 _CAMERA_FOVY_DEG = 45.0
 _CAMERA_MARGIN = 1.05
@@ -223,7 +228,7 @@ def _v(*xs: float) -> str:
     return " ".join(_f(x) for x in xs)
 
 
-def element_contents_xml(spec: RobotSpec, element: str, *, wheels: bool, fluid: bool) -> str:
+def element_contents_xml(spec: RobotSpec, element: str, *, wheels: bool, fluid: bool, walls: bool = False) -> str:
     """MJCF children of one element body: inertial, casing, centre site and (optionally) visual wheels.
 
     The body frame is the element's geometric centre, x along the element.
@@ -235,12 +240,14 @@ def element_contents_xml(spec: RobotSpec, element: str, *, wheels: bool, fluid: 
         element: body name, used as the name prefix.
         wheels: draw the two passive wheels (removed for swimming, seed sec. III).
         fluid: let MuJoCo's ellipsoid fluid model act on the casing.
+        walls: the casing touches the aquarium walls (and nothing else).
     """
     half_len = spec.element_length_m / 2
     ixx, iyy, izz = spec.element_inertia_kg_m2
     lines = [
         f'<inertial pos="{_v(0, 0, -spec.com_drop_m)}" mass="{_f(spec.element_mass_kg)}" diaginertia="{_v(ixx, iyy, izz)}"/>',
-        f'<geom name="{element}_casing" type="box" material="casing" contype="0" conaffinity="0" '
+        f'<geom name="{element}_casing" type="box" material="casing" contype="{WALL_CONTACT_BIT if walls else 0}" '
+        'conaffinity="0" '
         f'size="{_v(half_len - _CASING_GAP_M / 2, spec.element_width_m / 2, spec.element_height_m / 2)}"'
         + (' fluidshape="ellipsoid"' if fluid else "")
         + "/>",
@@ -354,6 +361,7 @@ def _robot_xml(spec: RobotSpec, world: World, visuals: bool = True) -> str:
     """Nested bodies element_7 (the root, carrying the planar joints) -> head, straight along +x."""
     wheels = world.floor_contact and visuals
     fluid = world.water_x_m is not None
+    walls = has_walls(world)
     pitch = spec.element_length_m
     lim = spec.joint_limit_rad
     led_z = spec.element_height_m / 2 + _LED_RADIUS_M
@@ -363,14 +371,14 @@ def _robot_xml(spec: RobotSpec, world: World, visuals: bool = True) -> str:
         '<joint name="root_x" type="slide" axis="1 0 0"/>',
         '<joint name="root_y" type="slide" axis="0 1 0"/>',
         '<joint name="root_yaw" type="hinge" axis="0 0 1"/>',
-        element_contents_xml(spec, tail, wheels=wheels, fluid=fluid),
+        element_contents_xml(spec, tail, wheels=wheels, fluid=fluid, walls=walls),
     ]
     for i in range(N_ELEMENTS - 2, -1, -1):
         out += [
             f'<body name="{BODY_NAMES[i]}" pos="{_v(pitch, 0, 0)}">',
             f'<joint name="{JOINT_NAMES[i]}" type="hinge" axis="0 0 1" pos="{_v(-pitch / 2, 0, 0)}" '
             f'range="{_v(-lim, lim)}" armature="{_f(spec.armature_kg_m2)}"/>',
-            element_contents_xml(spec, BODY_NAMES[i], wheels=wheels, fluid=fluid),
+            element_contents_xml(spec, BODY_NAMES[i], wheels=wheels, fluid=fluid, walls=walls),
         ]
     out.append(f'<site name="{LED_SITE}" pos="{_v(0, 0, led_z)}" size="{_f(_LED_RADIUS_M / 2)}"/>')
     if visuals:
@@ -378,6 +386,34 @@ def _robot_xml(spec: RobotSpec, world: World, visuals: bool = True) -> str:
                    'material="led" contype="0" conaffinity="0"/>')
     out += ["</body>"] * N_ELEMENTS
     return "\n".join(out)
+
+
+def has_walls(world: World) -> bool:
+    """Whether the world has aquarium walls (every world with water)."""
+    return world.water_x_m is not None
+
+
+def _walls_xml(world: World) -> str:
+    """The aquarium's glass walls: both long sides along the water and the far end; the near end too
+    where the aquarium is all there is (``water``), none where the ground leads into the pool.
+
+    A real aquarium keeps a swimming robot in: without walls a large-amplitude gait would carry
+    the head past the 0.8 m width and every such evaluation would be voided. They touch only the
+    casings (``WALL_CONTACT_BIT``); a gait that stays clear of them never meets a contact.
+    """
+    (w0, w1), (y0, y1) = world.water_x_m, world.arena_y_m
+    t, h = _WALL_THICKNESS_M / 2, _WALL_HEIGHT_M / 2
+    length = (w1 - w0) / 2 + 2 * t
+    boxes = [("wall_left", ((w0 + w1) / 2, y1 + t, h), (length, t, h)),
+             ("wall_right", ((w0 + w1) / 2, y0 - t, h), (length, t, h)),
+             ("wall_far", (w1 + t, (y0 + y1) / 2, h), (t, (y1 - y0) / 2 + 2 * t, h))]
+    if not world.floor_contact:
+        boxes.append(("wall_near", (w0 - t, (y0 + y1) / 2, h), (t, (y1 - y0) / 2 + 2 * t, h)))
+    return "\n".join(
+        f'<geom name="{name}" type="box" material="water" contype="0" conaffinity="{WALL_CONTACT_BIT}" '
+        f'friction="{_WALL_FRICTION}" pos="{_v(*pos)}" size="{_v(*size)}"/>'
+        for name, pos, size in boxes
+    )
 
 
 def _world_geoms_xml(world: World, visuals: bool = True) -> str:
@@ -392,6 +428,8 @@ def _world_geoms_xml(world: World, visuals: bool = True) -> str:
         out.insert(0, f'<geom name="{FLOOR_GEOM}" type="plane" material="floor" contype="0" conaffinity="0" '
                    f'pos="{_v((x0 + x1) / 2, (y0 + y1) / 2, 0)}" '
                    f'size="{_v((x1 - x0) / 2 + margin, (y1 - y0) / 2 + margin, 0.1)}"/>')
+    if has_walls(world):
+        out.append(_walls_xml(world))
     if visuals and world.water_x_m is not None:
         w0, w1 = world.water_x_m
         d = world.water_depth_m
@@ -412,8 +450,9 @@ def build_mjcf(spec: RobotSpec, world: World, physics_dt_s: float = 0.001, visua
     acting on the casings); the fixed ``overhead`` camera framing the arena;
     a keyframe ``start`` = the world's start pose with the body straight.
 
-    Contact detection is switched off: nothing collides (the surface is the planar
-    joints, the wheels are the dampers), so MuJoCo's collision pass would only cost time.
+    Contact detection is switched off where nothing can collide (the surface is the
+    planar joints, the wheels are the dampers): MuJoCo's collision pass would only cost
+    time. Worlds with water have the aquarium's walls, which only the casings touch.
 
     Args:
         spec: robot parameters.
@@ -429,8 +468,8 @@ def build_mjcf(spec: RobotSpec, world: World, physics_dt_s: float = 0.001, visua
     fluid = world.fluid
     fluid_opt = f' density="{_f(fluid.density_kg_m3)}" viscosity="{_f(fluid.viscosity_pa_s)}"' if fluid else ""
     option = (
-        f'<option timestep="{_f(physics_dt_s)}" integrator="Euler" gravity="{_v(*world.gravity_m_s2)}"{fluid_opt}>'
-        '<flag contact="disable"/></option>'
+        f'<option timestep="{_f(physics_dt_s)}" integrator="Euler" gravity="{_v(*world.gravity_m_s2)}"{fluid_opt}'
+        + ("/>" if has_walls(world) else '><flag contact="disable"/></option>')
     )
     servos = [
         f'<position name="{a}" joint="{j}" kp="{_f(kp)}" kv="{_f(kd)}" forcelimited="true" '

@@ -1,0 +1,233 @@
+"""`amphibot compare`: the optimizers side by side on one world, frequency and protocol.
+
+Each optimizer runs ``--seeds`` times from the seed's start point through the
+in-process runner (run k: tracker-noise seed and optimizer seed ``k``), in parallel
+with the seed's grid on the same protocol (the landscape, noise-free), so every run is
+scored against the grid maximum measured in the same command. The protocol is the one
+the world has in the reproduction of the seed's study: ``simulation`` on the slopes
+(a slide is a negative score), ``swim`` in water, and on flat ground the real-robot
+``online`` crawl (the main job's).
+
+Per optimizer: evaluations until the best-so-far speed first reaches 95 % of the grid
+maximum (median and quartiles over the seeds; a run that never reaches it counts as
+never, and a median that is "never" is reported as not reached), the final best as a
+fraction of the grid maximum, and the evaluations used. Written to
+``<out>/compare.md``, ``compare.json``, ``runs.csv`` and ``best_so_far.png`` (median and
+quartile band per optimizer).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import statistics
+import time
+from pathlib import Path
+
+from amphibot.reproduce import DEFAULT_BUDGET, DEFAULT_NOISE_STD_M, Unit, execute, grid_units
+from optimizer_node.optimizers import OPTIMIZER_NAMES
+from optimizer_node.protocols import PROTOCOL_NAMES
+
+DEFAULT_OPTIMIZERS = tuple(n for n in OPTIMIZER_NAMES if n != "grid")
+"""Every optimizer but the grid itself."""
+
+WORLD_PROTOCOLS = {"flat": "online", "slope_up": "simulation", "slope_down": "simulation", "water": "swim",
+                   "ground_to_water": "swim"}
+"""The protocol each world has in the reproduction of the seed's study (``amphibot.conditions``)."""
+
+TARGET_FRACTION = 0.95
+"""Best-so-far must reach this share of the grid maximum."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``amphibot compare`` options."""
+    p.add_argument("--world", choices=tuple(WORLD_PROTOCOLS), default="flat")
+    p.add_argument("--frequency", type=float, default=1.0, help="CPG frequency [Hz]")
+    p.add_argument("--optimizers", default=",".join(DEFAULT_OPTIMIZERS), help="comma-separated optimizer names")
+    p.add_argument("--seeds", type=int, default=5, help="runs per optimizer (noise and optimizer seeds 0..N-1)")
+    p.add_argument("--budget", type=int, default=DEFAULT_BUDGET, help="max valid evaluations per run")
+    p.add_argument("--noise", type=float, default=DEFAULT_NOISE_STD_M, help="tracker noise per axis [m]")
+    p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None, help="override the world's protocol")
+    p.add_argument("--jobs", type=int, default=0, help="parallel worker processes (0: one per core)")
+    p.add_argument("--scheduler", default=None, metavar="ADDR|local", help="Dask scheduler (see amphibot reproduce)")
+    p.add_argument("--out", default="", help="output folder (default: runs/compare-<time>-<world>)")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+
+
+def _optimizer_list(text: str) -> list[str]:
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    for n in names:
+        if n not in OPTIMIZER_NAMES:
+            raise ValueError(f"--optimizers: unknown optimizer {n!r}; allowed: {', '.join(OPTIMIZER_NAMES)}")
+    if not names:
+        raise ValueError("--optimizers: name at least one optimizer")
+    return names
+
+
+def best_so_far(rows: list[dict]) -> list[float]:
+    """Best valid speed [m/s] after each valid evaluation."""
+    out: list[float] = []
+    for r in rows:
+        if not r["voided"]:
+            out.append(r["speed_mps"] if not out else max(out[-1], r["speed_mps"]))
+    return out
+
+
+def evals_to_reach(curve: list[float], target_mps: float) -> int | None:
+    """Evaluations until ``curve`` first reaches ``target_mps`` (1-based), None if it never does."""
+    return next((i + 1 for i, v in enumerate(curve) if v >= target_mps), None)
+
+
+def _quartiles(values: list[float]) -> tuple[float, float, float]:
+    if len(values) == 1:
+        return values[0], values[0], values[0]
+    q1, q2, q3 = statistics.quantiles(values, n=4, method="inclusive")
+    return q1, q2, q3
+
+
+def summarize(optimizers: list[str], runs: list[dict], grid_max_mps: float | None) -> list[dict]:
+    """Per optimizer: evaluations to 95 % of the grid maximum, final fraction, evaluations used."""
+    out = []
+    for name in optimizers:
+        mine = sorted((r for r in runs if r["optimizer"] == name), key=lambda r: r["run"])
+        curves = [best_so_far(r["rows"]) for r in mine]
+        target = None if grid_max_mps is None else grid_max_mps - (1.0 - TARGET_FRACTION) * abs(grid_max_mps)
+        reached = [None if target is None else evals_to_reach(c, target) for c in curves]
+        # "never" sorts after every count: a median that is never means most runs never got there.
+        ranks = [math.inf if n is None else float(n) for n in reached]
+        q1, q2, q3 = _quartiles(ranks) if ranks else (math.inf,) * 3
+        finals = [c[-1] / grid_max_mps for c in curves if c and grid_max_mps and grid_max_mps > 0]
+        out.append({
+            "name": name,
+            "runs": len(mine),
+            "evals_to_95_median": None if math.isinf(q2) else q2,
+            "evals_to_95_quartiles": [None if math.isinf(q) else q for q in (q1, q3)],
+            "evals_to_95": reached,
+            "reached_95": sum(n is not None for n in reached),
+            "final_fraction_median": statistics.median(finals) if finals else None,
+            "final_best_mps": [c[-1] if c else None for c in curves],
+            "evaluations_median": statistics.median([r["evaluations"] for r in mine]) if mine else None,
+            "statuses": [r["status"] for r in mine],
+        })
+    return out
+
+
+def run_compare(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    optimizers = _optimizer_list(args.optimizers)
+    if not 1 <= args.seeds <= 100:
+        raise ValueError(f"--seeds = {args.seeds}, allowed 1..100")
+    if not (math.isfinite(args.frequency) and 0.0 < args.frequency <= 3.0):
+        raise ValueError(f"--frequency = {args.frequency}, allowed 0 < frequency <= 3 Hz")
+    protocol = args.protocol or WORLD_PROTOCOLS[args.world]
+    jobs = args.jobs or os.cpu_count() or 1
+    label = f"{args.world}_{args.frequency:g}"
+    out = Path(args.out or time.strftime(f"runs/compare-%Y%m%d-%H%M%S-{label}"))
+    stores = out / "stores"
+    stores.mkdir(parents=True, exist_ok=True)
+    units = grid_units(label, args.world, args.frequency, protocol) + [
+        Unit(label, args.world, args.frequency, protocol, "run", optimizer=o, run=k, noise_std_m=args.noise, seed=k,
+             budget=args.budget, store_dir=str(stores)) for o in optimizers for k in range(args.seeds)]
+    units.sort(key=lambda u: -u.cost)
+    t0 = time.monotonic()
+    results = []
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=Console(stderr=True)) as bar, open(out / "units.jsonl", "w") as log:
+        task = bar.add_task(f"compare on {label} ({protocol})", total=len(units))
+        for result in execute(units, jobs, args.scheduler):
+            results.append(result)
+            log.write(json.dumps(result) + "\n")
+            log.flush()
+            bar.advance(task)
+    cells = [r for r in results if r["kind"] == "grid" and r["speed_mps"] is not None]
+    grid_best = max(cells, key=lambda r: r["speed_mps"]) if cells else None
+    runs = [r for r in results if r["kind"] == "run"]
+    grid_max = None if grid_best is None else grid_best["speed_mps"]
+    summary = {"world": args.world, "frequency_hz": args.frequency, "protocol": protocol, "seeds": args.seeds,
+               "budget": args.budget, "noise_std_m": args.noise, "grid_best": grid_best,
+               "optimizers": summarize(optimizers, runs, grid_max), "wall_s": time.monotonic() - t0,
+               "out": str(out.resolve())}
+    _write(out, summary, runs)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(_markdown_table(summary))
+        print(f"\n{len(results)} units in {summary['wall_s']:.0f} s wall; folder {out}")
+    return 0
+
+
+def _fmt(v, fmt: str) -> str:
+    return "not reached" if v is None else format(v, fmt)
+
+
+def _markdown_table(summary: dict) -> str:
+    g = summary["grid_best"]
+    head = (f"{summary['world']} at {summary['frequency_hz']:g} Hz, protocol {summary['protocol']}, "
+            f"{summary['seeds']} seeds, budget {summary['budget']}; grid maximum "
+            + ("none" if g is None else f"{g['speed_mps']:.3f} m/s at A = {g['amplitude_deg']:.0f} deg, "
+               f"Phi = {g['phase_lag']:.2f}"))
+    lines = [head, "", "| optimizer | evaluations to 95 % (median) | quartiles | runs reaching 95 % | "
+             "final best / grid max (median) | evaluations used (median) |", "|---|---|---|---|---|---|"]
+    for o in summary["optimizers"]:
+        q1, q3 = o["evals_to_95_quartiles"]
+        lines.append(f"| {o['name']} | {_fmt(o['evals_to_95_median'], 'g')} | {_fmt(q1, 'g')}–{_fmt(q3, 'g')} | "
+                     f"{o['reached_95']}/{o['runs']} | {_fmt(o['final_fraction_median'], '.3f')} | "
+                     f"{_fmt(o['evaluations_median'], 'g')} |")
+    return "\n".join(lines)
+
+
+def _write(out: Path, summary: dict, runs: list[dict]) -> None:
+    (out / "compare.json").write_text(json.dumps(summary, indent=1) + "\n")
+    (out / "compare.md").write_text("# Optimizers compared\n\n" + _markdown_table(summary)
+                                    + "\n\n![best so far](best_so_far.png)\n")
+    with open(out / "runs.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["optimizer", "run", "evaluation", "amplitude_deg", "phase_lag", "amplitude_gain", "speed_mps",
+                    "voided", "best_so_far_mps"])
+        for r in sorted(runs, key=lambda r: (r["optimizer"], r["run"])):
+            best = -math.inf
+            for k, e in enumerate(r["rows"]):
+                if not e["voided"]:
+                    best = max(best, e["speed_mps"])
+                w.writerow([r["optimizer"], r["run"], k, math.degrees(e["amplitude_rad"]), e["phase_lag"],
+                            e["amplitude_gain"], e["speed_mps"], e["voided"], best if math.isfinite(best) else ""])
+    _plot(out / "best_so_far.png", summary, runs)
+
+
+def _plot(path: Path, summary: dict, runs: list[dict]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    grid_max = summary["grid_best"]["speed_mps"] if summary["grid_best"] else None
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for k, o in enumerate(summary["optimizers"]):
+        curves = [best_so_far(r["rows"]) for r in runs if r["optimizer"] == o["name"]]
+        curves = [c for c in curves if c]
+        if not curves:
+            continue
+        n = max(len(c) for c in curves)
+        # A run that stopped early keeps its final best for the remaining evaluations.
+        padded = np.array([c + [c[-1]] * (n - len(c)) for c in curves])
+        q1, med, q3 = np.percentile(padded, [25, 50, 75], axis=0)
+        x = np.arange(1, n + 1)
+        ax.plot(x, med, color=f"C{k}", label=o["name"])
+        ax.fill_between(x, q1, q3, color=f"C{k}", alpha=0.2)
+    if grid_max is not None:
+        ax.axhline(grid_max, color="k", ls="--", lw=0.8, label="grid maximum")
+        ax.axhline(grid_max - (1 - TARGET_FRACTION) * abs(grid_max), color="k", ls=":", lw=0.8, label="95 %")
+    ax.set_xlabel("evaluation")
+    ax.set_ylabel("best speed so far [m/s]")
+    ax.set_title(f"{summary['world']}, {summary['frequency_hz']:g} Hz, {summary['protocol']}: median and quartiles "
+                 f"over {summary['seeds']} seeds")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)

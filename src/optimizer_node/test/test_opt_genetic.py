@@ -1,0 +1,207 @@
+"""Genetic algorithm ask/tell on concave quadratics, negative speeds, contract, determinism and replay."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from optimizer_node.ask_tell import Status, replay
+from optimizer_node.genetic import GeneticOptimizer, GeneticSettings
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
+
+LOWER = np.array(DEFAULT_LOWER)
+UPPER = np.array(DEFAULT_UPPER)
+SPAN = UPPER - LOWER
+# Positive definite, not diagonal: the parameters are coupled, as A and Phi of a gait.
+HESSIAN = np.array([[2.0, 0.6, 0.2], [0.6, 1.5, 0.3], [0.2, 0.3, 1.0]])
+INTERIOR = np.array([0.7, 0.3, 0.6])
+BEYOND_UPPER_A = np.array([1.3, 0.2, 0.5])  # maximum of the box on the face u0 = 1
+SEEDS = range(5)
+
+
+def quadratic(centre_u: np.ndarray, offset: float = 0.0):
+    """A concave quadratic in normalized coordinates, maximal (1 + offset) at ``centre_u``."""
+
+    def value(x: np.ndarray) -> float:
+        d = (np.asarray(x) - LOWER) / SPAN - centre_u
+        return float(1.0 + offset - d @ HESSIAN @ d)
+
+    return value
+
+
+def face_optimum(centre_u: np.ndarray) -> float:
+    """Maximum of ``quadratic(centre_u)`` on the box, for a centre beyond the face u0 = 1 (KKT)."""
+    rest = centre_u[1:] - np.linalg.solve(HESSIAN[1:, 1:], HESSIAN[1:, 0] * (1.0 - centre_u[0]))
+    assert np.all((rest > 0.0) & (rest < 1.0))
+    return quadratic(centre_u)(LOWER + np.concatenate(([1.0], rest)) * SPAN)
+
+
+def run(optimizer, objective):
+    while not optimizer.done:
+        x = optimizer.ask()
+        optimizer.tell(x, objective(x))
+    return optimizer.result()
+
+
+def test_default_run_completes_five_generations_in_36_evaluations_starting_at_the_seed_start():
+    optimizer = GeneticOptimizer()
+    result = run(optimizer, quadratic(INTERIOR))
+    assert result.status is Status.COMPLETED
+    assert optimizer.generation == 5
+    # 8 + 4 x 7: the elite of each generation is not asked again.
+    assert result.evaluations == 36 <= GeneticSettings().max_evaluations == 40
+    assert result.history[0].x == SEED_START
+
+
+def test_interior_maximum_is_approached_within_the_budget():
+    bests = [run(GeneticOptimizer(GeneticSettings(seed=seed)), quadratic(INTERIOR)).best_value for seed in SEEDS]
+    start = quadratic(INTERIOR)(np.array(SEED_START))
+    # Tolerances of 40 trials: the median within 5 % of the optimum 1, every seed within 10 %.
+    assert np.median(bests) >= 0.95
+    assert min(bests) >= 0.90
+    assert all(best > start for best in bests)
+
+
+def test_maximum_on_a_bound_is_approached_and_genes_reach_the_bound_exactly():
+    optimum = face_optimum(BEYOND_UPPER_A)
+    results = [run(GeneticOptimizer(GeneticSettings(seed=seed)), quadratic(BEYOND_UPPER_A)) for seed in SEEDS]
+    # A GA is slow on the last percent: every seed within 10 % of the face's maximum.
+    assert min(r.best_value for r in results) >= 0.90 * optimum
+    assert all(r.best_value <= optimum + 1e-12 for r in results)
+    # Blend crossover widens past the parents and clipping lands on the bound itself.
+    assert any(e.x[0] == UPPER[0] for r in results for e in r.history)
+
+
+def test_every_asked_point_is_inside_the_bounds_and_none_is_asked_twice():
+    for seed in SEEDS:
+        result = run(GeneticOptimizer(GeneticSettings(seed=seed)), quadratic(np.array([1.5, -0.5, 0.5])))
+        points = np.array([e.x for e in result.history])
+        assert np.all(points >= LOWER) and np.all(points <= UPPER)
+        assert len({e.x for e in result.history}) == len(result.history)
+
+
+def test_negative_speeds_are_selected_like_the_same_speeds_shifted_up():
+    # Every value negative (a robot sliding backwards): the roulette weights are
+    # shifted by the population's worst, so a constant offset changes nothing.
+    positive = run(GeneticOptimizer(), quadratic(INTERIOR))
+    negative = run(GeneticOptimizer(), quadratic(INTERIOR, offset=-10.0))
+    assert all(e.value < 0.0 for e in negative.history)
+    assert [e.x for e in negative.history] == [e.x for e in positive.history]
+    assert negative.status is Status.COMPLETED
+    assert negative.best_x == positive.best_x
+
+
+def test_equal_values_everywhere_select_uniformly_and_complete():
+    # A robot that moves for no gait: no weight is zero, the run still explores.
+    result = run(GeneticOptimizer(), lambda x: 0.0)
+    assert result.status is Status.COMPLETED
+    assert result.evaluations == 36
+    assert len({e.x for e in result.history}) == 36
+
+
+def test_without_crossover_and_mutation_every_child_is_a_copy_and_nothing_is_asked_again():
+    settings = GeneticSettings(crossover_probability=0.0, mutation_probability=0.0)
+    result = run(GeneticOptimizer(settings), quadratic(INTERIOR))
+    assert result.status is Status.COMPLETED
+    assert result.evaluations == settings.population
+
+
+def test_the_elite_survives_so_the_best_value_never_drops_between_generations():
+    optimizer = GeneticOptimizer()
+    objective = quadratic(INTERIOR)
+    best_by_generation: dict[int, float] = {}
+    while not optimizer.done:
+        generation = optimizer.generation
+        x = optimizer.ask()
+        optimizer.tell(x, objective(x))
+        best_by_generation[generation] = optimizer.result().best_value
+    values = [best_by_generation[g] for g in sorted(best_by_generation)]
+    assert values == sorted(values)
+    assert optimizer.result().best_value == max(e.value for e in optimizer.result().history)
+
+
+def test_same_seed_gives_the_same_points_and_another_seed_other_points():
+    objective = quadratic(INTERIOR)
+    first = run(GeneticOptimizer(GeneticSettings(seed=3)), objective)
+    second = run(GeneticOptimizer(GeneticSettings(seed=3)), objective)
+    other = run(GeneticOptimizer(GeneticSettings(seed=4)), objective)
+    assert first == second
+    assert first.history[0].x == other.history[0].x == SEED_START  # x0 does not depend on the seed
+    assert first.history[1].x != other.history[1].x
+
+
+def test_interleaved_optimizers_do_not_disturb_each_other():
+    objective = quadratic(INTERIOR)
+    alone = run(GeneticOptimizer(), objective)
+    a, b = GeneticOptimizer(), GeneticOptimizer()
+    while not a.done:
+        for optimizer in (a, b):
+            x = optimizer.ask()
+            optimizer.tell(x, objective(x))
+    assert a.result() == b.result() == alone
+
+
+@pytest.mark.parametrize("k", [1, 7, 8, 9, 20])
+def test_replay_of_k_evaluations_asks_the_same_next_point_and_finishes_the_same(k):
+    objective = quadratic(INTERIOR)
+    original = GeneticOptimizer(GeneticSettings(seed=2))
+    for _ in range(k):
+        x = original.ask()
+        original.tell(x, objective(x))
+    resumed = replay(GeneticOptimizer(GeneticSettings(**original.settings())), original.result().history)
+    assert resumed.generation == original.generation
+    assert np.array_equal(resumed.ask(), original.ask())
+    assert run(resumed, objective) == run(original, objective)
+
+
+def test_replay_rejects_a_log_of_another_seed():
+    history = run(GeneticOptimizer(GeneticSettings(seed=1)), quadratic(INTERIOR)).history
+    with pytest.raises(ValueError, match="diverges at evaluation 1"):
+        replay(GeneticOptimizer(GeneticSettings(seed=2)), history)
+
+
+def test_budget_caps_the_evaluations():
+    optimizer = GeneticOptimizer(GeneticSettings(max_evaluations=5))
+    result = run(optimizer, quadratic(INTERIOR))
+    assert result.status is Status.BUDGET_EXHAUSTED
+    assert result.evaluations == 5
+    assert "5" in result.message
+    with pytest.raises(RuntimeError, match="done"):
+        optimizer.ask()
+
+
+def test_settings_round_trip_through_json():
+    optimizer = GeneticOptimizer(GeneticSettings(population=6, generations=3, seed=9, mutation_probability=0.1))
+    settings = json.loads(json.dumps(optimizer.settings()))
+    rebuilt = GeneticOptimizer(GeneticSettings(**settings))
+    assert rebuilt.settings() == optimizer.settings()
+    assert settings["max_evaluations"] == 18  # the default, population x generations, is written out
+    assert GeneticSettings(**settings) == GeneticSettings(population=6, generations=3, seed=9, mutation_probability=0.1)
+    assert np.array_equal(rebuilt.ask(), optimizer.ask())
+    assert optimizer.name == "genetic"
+
+
+@pytest.mark.parametrize(
+    ("settings", "field"),
+    [
+        ({"population": 1}, "population"),
+        ({"population": 8.0}, "population"),
+        ({"generations": 0}, "generations"),
+        ({"crossover_probability": 1.5}, "crossover_probability"),
+        ({"crossover_probability": "high"}, "crossover_probability"),
+        ({"mutation_probability": -0.01}, "mutation_probability"),
+        ({"mutation_probability": math.nan}, "mutation_probability"),
+        ({"seed": -1}, "seed"),
+        ({"seed": True}, "seed"),
+        ({"max_evaluations": 0}, "max_evaluations"),
+        ({"x0": (2.0, 0.75, 0.5)}, "x0"),
+        ({"lower": (0.0, 0.0)}, "same length"),
+        ({"upper": (0.0, 1.5, 1.0)}, "lower"),
+    ],
+)
+def test_invalid_settings_are_rejected_naming_the_field(settings, field):
+    with pytest.raises(ValueError, match=field):
+        GeneticSettings(**settings)
