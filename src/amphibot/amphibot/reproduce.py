@@ -204,13 +204,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="grid total phase lags [cycles] (default: the seed's 0.25..1.5)")
     p.add_argument("--out", default="", help="report folder (default: runs/reproduce-<time>)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--readme", default=None, metavar="README.md",
+                   help="also rewrite the measured block of this README (between its reproduce markers)")
 
 
 def run_reproduce(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from amphibot.reproduce_report import write_report
+    from amphibot.reproduce_report import split_readme, update_readme, write_report
 
     if args.list:
         for c in CONDITIONS.values():
@@ -226,6 +228,8 @@ def run_reproduce(args: argparse.Namespace) -> int:
         raise ValueError(f"--jobs = {args.jobs}, allowed 0 (one per core) or more")
     if args.scheduler is not None and args.scheduler != "local" and not args.scheduler.startswith("tcp://"):
         raise ValueError(f"--scheduler = {args.scheduler!r}: expected tcp://HOST:PORT or local")
+    if args.readme:
+        split_readme(Path(args.readme))  # fail now, not after the study
     jobs = args.jobs or os.cpu_count() or 1
     out = Path(args.out or time.strftime("runs/reproduce-%Y%m%d-%H%M%S"))
     store_dir = out / "stores"
@@ -251,6 +255,8 @@ def run_reproduce(args: argparse.Namespace) -> int:
     summary = write_report(out, conditions, results, {
         "wall_s": wall_s, "jobs": jobs, "scheduler": args.scheduler or "process pool", "mode": args.mode,
         "runs": args.runs, "budget": args.budget, "noise_std_m": args.noise, "seed": args.seed})
+    if args.readme:
+        update_readme(Path(args.readme), summary)
     if args.json:
         print(json.dumps(summary))
     else:

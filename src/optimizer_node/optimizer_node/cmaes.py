@@ -21,8 +21,9 @@ Determinism: ``cma``'s ``seed`` option reseeds numpy's *global* generator, which
 other code (another optimizer in the same process, a replay beside the live run)
 draws from too, and seed 0 stands there for a time-based seed. Instead ``cma`` gets
 its normal draws from this optimizer's own ``Generator(PCG64(seed))`` (option
-``randn``) and its ``seed`` option is off; mirrored sampling, the one feature that
-draws from the global generator, is off too. Every seed, 0 included, is
+``randn``) and its ``seed`` option is off; mirrored sampling (``cma``'s default
+below a population of 6), the one default feature that draws from the global
+generator, is off too. Every seed, 0 included, is
 deterministic, and nothing else in the process can change the asked points.
 Display and log files are off (``verbose``, ``verb_disp``, ``verb_log``).
 """
@@ -52,19 +53,20 @@ class CmaesSettings:
       quarter of the search range that ``cma``'s documentation recommends: from the
       centre, two standard deviations reach the bounds. At most 0.5: a larger one
       folds most samples onto the bounds.
-    - ``popsize``: points per generation, at least 3 (``cma`` refuses fewer); 6,
-      one less than ``cma``'s default 7 for three parameters, so that the budget of
-      40 holds six full generations (six updates of the distribution). 4 measured
-      alike on the test quadratics, 8 worse with the optimum on a face (56 % of the
-      runs within 5 % against 68 %, below); a larger population averages
-      measurement noise better.
+    - ``popsize``: points per generation, at least 3 (``cma`` refuses fewer); 4,
+      against ``cma``'s default of 7 for three parameters, so that the budget of 40
+      holds ten full generations (ten updates of the distribution) instead of five.
+      Over 100 seeds 6 measured alike on the test quadratics and worse on the
+      peaked speed landscape of the Powell tests (44 % of the runs within 5 % of
+      the optimum against 59 %); with 3 % measurement noise the true speed of the
+      best measured gait was 92.8 % of the optimum against 93.3 %.
     - ``seed``: seed of the random generator (any integer >= 0).
     - ``max_evaluations``: hard budget; 40 is the issue's limit.
 
     Measured with these defaults on the 3-D test quadratics in the normalized box
     (start at the centre, value 1 at the interior optimum): in 100 seeds the best
-    told value came within 5 % of the optimum in 98 % of the runs (median 10
-    evaluations) for the interior optimum, and in 68 % (median 25) for an optimum
+    told value came within 5 % of the optimum in 99 % of the runs (median 9
+    evaluations) for the interior optimum, and in 72 % (median 24) for an optimum
     on a face, where the bound transform slows the approach to the bound.
     """
 
@@ -72,23 +74,12 @@ class CmaesSettings:
     upper: tuple[float, ...] = DEFAULT_UPPER
     x0: tuple[float, ...] = SEED_START
     sigma0: float = 0.25
-    popsize: int = 6
+    popsize: int = 4
     seed: int = 0
     max_evaluations: int = 40
 
     def __post_init__(self) -> None:
-        for field in ("lower", "upper", "x0"):
-            object.__setattr__(self, field, validate.vector(field, getattr(self, field)))
-        if not len(self.lower) == len(self.upper) == len(self.x0):
-            raise ValueError(
-                f"lower, upper and x0 must have the same length, got "
-                f"{len(self.lower)}, {len(self.upper)}, {len(self.x0)}"
-            )
-        for i, (lo, hi, start) in enumerate(zip(self.lower, self.upper, self.x0, strict=True)):
-            if not lo < hi:
-                raise ValueError(f"lower[{i}] = {lo} must be < upper[{i}] = {hi}")
-            if not lo <= start <= hi:
-                raise ValueError(f"x0[{i}] = {start} must be in [lower, upper] = [{lo}, {hi}]")
+        validate.box_and_start(self)
         sigma0 = validate.number("sigma0", self.sigma0, 0.0, 0.5)
         if sigma0 == 0.0:
             raise ValueError("sigma0 must be in (0, 0.5], got 0")

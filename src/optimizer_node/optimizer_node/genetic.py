@@ -1,8 +1,9 @@
 """The genetic algorithm of seed 001 (a GA for humanoid gaits) as an ask/tell maximizer.
 
-Seed 001 (sec. 3.1.2 and 4.2) evolves gait parameters with a generational GA:
-roulette-wheel selection, crossover ratio 0.7 and mutation probability 0.05, run for
-45 to 50 generations of 15 x (number of parameters) to 1500 individuals. Here the
+Seed 001 (sec. 3.1.2, 4.2 and 4.3) evolves gait parameters with a generational GA:
+roulette-wheel selection, crossover ratio 0.7 (0.65 in one study) and mutation
+probability 0.05, run for 45 to 50 generations of 15 x (number of parameters) to
+2500 individuals. Here the
 same operators work on a budget of about 40 robot trials, so the population and the
 number of generations are far smaller (see :class:`GeneticSettings`).
 
@@ -10,7 +11,8 @@ One generation:
 
 1. *Evaluation*: every individual not evaluated before is asked; a point asked
    already (the elite, above all) is answered from a cache, never asked again: one
-   trial on the robot costs seconds, and the simulator gives the same speed again.
+   trial on the robot costs seconds, and a repeat of a gait measures, noise aside,
+   the same speed again.
 2. *Fitness*: roulette-wheel selection needs non-negative weights, but a speed can
    be negative (a gait that slides backwards). The weight is the value shifted by
    the population's worst, plus a tenth of the population's spread:
@@ -26,9 +28,9 @@ One generation:
    is replaced, with probability ``mutation_probability``, by a uniform draw in its
    range (uniform mutation, the real-coded analogue of a bit flip). A child equal to
    an evaluated point or to a sibling is drawn again (duplicate elimination, Mauldin
-   1984): a copy would give no new information for its evaluation, and a population
-   this small would otherwise fill with copies of the elite within two generations
-   and end the run after fewer than 20 evaluations.
+   1984): a copy would be answered from the cache and give no new information, and
+   a population this small fills with copies (without the elimination a default
+   run ended after 15 to 34 of its 36 evaluations, median 24, in 20 seeds).
 
 Encoding: real-coded genes, one per parameter, in the normalized box ``[0, 1]^d``
 (``u = (x - lower) / (upper - lower)``), so that the operators are unit-free and every
@@ -110,18 +112,7 @@ class GeneticSettings:
     max_evaluations: int | None = None
 
     def __post_init__(self) -> None:
-        for field in ("lower", "upper", "x0"):
-            object.__setattr__(self, field, validate.vector(field, getattr(self, field)))
-        if not len(self.lower) == len(self.upper) == len(self.x0):
-            raise ValueError(
-                f"lower, upper and x0 must have the same length, got "
-                f"{len(self.lower)}, {len(self.upper)}, {len(self.x0)}"
-            )
-        for i, (lo, hi, start) in enumerate(zip(self.lower, self.upper, self.x0, strict=True)):
-            if not lo < hi:
-                raise ValueError(f"lower[{i}] = {lo} must be < upper[{i}] = {hi}")
-            if not lo <= start <= hi:
-                raise ValueError(f"x0[{i}] = {start} must be in [lower, upper] = [{lo}, {hi}]")
+        validate.box_and_start(self)
         # Two places at least: the elite and one child.
         validate.integer("population", self.population, 2)
         validate.integer("generations", self.generations, 1)

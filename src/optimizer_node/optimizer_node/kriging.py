@@ -93,6 +93,9 @@ FLAT_THETA = 10.0
 BEST_STARTS = 3
 """The best evaluated points (by told value) that start the predictor's SQP besides the seeded set."""
 
+_SNAP = 1e-9
+"""A normalized coordinate this close to 0 or 1 is put on the bound (1e-9 of a range is no physical difference)."""
+
 _SQP_OPTIONS = {"ftol": 1e-10, "maxiter": 100}
 """SLSQP stopping rule; the maximized functions are of order 1 (standardized values)."""
 
@@ -160,6 +163,23 @@ class DaceModel:
         factor, gradient = self.mse_factor(u)
         scale = self.sigma2 * self.value_scale**2
         return max(factor, 0.0) * scale, gradient * scale
+
+
+def dace_model(points: np.ndarray, values: np.ndarray, nugget: float, theta: np.ndarray) -> DaceModel:
+    """The DACE model of ``values`` at ``points`` (normalized) for a given ``theta`` (no fit of ``theta``).
+
+    ``beta`` and ``sigma2`` are the maximum-likelihood estimates at that ``theta``;
+    its ``neg_log_likelihood`` is what :func:`fit_dace` minimizes.
+    """
+    points = np.asarray(points, dtype=float)
+    values = np.asarray(values, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    spread = float(values.std())
+    value_scale = spread if spread > 0.0 else 1.0
+    offsets = points[:, None, :] - points[None, :, :]
+    kernel = np.exp(-((offsets * offsets) @ theta))
+    z = (values - values.mean()) / value_scale
+    return _dace_at(points, z, kernel, theta, nugget, float(values.mean()), value_scale, None)
 
 
 def fit_dace(points: np.ndarray, values: np.ndarray, nugget: float) -> DaceModel:
@@ -272,22 +292,24 @@ def maximize_in_box(function: Callable[[np.ndarray], tuple[float, np.ndarray]], 
     return best_u
 
 
-def initial_design(u0: np.ndarray, step: float) -> list[np.ndarray]:
-    """The seed's initial experiments in the normalized box: ``u0``, then ``u0 +/- step e_i`` per dimension.
+def initial_design(x0: np.ndarray, lower: np.ndarray, upper: np.ndarray, step: float) -> list[np.ndarray]:
+    """The seed's initial experiments: ``x0``, then ``x0`` with one parameter moved by ``+/- step`` of its range.
 
-    Order: ``u0``, ``u0 + step e_1``, ``u0 - step e_1``, ``u0 + step e_2``, ... A
-    move that would leave ``[0, 1]`` goes the other way; as that is where the
-    dimension's other move already is, it goes twice as far (``u0 -/+ 2 step``), so
-    the 2d + 1 points stay distinct and each dimension still gets two neighbours
-    for its length scale. With ``step <= 0.25`` both moves always fit in the box.
+    Physical units; order ``x0``, ``x0 + step span_1 e_1``, ``x0 - step span_1 e_1``,
+    ``x0 + step span_2 e_2``, ... (``span = upper - lower``). A move that would leave
+    ``[lower, upper]`` goes the other way; as that is where the dimension's other
+    move already is, it goes twice as far (``x0 -/+ 2 step span``), so the 2d + 1
+    points stay distinct and each dimension still gets two neighbours for its
+    length scale. With ``step <= 0.25`` both moves always fit in the box.
     """
-    design = [u0.copy()]
-    for i in range(u0.size):
+    span = upper - lower
+    design = [x0.copy()]
+    for i in range(x0.size):
         for sign in (1.0, -1.0):
-            moved = u0[i] + sign * step
-            if not 0.0 <= moved <= 1.0:
-                moved = u0[i] - 2.0 * sign * step
-            point = u0.copy()
+            moved = x0[i] + sign * step * span[i]
+            if not lower[i] <= moved <= upper[i]:
+                moved = x0[i] - 2.0 * sign * step * span[i]
+            point = x0.copy()
             point[i] = moved
             design.append(point)
     return design
@@ -304,9 +326,15 @@ class SurrogateSettings:
       its range (0.1 = the seed's 10 %: 6 deg of A, 0.15 of Phi, 0.1 of alpha_1);
       at most 0.25, so both moves of every dimension fit in the box.
     - ``nugget``: added to the diagonal of the correlation matrix, the measurement
-      noise variance as a fraction of the process variance [1]; 1e-3 is a noise
-      standard deviation of about 3 % of the model's spread, the scatter of a
-      measured speed; at least 1e-10, so ``R`` stays positive definite.
+      noise variance as a fraction of the process variance ``sigma^2`` [1]; at
+      least 1e-10, so ``R`` stays positive definite. On five peaked 3-D speed
+      landscapes with 3 % measurement noise (40 evaluations each) 1e-4 gave the best
+      mean of the nuggets tried (1e-6 to 1e-2): the best measured gait reached on
+      average 98.5 % (kriging) and 98.9 % (bayes) of the optimum, against 93 %/96 %
+      with 1e-3 and 90 %/89 % with 1e-6. The maximum-likelihood ``sigma^2`` of a smooth
+      landscape is many times the sample variance, so 1e-4 of it is about the noise.
+      The results scatter between neighbouring nuggets (3e-4: 93 %/97 %): it is a
+      sound value, not a tuned optimum.
     - ``starts``: number of seeded start points of the multistart SQP (the best
       evaluated points start it too); 16 in 3-D found the same maxima as 64 on the
       test landscapes at a quarter of the cost.
@@ -319,7 +347,7 @@ class SurrogateSettings:
     upper: tuple[float, ...] = DEFAULT_UPPER
     x0: tuple[float, ...] = SEED_START
     design_step: float = 0.1
-    nugget: float = 1e-3
+    nugget: float = 1e-4
     starts: int = 16
     seed: int = 0
     max_evaluations: int = 40
@@ -381,10 +409,8 @@ class SurrogateOptimizer(AskTellOptimizer):
         self._lower = np.array(settings.lower)
         self._upper = np.array(settings.upper)
         self._span = self._upper - self._lower
-        x0 = np.array(settings.x0)
-        # The start point is asked exactly as given; the other design points are mapped from the box.
-        self._design = [x0] + [self._to_physical(u) for u in initial_design(self._to_box(x0), settings.design_step)[1:]]
-        self._seeded_starts = np.random.default_rng(settings.seed).random((settings.starts, x0.size))
+        self._design = initial_design(np.array(settings.x0), self._lower, self._upper, settings.design_step)
+        self._seeded_starts = np.random.default_rng(settings.seed).random((settings.starts, self._lower.size))
         self._model: DaceModel | None = None
         self._last_step = "design"
         self._start()
@@ -412,7 +438,13 @@ class SurrogateOptimizer(AskTellOptimizer):
         return np.clip((x - self._lower) / self._span, 0.0, 1.0)
 
     def _to_physical(self, u: np.ndarray) -> np.ndarray:
-        return np.clip(self._lower + u * self._span, self._lower, self._upper)
+        """Map a normalized point to physical units; a coordinate within ``_SNAP`` of a bound is on it.
+
+        SLSQP returns an active bound only to rounding (1 - 3e-16): snapped, the bound
+        is asked exactly, as the seed's optima on a bound (Table 2) are reported.
+        """
+        u = np.where(u >= 1.0 - _SNAP, 1.0, np.where(u <= _SNAP, 0.0, u))
+        return np.where(u == 1.0, self._upper, np.clip(self._lower + u * self._span, self._lower, self._upper))
 
     def _first_point(self) -> np.ndarray | None:
         return self._design[0]

@@ -88,18 +88,7 @@ class PowellSettings:
     max_evaluations: int = 40
 
     def __post_init__(self) -> None:
-        for field in ("lower", "upper", "x0"):
-            object.__setattr__(self, field, validate.vector(field, getattr(self, field)))
-        if not len(self.lower) == len(self.upper) == len(self.x0):
-            raise ValueError(
-                f"lower, upper and x0 must have the same length, got "
-                f"{len(self.lower)}, {len(self.upper)}, {len(self.x0)}"
-            )
-        for i, (lo, hi, start) in enumerate(zip(self.lower, self.upper, self.x0, strict=True)):
-            if not lo < hi:
-                raise ValueError(f"lower[{i}] = {lo} must be < upper[{i}] = {hi}")
-            if not lo <= start <= hi:
-                raise ValueError(f"x0[{i}] = {start} must be in [lower, upper] = [{lo}, {hi}]")
+        validate.box_and_start(self)
         object.__setattr__(self, "xtol", validate.number("xtol", self.xtol, 0.0, 0.5))
         if self.xtol == 0.0:
             raise ValueError("xtol must be in (0, 0.5], got 0")

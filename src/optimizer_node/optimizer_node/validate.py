@@ -50,3 +50,20 @@ def vector(field: str, value: Any) -> tuple[float, ...]:
     if not items:
         raise ValueError(f"{field} must be a non-empty list of numbers")
     return tuple(number(f"{field}[{i}]", item) for i, item in enumerate(items))
+
+
+def box_and_start(settings: Any) -> None:
+    """Coerce ``settings.lower``/``upper``/``x0`` (a frozen dataclass) to tuples and check the box.
+
+    The three must have one length, ``lower[i] < upper[i]`` and ``x0`` inside the box.
+    """
+    for field in ("lower", "upper", "x0"):
+        object.__setattr__(settings, field, vector(field, getattr(settings, field)))
+    lower, upper, x0 = settings.lower, settings.upper, settings.x0
+    if not len(lower) == len(upper) == len(x0):
+        raise ValueError(f"lower, upper and x0 must have the same length, got {len(lower)}, {len(upper)}, {len(x0)}")
+    for i, (lo, hi, start) in enumerate(zip(lower, upper, x0, strict=True)):
+        if not lo < hi:
+            raise ValueError(f"lower[{i}] = {lo} must be < upper[{i}] = {hi}")
+        if not lo <= start <= hi:
+            raise ValueError(f"x0[{i}] = {start} must be in [lower, upper] = [{lo}, {hi}]")

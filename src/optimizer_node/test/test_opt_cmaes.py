@@ -46,14 +46,14 @@ def run(optimizer, objective):
     return optimizer.result()
 
 
-def test_default_run_uses_the_budget_of_40_in_generations_of_6_around_the_seed_start():
+def test_default_run_uses_the_budget_of_40_in_ten_generations_of_4_around_the_seed_start():
     optimizer = CmaesOptimizer()
     result = run(optimizer, quadratic(INTERIOR))
     assert result.status is Status.BUDGET_EXHAUSTED
     assert result.evaluations == 40
-    assert optimizer.generation == 7  # six full generations of 6, then 4 of the seventh
+    assert optimizer.generation == 11  # ten full generations: the eleventh is never asked
     # The first generation is sampled around x0 with sigma0 = a quarter of each range.
-    first = (np.array([e.x for e in result.history[:6]]) - LOWER) / SPAN
+    first = (np.array([e.x for e in result.history[:4]]) - LOWER) / SPAN
     centre = (np.array(SEED_START) - LOWER) / SPAN
     assert np.all(np.abs(first - centre) <= 4 * CmaesSettings().sigma0)
     assert not np.any(np.all(first == centre, axis=1))
@@ -63,21 +63,21 @@ def test_interior_maximum_is_found_within_the_budget():
     bests = []
     for seed in SEEDS:
         result = run(CmaesOptimizer(CmaesSettings(seed=seed)), quadratic(INTERIOR))
-        assert result.best_value >= 0.95  # within 5 % of the optimum 1, every seed
+        assert result.best_value >= 0.975  # within 2.5 % of the optimum 1, every seed
         bests.append(result.best_value)
         found_u = (np.array(result.best_x) - LOWER) / SPAN
         assert np.max(np.abs(found_u - INTERIOR)) <= 0.15
-    assert np.median(bests) >= 0.975  # the median within 2.5 %
+    assert np.median(bests) >= 0.99  # the median within 1 %
 
 
 def test_maximum_on_a_bound_is_approached_within_the_budget():
     optimum = face_optimum(BEYOND_UPPER_A)
     results = [run(CmaesOptimizer(CmaesSettings(seed=seed)), quadratic(BEYOND_UPPER_A)) for seed in SEEDS]
     # The bound transform slows the last step onto the face: every seed within 5 %,
-    # the median within 3 %, and A within 2 % of its range from the bound.
+    # the median within 2.5 %, and A within 2 % of its range from the bound.
     bests = [r.best_value for r in results]
     assert min(bests) >= 0.95 * optimum
-    assert np.median(bests) >= 0.97 * optimum
+    assert np.median(bests) >= 0.975 * optimum
     assert max(bests) <= optimum + 1e-12
     assert min(r.best_x[0] for r in results) >= UPPER[0] - 0.02 * SPAN[0]
 
@@ -128,7 +128,7 @@ def test_nothing_is_printed(capsys):
     assert captured.out == "" and captured.err == ""
 
 
-@pytest.mark.parametrize("k", [1, 5, 6, 7, 20])
+@pytest.mark.parametrize("k", [1, 3, 4, 5, 20])
 def test_replay_of_k_evaluations_asks_the_same_next_point_and_finishes_the_same(k):
     objective = quadratic(INTERIOR)
     original = CmaesOptimizer(CmaesSettings(seed=2))

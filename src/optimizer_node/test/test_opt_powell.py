@@ -205,7 +205,7 @@ def test_invalid_settings_are_rejected_naming_the_field(settings, field):
 
 def test_unknown_optimizer_name_is_rejected():
     with pytest.raises(ValueError, match="powell"):
-        make_optimizer("genetic")
+        make_optimizer("simplex")
 
 
 def test_default_box_is_centred_on_the_seed_start_and_holds_the_seed_grid():

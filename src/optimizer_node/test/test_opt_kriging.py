@@ -1,0 +1,340 @@
+"""Sequential kriging (seed 002, Algorithm 1): design, DACE model, steps, analytic optima, replay."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from optimizer_node.ask_tell import Status, replay
+from optimizer_node.kriging import (
+    KrigingOptimizer,
+    KrigingSettings,
+    dace_model,
+    fit_dace,
+    initial_design,
+    kriging_step,
+    maximize_in_box,
+)
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
+
+# The box and quadratics of test_opt_powell: very different scales per axis, a Hessian
+# that is not diagonal, value 1 at the maximum.
+LOWER = np.array([-1.0, 0.0, 10.0])
+UPPER = np.array([3.0, 0.5, 20.0])
+SPAN = UPPER - LOWER
+HESSIAN = np.array([[2.0, 0.6, 0.2], [0.6, 1.5, 0.3], [0.2, 0.3, 1.0]])
+INTERIOR = np.array([0.7, 0.3, 0.6])
+BEYOND_UPPER_0 = np.array([1.3, 0.2, 0.5])
+
+
+def quadratic(centre_u: np.ndarray):
+    """A concave quadratic in normalized coordinates, maximal at ``centre_u``."""
+
+    def value(x: np.ndarray) -> float:
+        d = (np.asarray(x) - LOWER) / SPAN - centre_u
+        return float(1.0 - d @ HESSIAN @ d)
+
+    return value
+
+
+def face_optimum(centre_u: np.ndarray) -> np.ndarray:
+    """KKT oracle for ``centre_u[0] > 1``: u_0 = 1 is active, the rest minimize on that face."""
+    rest = centre_u[1:] - np.linalg.solve(HESSIAN[1:, 1:], HESSIAN[1:, 0] * (1.0 - centre_u[0]))
+    assert np.all((rest > 0.0) & (rest < 1.0))
+    return np.concatenate(([1.0], rest))
+
+
+def run(optimizer, objective):
+    while not optimizer.done:
+        x = optimizer.ask()
+        optimizer.tell(x, objective(x))
+    return optimizer.result()
+
+
+def box_settings(**overrides) -> KrigingSettings:
+    return KrigingSettings(lower=tuple(LOWER), upper=tuple(UPPER), x0=tuple(LOWER + 0.5 * SPAN), **overrides)
+
+
+def normalized(x) -> np.ndarray:
+    return (np.asarray(x) - LOWER) / SPAN
+
+
+def test_initial_design_is_x0_then_x0_plus_minus_ten_percent_of_each_range():
+    optimizer = KrigingOptimizer()
+    x0, span = np.array(SEED_START), np.array(DEFAULT_UPPER) - np.array(DEFAULT_LOWER)
+    expected = [x0]
+    for i in range(3):
+        for sign in (1.0, -1.0):
+            point = x0.copy()
+            point[i] = x0[i] + sign * 0.1 * span[i]
+            expected.append(point)
+    asked = []
+    for k in range(7):
+        asked.append(optimizer.ask())
+        assert optimizer.last_step == "design"
+        assert optimizer.model is None
+        optimizer.tell(asked[-1], 0.1 + 0.01 * k)
+    assert tuple(asked[0]) == SEED_START  # exactly the start point
+    assert all(np.array_equal(a, e) for a, e in zip(asked, expected, strict=True))
+    assert all(np.array_equal(a, d) for a, d in zip(asked, optimizer.design, strict=True))
+    assert np.allclose(asked[1], (math.radians(36.0), 0.75, 0.5), rtol=0.0, atol=1e-15)  # +6 deg of A
+    assert optimizer.last_step in ("predictor", "mse")  # the eighth point comes from the model
+
+
+def test_a_design_move_that_would_leave_the_box_goes_the_other_way_twice_as_far():
+    lower, upper = np.array([0.0, 0.0, 0.0]), np.array([2.0, 1.0, 1.0])
+    design = initial_design(np.array([2.0, 0.0, 0.95]), lower, upper, 0.1)
+    moved = [(i, float(p[i])) for p in design[1:] for i in range(3) if p[i] != design[0][i]]
+    # Order +, - per dimension: a + that would leave goes to -2 steps, a - to +2 steps.
+    expected = [(0, 1.6), (0, 1.8), (1, 0.1), (1, 0.2), (2, 0.75), (2, 0.85)]
+    assert [i for i, _ in moved] == [i for i, _ in expected]
+    assert [c for _, c in moved] == pytest.approx([c for _, c in expected], abs=1e-15)
+    assert all(np.sum(p != design[0]) == 1 for p in design[1:])
+    assert all(np.all(p >= lower) and np.all(p <= upper) for p in design)
+
+
+def dace_data(n: int = 25, seed: int = 3):
+    rng = np.random.default_rng(seed)
+    points = rng.random((n, 3))
+    values = np.sin(3.0 * points[:, 0]) + points[:, 1] ** 2 - 0.5 * points[:, 2] + 0.01 * rng.standard_normal(n)
+    return points, values
+
+
+def test_dace_model_matches_smt_krg_at_the_same_theta_and_fits_a_likelihood_at_least_as_high():
+    smt = pytest.importorskip("smt.surrogate_models")
+    points, values = dace_data()
+    model = fit_dace(points, values, 1e-4)
+    # smt standardizes the inputs (std with ddof=1): its theta is ours times the std squared.
+    scale2 = points.std(axis=0, ddof=1) ** 2
+    reference = smt.KRG(
+        poly="constant", corr="squar_exp", nugget=1e-4, hyper_opt="NoOp", theta0=list(model.theta * scale2),
+        theta_bounds=[1e-8, 1e8], print_global=False,
+    )
+    reference.set_training_values(points, values)
+    reference.train()
+    probes = np.random.default_rng(4).random((20, 3))
+    ours_mean = np.array([model.mean(u)[0] for u in probes])
+    ours_mse = np.array([model.mse(u)[0] for u in probes])
+    assert ours_mean == pytest.approx(reference.predict_values(probes).ravel(), rel=1e-7, abs=1e-9)
+    assert ours_mse == pytest.approx(reference.predict_variances(probes).ravel(), rel=1e-6, abs=1e-12)
+    # smt's own maximum-likelihood fit (TNC, one start): ours is no worse at ours' likelihood.
+    fitted = smt.KRG(poly="constant", corr="squar_exp", nugget=1e-4, n_start=1, print_global=False)
+    fitted.set_training_values(points, values)
+    fitted.train()
+    smt_theta = np.clip(fitted.optimal_theta / scale2, 1e-2, 1e3)
+    at_smt = fit_dace_at(points, values, smt_theta)
+    assert model.neg_log_likelihood <= at_smt + 1e-6
+
+
+def fit_dace_at(points, values, theta) -> float:
+    """Our fit's objective ``n ln sigma2 + ln det R`` at a given theta."""
+    return dace_model(points, values, 1e-4, theta).neg_log_likelihood
+
+
+def test_likelihood_fit_is_a_local_optimum_inside_the_theta_bounds():
+    points, values = dace_data()
+    model = fit_dace(points, values, 1e-4)
+    for k in range(3):
+        for factor in (0.9, 1.1):
+            theta = model.theta.copy()
+            theta[k] = np.clip(theta[k] * factor, 1e-2, 1e3)
+            assert model.neg_log_likelihood <= fit_dace_at(points, values, theta) + 1e-9
+
+
+def test_model_gradients_match_finite_differences():
+    # A larger nugget keeps R well conditioned, so the differences themselves are accurate.
+    points, values = dace_data()
+    model = fit_dace(points, values, 1e-2)
+    for u in np.random.default_rng(5).random((5, 3)):
+        for function in (model.mean, model.mse_factor, model.mse):
+            gradient = function(u)[1]
+            numeric = [(function(u + 1e-5 * e)[0] - function(u - 1e-5 * e)[0]) / 2e-5 for e in np.eye(3)]
+            assert gradient == pytest.approx(numeric, rel=1e-5, abs=1e-9)
+
+
+def test_standardizing_the_values_makes_the_model_independent_of_their_scale_and_offset():
+    points, values = dace_data()
+    model = fit_dace(points, values, 1e-4)
+    scaled = fit_dace(points, 0.05 * values + 0.3, 1e-4)
+    assert scaled.theta == pytest.approx(model.theta, rel=1e-4)
+    u = np.array([0.3, 0.6, 0.2])
+    assert scaled.mean(u)[0] == pytest.approx(0.05 * model.mean(u)[0] + 0.3, rel=1e-5)
+
+
+def test_mse_is_about_the_nugget_at_a_basis_point_and_largest_far_from_them():
+    points, values = dace_data()
+    model = fit_dace(points, values, 1e-4)
+    at_points = [model.mse_factor(p)[0] for p in points]
+    assert max(at_points) < 1e-4  # the nugget
+    assert model.mse_factor(np.array([1.0, 1.0, 1.0]))[0] > 50 * max(at_points)
+
+
+def test_all_equal_values_give_a_flat_model_whose_mse_still_explores():
+    optimizer = KrigingOptimizer()
+    while optimizer.last_step == "design":
+        optimizer.tell(optimizer.ask(), 0.0)  # e.g. every design gait failed to move
+    model = optimizer.model
+    assert model is not None and model.sigma2 == 1.0
+    assert model.mean(np.array([0.1, 0.9, 0.4]))[0] == pytest.approx(0.0, abs=1e-12)
+    assert optimizer.last_step == "mse"
+    evaluated = np.array([normalized_default(e.x) for e in optimizer.result().history])
+    assert np.min(np.linalg.norm(evaluated - normalized_default(optimizer.ask()), axis=1)) > 0.3
+
+
+def normalized_default(x) -> np.ndarray:
+    return (np.asarray(x) - np.array(DEFAULT_LOWER)) / (np.array(DEFAULT_UPPER) - np.array(DEFAULT_LOWER))
+
+
+def tell_design(optimizer, objective) -> None:
+    while optimizer.last_step == "design":
+        x = optimizer.ask()
+        optimizer.tell(x, objective(normalized(x)))
+
+
+def test_mse_exploration_step_when_the_predictor_maximum_is_an_evaluated_point():
+    # A symmetric peak at the start point: the predictor's maximum is x0 itself.
+    optimizer = KrigingOptimizer(box_settings())
+    tell_design(optimizer, lambda u: 1.0 - 4.0 * float(np.sum((u - 0.5) ** 2)))
+    model = optimizer.model
+    evaluated = np.array([normalized(e.x) for e in optimizer.result().history])
+    seeded = np.random.default_rng(0).random((16, 3))
+    u_star = maximize_in_box(model.mean, np.vstack((evaluated, seeded)))
+    assert np.linalg.norm(u_star - 0.5) <= KrigingSettings().epsilon
+    assert optimizer.last_step == "mse"
+    asked = normalized(optimizer.ask())
+    assert np.min(np.linalg.norm(evaluated - asked, axis=1)) > 0.3
+    probes = np.random.default_rng(6).random((2000, 3))
+    assert model.mse_factor(asked)[0] >= max(model.mse_factor(p)[0] for p in probes)
+
+
+def test_predictor_step_when_the_model_maximum_is_away_from_the_evaluated_points():
+    optimizer = KrigingOptimizer(box_settings())
+    tell_design(optimizer, lambda u: float(u @ np.array([1.0, 0.5, -0.3])))  # rising towards a corner
+    assert optimizer.last_step == "predictor"
+    model = optimizer.model
+    evaluated = np.array([normalized(e.x) for e in optimizer.result().history])
+    asked = normalized(optimizer.ask())
+    assert np.min(np.linalg.norm(evaluated - asked, axis=1)) > KrigingSettings().epsilon
+    assert model.mean(asked)[0] > max(model.mean(p)[0] for p in evaluated)
+
+
+def test_kriging_step_switches_on_epsilon():
+    points, values = dace_data()
+    model = fit_dace(points, values, 1e-4)
+    seeded = np.random.default_rng(0).random((16, 3))
+    starts = np.vstack((points[np.argsort(-values)[:3]], seeded))
+    u, step = kriging_step(model, points, starts, seeded, 0.0)
+    distance = float(np.min(np.linalg.norm(points - u, axis=1)))
+    assert step == "predictor" and distance > 0.0
+    assert kriging_step(model, points, starts, seeded, distance)[1] == "mse"
+
+
+def evaluations_within(result, optimum_u: np.ndarray, optimum: float) -> tuple[int, int]:
+    """First evaluation (1-based) with a value within 5 % of ``optimum``, and within 0.05 of its point."""
+    values = [e.value for e in result.history]
+    close = [np.max(np.abs(normalized(e.x) - optimum_u)) <= 0.05 for e in result.history]
+    return values.index(next(v for v in values if v >= optimum - 0.05 * abs(optimum))) + 1, close.index(True) + 1
+
+
+def test_quadratic_with_interior_maximum_is_found_within_tolerance_in_the_budget():
+    result = run(KrigingOptimizer(box_settings()), quadratic(INTERIOR))
+    assert result.status is Status.BUDGET_EXHAUSTED
+    assert result.evaluations == 40
+    assert np.max(np.abs(normalized(result.best_x) - INTERIOR)) <= 0.02
+    assert result.best_value == pytest.approx(1.0, abs=5e-4)
+    # Measured: within 5 % of the value at evaluation 8 (the first model point; x0 is
+    # at 0.902 already), within 0.05 of the maximizer (every coordinate) at evaluation 14.
+    by_value, by_point = evaluations_within(result, INTERIOR, 1.0)
+    assert by_value == 8
+    assert by_point <= 16
+
+
+def test_quadratic_with_maximum_on_a_bound_is_found_on_that_bound():
+    objective = quadratic(BEYOND_UPPER_0)
+    optimum_u = face_optimum(BEYOND_UPPER_0)
+    optimum = objective(LOWER + optimum_u * SPAN)
+    optimizer = KrigingOptimizer(box_settings())
+    while not optimizer.done:
+        x = optimizer.ask()
+        assert np.all(x >= LOWER) and np.all(x <= UPPER)
+        optimizer.tell(x, objective(x))
+    result = optimizer.result()
+    assert result.evaluations == 40
+    assert result.best_x[0] == UPPER[0]  # the SQP stops on the bound, the map back keeps it there
+    assert np.max(np.abs(normalized(result.best_x) - optimum_u)) <= 0.02
+    assert result.best_value == pytest.approx(optimum, abs=5e-4)
+    # Measured: within 5 % of the value (0.842) at evaluation 13, within 0.05 of the point at 20.
+    by_value, by_point = evaluations_within(result, optimum_u, optimum)
+    assert by_value <= 15
+    assert by_point <= 24
+
+
+def test_two_fresh_optimizers_told_the_same_values_ask_the_same_points():
+    objective = quadratic(INTERIOR)
+    first = run(KrigingOptimizer(box_settings(max_evaluations=14)), objective)
+    second = run(KrigingOptimizer(box_settings(max_evaluations=14)), objective)
+    assert first.history == second.history  # bit for bit: no unseeded randomness
+
+
+def test_replay_of_the_log_into_a_fresh_optimizer_from_settings_asks_the_same_next_point():
+    objective = quadratic(np.array([0.2, 0.8, 0.4]))
+    original = KrigingOptimizer(box_settings(max_evaluations=14))
+    asked = []
+    while not original.done:
+        asked.append(original.ask())
+        original.tell(asked[-1], objective(asked[-1]))
+    full = original.result()
+    for k in (7, 10):
+        fresh = KrigingOptimizer(KrigingSettings(**json.loads(json.dumps(original.settings()))))
+        resumed = replay(fresh, full.history[:k])
+        assert np.array_equal(resumed.ask(), asked[k])
+    assert run(resumed, objective) == full
+
+
+def test_budget_caps_the_evaluations_even_inside_the_design():
+    for budget in (3, 10):
+        optimizer = KrigingOptimizer(box_settings(max_evaluations=budget))
+        result = run(optimizer, quadratic(INTERIOR))
+        assert result.status is Status.BUDGET_EXHAUSTED
+        assert result.evaluations == budget
+        assert str(budget) in result.message
+        with pytest.raises(RuntimeError, match="done"):
+            optimizer.ask()
+
+
+def test_settings_round_trip_through_json():
+    optimizer = KrigingOptimizer(KrigingSettings(epsilon=0.05, nugget=1e-3, starts=8, seed=7, max_evaluations=30))
+    settings = json.loads(json.dumps(optimizer.settings()))
+    assert settings["epsilon"] == 0.05 and settings["x0"] == list(SEED_START)
+    rebuilt = KrigingOptimizer(KrigingSettings(**settings))
+    assert rebuilt.settings() == optimizer.settings()
+    assert rebuilt.name == "kriging"
+    assert np.array_equal(rebuilt.ask(), optimizer.ask())
+
+
+@pytest.mark.parametrize(
+    ("settings", "field"),
+    [
+        ({"design_step": 0.0}, "design_step"),
+        ({"design_step": 0.3}, "design_step"),
+        ({"epsilon": -0.1}, "epsilon"),
+        ({"epsilon": "near"}, "epsilon"),
+        ({"nugget": 0.0}, "nugget"),
+        ({"nugget": 2.0}, "nugget"),
+        ({"starts": 0}, "starts"),
+        ({"seed": -1}, "seed"),
+        ({"seed": 1.5}, "seed"),
+        ({"max_evaluations": 0}, "max_evaluations"),
+        ({"max_evaluations": True}, "max_evaluations"),
+        ({"x0": (2.0, 0.75, 0.5)}, "x0"),
+        ({"x0": (0.5, math.nan, 0.5)}, "x0"),
+        ({"lower": (0.0, 0.0)}, "same length"),
+        ({"upper": (0.0, 1.5, 1.0)}, "lower"),
+    ],
+)
+def test_invalid_settings_are_rejected_naming_the_field(settings, field):
+    with pytest.raises(ValueError, match=field):
+        KrigingSettings(**settings)
