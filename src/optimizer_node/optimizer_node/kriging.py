@@ -44,21 +44,34 @@ maximizer do not change under that affine map, but the numbers (``sigma^2``, the
 SQP's stopping tolerance, the EI's ``xi``) become independent of the speed's scale.
 
 Why not smt's ``KRG``: with ``poly='constant', corr='squar_exp'`` it is this model
-(``test_opt_kriging`` checks that both predict the same at the same ``theta``) and
-it is deterministic (its multistart uses ``seed``, default 41), but one fit of 40
-points in 3-D took 3.7 s with its default ``n_start=10`` (0.44 s with one start)
-on one core of the development machine, and every predictor call costs 2 to 3 ms of
-Python overhead, so an SQP with several starts adds about a second more. This
-implementation does the same computations with numpy/scipy and analytic gradients
-(likelihood, predictor, MSE, EI): one ask/tell at 40 points (fit + all SQP starts)
-took about 0.03 s on that machine. The likelihood is maximized by L-BFGS-B over
-``log theta`` from three fixed starts, so no random number is drawn in a fit.
+(``test_opt_kriging`` checks that both predict the same mean and MSE at the same
+``theta``) and, built afresh for each fit, deterministic (its multistart draws from
+``seed``, default 41),
+but it is too slow for one ask/tell per gait: one fit of 40 points in 3-D took
+2.8 s with its default ``n_start=10`` and 0.44 s with one start, and each call of
+the predictor with its variance costs 2.7 ms, each gradient component 1.8 ms, of
+Python overhead; a multistart SQP makes a few hundred such calls, seconds more.
+This implementation does the same linear algebra with numpy/scipy and analytic
+gradients (likelihood, predictor, MSE, EI): a fit of 40 points takes 0.045 s, a
+predictor and MSE with their gradients 0.1 ms, and one whole ask/tell at 40 points
+(fit + every SQP start) took 0.16 to 0.25 s for the kriging optimizer (its MSE step
+runs a second multistart) and 0.05 to 0.19 s for :mod:`~optimizer_node.bayes`
+(one core of the development machine, five landscapes, two runs). The likelihood is
+maximized by L-BFGS-B over ``ln theta`` from three fixed starts, so a fit draws no
+random number.
+
+Unlike the other optimizers of the package, whose ``tell`` is arithmetic in
+microseconds, ``tell`` here fits and optimizes for those 0.1 to 0.3 s (``ask`` stays
+free): negligible beside a gait trial, but a caller that must not block its
+executor that long hands ``tell`` to a worker.
 
 Everything is a pure function of the told values: the fit's starts are constants
 and the predictor's extra starts are drawn once, at construction, from
 ``numpy.random.default_rng(seed)``; so a fresh optimizer built from
 :meth:`~KrigingOptimizer.settings` and fed the log by
-:func:`~optimizer_node.ask_tell.replay` asks the same next point.
+:func:`~optimizer_node.ask_tell.replay` asks the same next point, bit for bit with
+the same numpy/scipy/BLAS build (another build may round differently, and then
+``replay`` reports the divergence rather than continuing silently).
 """
 
 from __future__ import annotations
@@ -100,7 +113,7 @@ _SQP_OPTIONS = {"ftol": 1e-10, "maxiter": 100}
 """SLSQP stopping rule; the maximized functions are of order 1 (standardized values)."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class DaceModel:
     """An ordinary kriging model fitted to points in ``[0, 1]^d`` and their told values.
 
@@ -114,6 +127,7 @@ class DaceModel:
     theta: np.ndarray
     """Correlation parameters per dimension [1 / (normalized unit)^2]."""
     nugget: float
+    """Added to the diagonal of the correlation matrix [fraction of ``sigma2``]."""
     value_mean: float
     """Mean of the told values [m/s] (standardization offset)."""
     value_scale: float
@@ -165,21 +179,34 @@ class DaceModel:
         return max(factor, 0.0) * scale, gradient * scale
 
 
+class _Data:
+    """Basis points, their standardized values and the squared offsets of all pairs, shared by every ``theta``."""
+
+    def __init__(self, points: np.ndarray, values: np.ndarray) -> None:
+        self.points = np.asarray(points, dtype=float)
+        values = np.asarray(values, dtype=float)
+        self.value_mean = float(values.mean())
+        self.spread = float(values.std())
+        self.value_scale = self.spread if self.spread > 0.0 else 1.0
+        self.z = (values - self.value_mean) / self.value_scale
+        offsets = self.points[:, None, :] - self.points[None, :, :]
+        self.squared = offsets * offsets  # (n, n, d)
+
+    def model(self, theta: np.ndarray, nugget: float, sigma2: float | None = None) -> DaceModel:
+        """The model at ``theta`` (``sigma2`` by maximum likelihood unless given)."""
+        return _dace_at(
+            self.points, self.z, np.exp(-(self.squared @ theta)), theta, nugget, self.value_mean, self.value_scale,
+            sigma2,
+        )
+
+
 def dace_model(points: np.ndarray, values: np.ndarray, nugget: float, theta: np.ndarray) -> DaceModel:
     """The DACE model of ``values`` at ``points`` (normalized) for a given ``theta`` (no fit of ``theta``).
 
     ``beta`` and ``sigma2`` are the maximum-likelihood estimates at that ``theta``;
     its ``neg_log_likelihood`` is what :func:`fit_dace` minimizes.
     """
-    points = np.asarray(points, dtype=float)
-    values = np.asarray(values, dtype=float)
-    theta = np.asarray(theta, dtype=float)
-    spread = float(values.std())
-    value_scale = spread if spread > 0.0 else 1.0
-    offsets = points[:, None, :] - points[None, :, :]
-    kernel = np.exp(-((offsets * offsets) @ theta))
-    z = (values - values.mean()) / value_scale
-    return _dace_at(points, z, kernel, theta, nugget, float(values.mean()), value_scale, None)
+    return _Data(points, values).model(np.asarray(theta, dtype=float), nugget)
 
 
 def fit_dace(points: np.ndarray, values: np.ndarray, nugget: float) -> DaceModel:
@@ -193,23 +220,16 @@ def fit_dace(points: np.ndarray, values: np.ndarray, nugget: float) -> DaceModel
     ``theta_j = FLAT_THETA`` and ``sigma2 = 1``, so its MSE still tells where
     nothing has been evaluated.
     """
-    points = np.asarray(points, dtype=float)
-    values = np.asarray(values, dtype=float)
-    dimension = points.shape[1]
-    value_mean = float(values.mean())
-    spread = float(values.std())
-    value_scale = spread if spread > 0.0 else 1.0
-    z = (values - value_mean) / value_scale
-    offsets = points[:, None, :] - points[None, :, :]
-    squared = offsets * offsets  # (n, n, d)
-    if spread == 0.0:
-        theta = np.full(dimension, FLAT_THETA)
-        return _dace_at(points, z, np.exp(-(squared @ theta)), theta, nugget, value_mean, value_scale, 1.0)
+    data = _Data(points, values)
+    dimension = data.points.shape[1]
+    if data.spread == 0.0:
+        return data.model(np.full(dimension, FLAT_THETA), nugget, sigma2=1.0)
+    squared = data.squared
 
     def objective(log_theta: np.ndarray) -> tuple[float, np.ndarray]:
         theta = np.exp(log_theta)
         kernel = np.exp(-(squared @ theta))
-        model = _dace_at(points, z, kernel, theta, nugget, value_mean, value_scale, None)
+        model = _dace_at(data.points, data.z, kernel, theta, nugget, data.value_mean, data.value_scale, None)
         # d/d theta_k of n ln sigma2 + ln det R, with dR/d theta_k = -D_k o K (D_k the squared
         # offsets along k) and no term from beta, which is optimal for every theta.
         weighted = squared * kernel[:, :, None]
@@ -225,8 +245,7 @@ def fit_dace(points: np.ndarray, values: np.ndarray, nugget: float) -> DaceModel
         if best is None or result.fun < best[0]:
             best = (float(result.fun), result.x)
     assert best is not None
-    theta = np.exp(best[1])
-    return _dace_at(points, z, np.exp(-(squared @ theta)), theta, nugget, value_mean, value_scale, None)
+    return data.model(np.exp(best[1]), nugget)
 
 
 def _dace_at(
@@ -328,16 +347,16 @@ class SurrogateSettings:
     - ``nugget``: added to the diagonal of the correlation matrix, the measurement
       noise variance as a fraction of the process variance ``sigma^2`` [1]; at
       least 1e-10, so ``R`` stays positive definite. On five peaked 3-D speed
-      landscapes with 3 % measurement noise (40 evaluations each) 1e-4 gave the best
-      mean of the nuggets tried (1e-6 to 1e-2): the best measured gait reached on
-      average 98.5 % (kriging) and 98.9 % (bayes) of the optimum, against 93 %/96 %
-      with 1e-3 and 90 %/89 % with 1e-6. The maximum-likelihood ``sigma^2`` of a smooth
-      landscape is many times the sample variance, so 1e-4 of it is about the noise.
-      The results scatter between neighbouring nuggets (3e-4: 93 %/97 %): it is a
-      sound value, not a tuned optimum.
+      landscapes (the seed's 1 Hz optimum and four random ones) with 3 % measurement
+      noise, three noise draws each, 40 evaluations, the best measured gait reached
+      on average 96.7 % (kriging) and 97.3 % (bayes) of the optimum with 1e-4,
+      95.7 %/96.9 % with 1e-3 and 95.7 %/97.1 % with 1e-2; on one draw 1e-5 and 1e-6
+      did worse (92 %/97 %, 90 %/89 %). The differences are small beside the scatter
+      between runs: 1e-4 is a sound value, not a tuned optimum.
     - ``starts``: number of seeded start points of the multistart SQP (the best
-      evaluated points start it too); 16 in 3-D found the same maxima as 64 on the
-      test landscapes at a quarter of the cost.
+      evaluated points start it too); with 40 points on the five landscapes above,
+      16 found the same next point as 64 (predictor, MSE and EI) at a quarter of the
+      cost.
     - ``seed``: seed of ``numpy.random.default_rng`` that draws those start points
       once, uniformly in the box; the optimizer draws nothing else.
     - ``max_evaluations``: hard budget; 40 is the issue's limit.
@@ -353,18 +372,7 @@ class SurrogateSettings:
     max_evaluations: int = 40
 
     def __post_init__(self) -> None:
-        for field in ("lower", "upper", "x0"):
-            object.__setattr__(self, field, validate.vector(field, getattr(self, field)))
-        if not len(self.lower) == len(self.upper) == len(self.x0):
-            raise ValueError(
-                f"lower, upper and x0 must have the same length, got "
-                f"{len(self.lower)}, {len(self.upper)}, {len(self.x0)}"
-            )
-        for i, (lo, hi, start) in enumerate(zip(self.lower, self.upper, self.x0, strict=True)):
-            if not lo < hi:
-                raise ValueError(f"lower[{i}] = {lo} must be < upper[{i}] = {hi}")
-            if not lo <= start <= hi:
-                raise ValueError(f"x0[{i}] = {start} must be in [lower, upper] = [{lo}, {hi}]")
+        validate.box_and_start(self)
         step = validate.number("design_step", self.design_step, 0.0, 0.25)
         if step == 0.0:
             raise ValueError("design_step must be in (0, 0.25], got 0")

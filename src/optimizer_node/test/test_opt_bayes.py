@@ -1,0 +1,227 @@
+"""EGO (expected improvement on the kriging model): EI, shared model and design, optima, replay."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+from scipy.stats import norm
+
+from optimizer_node.ask_tell import Status, replay
+from optimizer_node.bayes import BayesOptimizer, BayesSettings, expected_improvement
+from optimizer_node.kriging import KrigingOptimizer, KrigingSettings, fit_dace
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
+
+# The box and quadratics of test_opt_powell / test_opt_kriging (each test module stands alone).
+LOWER = np.array([-1.0, 0.0, 10.0])
+UPPER = np.array([3.0, 0.5, 20.0])
+SPAN = UPPER - LOWER
+HESSIAN = np.array([[2.0, 0.6, 0.2], [0.6, 1.5, 0.3], [0.2, 0.3, 1.0]])
+INTERIOR = np.array([0.7, 0.3, 0.6])
+BEYOND_UPPER_0 = np.array([1.3, 0.2, 0.5])
+
+
+def quadratic(centre_u: np.ndarray):
+    """A concave quadratic in normalized coordinates, maximal (value 1) at ``centre_u``."""
+
+    def value(x: np.ndarray) -> float:
+        d = (np.asarray(x) - LOWER) / SPAN - centre_u
+        return float(1.0 - d @ HESSIAN @ d)
+
+    return value
+
+
+def face_optimum(centre_u: np.ndarray) -> np.ndarray:
+    """KKT oracle for ``centre_u[0] > 1``: u_0 = 1 is active, the rest minimize on that face."""
+    rest = centre_u[1:] - np.linalg.solve(HESSIAN[1:, 1:], HESSIAN[1:, 0] * (1.0 - centre_u[0]))
+    return np.concatenate(([1.0], rest))
+
+
+def run(optimizer, objective):
+    while not optimizer.done:
+        x = optimizer.ask()
+        optimizer.tell(x, objective(x))
+    return optimizer.result()
+
+
+def normalized(x) -> np.ndarray:
+    return (np.asarray(x) - LOWER) / SPAN
+
+
+def evaluations_within(result, optimum_u: np.ndarray, optimum: float) -> tuple[int, int]:
+    """First evaluation (1-based) with a value within 5 % of ``optimum``, and within 0.05 of its point."""
+    values = [e.value for e in result.history]
+    close = [np.max(np.abs(normalized(e.x) - optimum_u)) <= 0.05 for e in result.history]
+    return values.index(next(v for v in values if v >= optimum - 0.05 * abs(optimum))) + 1, close.index(True) + 1
+
+
+def dace_data(n: int = 25, seed: int = 3):
+    rng = np.random.default_rng(seed)
+    points = rng.random((n, 3))
+    values = np.sin(3.0 * points[:, 0]) + points[:, 1] ** 2 - 0.5 * points[:, 2] + 0.01 * rng.standard_normal(n)
+    return points, values
+
+
+def box_settings(**overrides) -> BayesSettings:
+    return BayesSettings(lower=tuple(LOWER), upper=tuple(UPPER), x0=tuple(LOWER + 0.5 * SPAN), **overrides)
+
+
+def test_expected_improvement_is_the_mean_excess_of_the_predictive_normal():
+    points, values = dace_data()
+    model = fit_dace(points, values, 1e-4)
+    best, xi = 0.8, 0.05
+    for u in np.random.default_rng(8).random((4, 3)):
+        mu = (model.mean(u)[0] - model.value_mean) / model.value_scale
+        s = math.sqrt(model.mse_factor(u)[0] * model.sigma2)
+        excess = quad(lambda y, mu=mu, s=s: (y - best - xi) * norm.pdf(y, mu, s), best + xi, mu + 12 * s)[0]
+        assert expected_improvement(model, u, best, xi)[0] == pytest.approx(excess, rel=1e-6, abs=1e-12)
+
+
+def test_expected_improvement_gradient_matches_finite_differences():
+    points, values = dace_data()
+    model = fit_dace(points, values, 1e-2)  # well conditioned, so the differences are accurate
+    best = max((model.mean(p)[0] - model.value_mean) / model.value_scale for p in points)
+    for u in np.random.default_rng(9).random((5, 3)):
+        gradient = expected_improvement(model, u, best, 0.01)[1]
+        numeric = [
+            (expected_improvement(model, u + 1e-5 * e, best, 0.01)[0]
+             - expected_improvement(model, u - 1e-5 * e, best, 0.01)[0]) / 2e-5
+            for e in np.eye(3)
+        ]
+        assert gradient == pytest.approx(numeric, rel=1e-5, abs=1e-9)
+
+
+def test_without_uncertainty_expected_improvement_is_the_plain_improvement():
+    points, values = dace_data()
+    model = fit_dace(points, values, 1e-10)  # interpolates: no uncertainty at a basis point
+    u = points[0]
+    mu = (model.mean(u)[0] - model.value_mean) / model.value_scale
+    assert expected_improvement(model, u, mu - 0.3, 0.1)[0] == pytest.approx(0.2, abs=1e-5)
+    assert expected_improvement(model, u, mu + 0.3, 0.1)[0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_design_and_model_are_those_of_the_kriging_optimizer():
+    bayes = BayesOptimizer()
+    kriging = KrigingOptimizer()
+    assert tuple(bayes.ask()) == SEED_START
+    assert all(np.array_equal(b, k) for b, k in zip(bayes.design, kriging.design, strict=True))
+    values = [0.10, 0.12, 0.08, 0.11, 0.09, 0.13, 0.07]
+    for value in values:
+        bayes.tell(bayes.ask(), value)
+        kriging.tell(kriging.ask(), value)
+    assert bayes.last_step == "ei"
+    assert np.array_equal(bayes.model.theta, kriging.model.theta)
+    evaluated = np.array([normalized_default(e.x) for e in bayes.result().history])
+    assert np.array_equal(bayes.model.points, evaluated)
+
+
+def normalized_default(x) -> np.ndarray:
+    return (np.asarray(x) - np.array(DEFAULT_LOWER)) / (np.array(DEFAULT_UPPER) - np.array(DEFAULT_LOWER))
+
+
+def test_the_asked_point_maximizes_expected_improvement():
+    optimizer = BayesOptimizer(box_settings())
+    objective = quadratic(INTERIOR)
+    for _ in range(9):
+        optimizer.tell(optimizer.ask(), objective(optimizer.ask()))
+    model = optimizer.model
+    best = max((model.mean(p)[0] - model.value_mean) / model.value_scale for p in model.points)
+    asked = normalized(optimizer.ask())
+    probes = np.random.default_rng(10).random((2000, 3))
+    ei_asked = expected_improvement(model, asked, best, BayesSettings().xi)[0]
+    assert ei_asked >= max(expected_improvement(model, p, best, BayesSettings().xi)[0] for p in probes)
+
+
+def test_quadratic_with_interior_maximum_is_found_within_tolerance_in_the_budget():
+    result = run(BayesOptimizer(box_settings()), quadratic(INTERIOR))
+    assert result.status is Status.BUDGET_EXHAUSTED
+    assert result.evaluations == 40
+    assert np.max(np.abs(normalized(result.best_x) - INTERIOR)) <= 0.02
+    assert result.best_value == pytest.approx(1.0, abs=5e-4)
+    # Measured: within 5 % of the value at evaluation 8, within 0.05 of the point at 10.
+    by_value, by_point = evaluations_within(result, INTERIOR, 1.0)
+    assert by_value == 8
+    assert by_point <= 12
+
+
+def test_quadratic_with_maximum_on_a_bound_is_found_on_that_bound():
+    objective = quadratic(BEYOND_UPPER_0)
+    optimum_u = face_optimum(BEYOND_UPPER_0)
+    optimum = objective(LOWER + optimum_u * SPAN)
+    optimizer = BayesOptimizer(box_settings())
+    while not optimizer.done:
+        x = optimizer.ask()
+        assert np.all(x >= LOWER) and np.all(x <= UPPER)
+        optimizer.tell(x, objective(x))
+    result = optimizer.result()
+    assert result.best_x[0] == UPPER[0]
+    assert np.max(np.abs(normalized(result.best_x) - optimum_u)) <= 0.02
+    assert result.best_value == pytest.approx(optimum, abs=5e-4)
+    # Measured: within 5 % of the value (0.842) at evaluation 12, within 0.05 of the point at 16.
+    by_value, by_point = evaluations_within(result, optimum_u, optimum)
+    assert by_value <= 14
+    assert by_point <= 20
+
+
+def test_two_fresh_optimizers_told_the_same_values_ask_the_same_points():
+    objective = quadratic(INTERIOR)
+    first = run(BayesOptimizer(box_settings(max_evaluations=14)), objective)
+    second = run(BayesOptimizer(box_settings(max_evaluations=14)), objective)
+    assert first.history == second.history
+
+
+def test_replay_of_the_log_into_a_fresh_optimizer_from_settings_asks_the_same_next_point():
+    objective = quadratic(np.array([0.2, 0.8, 0.4]))
+    original = BayesOptimizer(box_settings(max_evaluations=14))
+    asked = []
+    while not original.done:
+        asked.append(original.ask())
+        original.tell(asked[-1], objective(asked[-1]))
+    full = original.result()
+    for k in (7, 11):
+        fresh = BayesOptimizer(BayesSettings(**json.loads(json.dumps(original.settings()))))
+        resumed = replay(fresh, full.history[:k])
+        assert np.array_equal(resumed.ask(), asked[k])
+    assert run(resumed, objective) == full
+
+
+def test_budget_caps_the_evaluations():
+    optimizer = BayesOptimizer(box_settings(max_evaluations=9))
+    result = run(optimizer, quadratic(INTERIOR))
+    assert result.status is Status.BUDGET_EXHAUSTED
+    assert result.evaluations == 9
+    assert "9" in result.message
+    with pytest.raises(RuntimeError, match="done"):
+        optimizer.ask()
+
+
+def test_settings_round_trip_through_json():
+    optimizer = BayesOptimizer(BayesSettings(xi=0.1, starts=8, seed=3, max_evaluations=25))
+    settings = json.loads(json.dumps(optimizer.settings()))
+    assert settings["xi"] == 0.1 and "epsilon" not in settings
+    rebuilt = BayesOptimizer(BayesSettings(**settings))
+    assert rebuilt.settings() == optimizer.settings()
+    assert rebuilt.name == "bayes"
+    assert np.array_equal(rebuilt.ask(), optimizer.ask())
+    with pytest.raises(TypeError, match="epsilon"):
+        BayesSettings(**KrigingSettings().to_dict())
+
+
+@pytest.mark.parametrize(
+    ("settings", "field"),
+    [
+        ({"xi": -0.01}, "xi"),
+        ({"xi": math.inf}, "xi"),
+        ({"nugget": 1e-12}, "nugget"),
+        ({"design_step": 0.5}, "design_step"),
+        ({"starts": 2.0}, "starts"),
+        ({"max_evaluations": 0}, "max_evaluations"),
+        ({"x0": (0.5, 0.75)}, "same length"),
+    ],
+)
+def test_invalid_settings_are_rejected_naming_the_field(settings, field):
+    with pytest.raises(ValueError, match=field):
+        BayesSettings(**settings)
