@@ -9,6 +9,7 @@ import sys
 import pytest
 
 from amphibot.conditions import CONDITIONS, MEDIA, get_conditions, seed_results
+from optimizer_node.protocols import BODY_LENGTH_M
 
 SMALL = ["--runs", "2", "--budget", "3", "--grid-amplitudes", "10,40", "--grid-phase-lags", "0.75"]
 
@@ -25,7 +26,7 @@ def test_seed_results_cover_the_ten_conditions_and_every_speed_pair_checks_with_
     data = seed_results()
     assert set(data["conditions"]) == set(CONDITIONS) and len(CONDITIONS) == 10
     length = data["body_length_m"]
-    assert length == pytest.approx(0.77)
+    assert length == pytest.approx(BODY_LENGTH_M)  # the seed agrees with the emulator's robot
     for name, entry in data["conditions"].items():
         assert entry["figure"] == CONDITIONS[name].seed_figure
         assert entry["section"].startswith("VII-")

@@ -3,9 +3,12 @@
 Prints one JSON object (with --json) with:
 
 - ``inprocess_vs_bare_mujoco``: physics steps/s of the in-process runner (CPG,
-  servos, tracker, wheel law) over plain ``mj_step`` on the same model (goal >= 0.8);
+  servos, tracker, wheel law) over plain ``mj_step`` on the same model: the
+  physics-only model without the visual geoms, which the in-process runner uses
+  (``bare_mujoco_steps_per_s``; goal >= 0.8);
 - ``lockstep_graph_vs_bare_mujoco``: the same for the four-process lockstep graph
-  (sim bridge, CPG, tracker; DDS round trip every tick) (goal >= 0.5);
+  (sim bridge, CPG, tracker; DDS round trip every frame), over plain ``mj_step`` on the
+  bridge's model with its visual geoms (``bare_mujoco_full_model_steps_per_s``);
 - ``realtime_period_p99_error_ms`` and ``realtime_missed_ticks``: the realtime CPG's
   10 ms period, as the wake-up error of its loop after each deadline: the worst p99
   and the sum of missed ticks of the CPG's own 10 s reports that fall inside the
@@ -28,7 +31,7 @@ import time
 
 import numpy as np
 
-BODY_LENGTH_M = 0.77
+from optimizer_node.protocols import BODY_LENGTH_M
 
 
 def inprocess_steps_per_s(world: str = "flat", sim_seconds: float = 10.0) -> float:
@@ -114,16 +117,17 @@ def run_bench(args: argparse.Namespace) -> int:
 
     seconds = args.seconds
     n_substeps = Simulation("flat").n_substeps
-    bare = bare_mujoco_steps_per_s("flat", 10.0)
+    bare = bare_mujoco_steps_per_s("flat", 10.0, visuals=False)
     inproc = inprocess_steps_per_s("flat", 10.0)
-    sim_only = simulation_steps_per_s("flat", 10.0)
-    bare_again = bare_mujoco_steps_per_s("flat", 10.0)  # bracket the measurements against load changes
+    sim_only = simulation_steps_per_s("flat", 10.0, visuals=False)
+    bare_again = bare_mujoco_steps_per_s("flat", 10.0, visuals=False)  # bracket the measurements against load changes
     bare = 0.5 * (bare + bare_again)
+    bare_full = bare_mujoco_steps_per_s("flat", 10.0)
 
     wall, sim = _graph_probe("lockstep", min(20.0, seconds), "/clock")
     lockstep_ticks_per_s = (sim[-1] - sim[0]) / 0.01 / (wall[-1] - wall[0]) if len(sim) > 1 else 0.0
     lockstep_steps = lockstep_ticks_per_s * n_substeps
-    bare_after = bare_mujoco_steps_per_s("flat", 10.0)
+    bare_full_after = bare_mujoco_steps_per_s("flat", 10.0)
 
     lines: list[tuple[float, str]] = []
     recv, _ = _graph_probe("realtime", seconds, "/cpg/setpoints", lines)
@@ -140,7 +144,8 @@ def run_bench(args: argparse.Namespace) -> int:
         "inprocess_vs_bare_mujoco": inproc / bare,
         "simulation_only_vs_bare_mujoco": sim_only / bare,
         "lockstep_graph_steps_per_s": lockstep_steps,
-        "lockstep_graph_vs_bare_mujoco": lockstep_steps / (0.5 * (bare + bare_after)),
+        "bare_mujoco_full_model_steps_per_s": 0.5 * (bare_full + bare_full_after),
+        "lockstep_graph_vs_bare_mujoco": lockstep_steps / (0.5 * (bare_full + bare_full_after)),
         "lockstep_realtime_factor": lockstep_ticks_per_s * 0.01,
         "realtime_seconds": seconds,
         "realtime_windows_10s": len(windows),

@@ -7,7 +7,7 @@ import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-BODY_LENGTH_M = 0.77
+from optimizer_node.protocols import BODY_LENGTH_M
 
 
 @dataclass(frozen=True)

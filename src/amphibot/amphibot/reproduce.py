@@ -25,6 +25,7 @@ action has no goal for a single cell). Every Powell run's store is kept in
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import os
@@ -246,7 +247,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
                   TextColumn("{task.fields[last]}"), TimeElapsedColumn(), console=console) as bar, \
             open(out / "units.jsonl", "w") as log:
         task = bar.add_task(f"reproduce: {len(conditions)} conditions", total=len(units), last="")
-        for result in _chain(execute(pooled, jobs, args.scheduler), map(run_unit, graphed)):
+        for result in itertools.chain(execute(pooled, jobs, args.scheduler), map(run_unit, graphed)):
             results.append(result)
             log.write(json.dumps(result) + "\n")
             log.flush()
@@ -264,11 +265,6 @@ def run_reproduce(args: argparse.Namespace) -> int:
             print(_condition_line(c))
         print(f"{len(results)} units in {wall_s:.0f} s wall; report {out / 'report.md'}")
     return 0 if all(r["status"] != "FAILED" for c in summary["conditions"] for r in c["runs"]) else 1
-
-
-def _chain(*iterables: Iterator[dict]) -> Iterator[dict]:
-    for it in iterables:
-        yield from it
 
 
 def _describe(result: dict) -> str:

@@ -343,6 +343,7 @@ def bare_mujoco_steps_per_s(
     spec: RobotSpec | None = None,
     physics_dt_s: float = 0.001,
     control_period_s: float = 0.01,
+    visuals: bool = True,
 ) -> float:
     """Physics steps per wall-clock second of plain ``mj_step`` on the same model, one core.
 
@@ -352,7 +353,7 @@ def bare_mujoco_steps_per_s(
     """
     w = get_world(world)
     n = compute_n_substeps(control_period_s, physics_dt_s)
-    model = mujoco.MjModel.from_xml_string(build_mjcf(spec if spec is not None else RobotSpec(), w, physics_dt_s))
+    model = mujoco.MjModel.from_xml_string(build_mjcf(spec if spec is not None else RobotSpec(), w, physics_dt_s, visuals))
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key(START_KEY).id)
     data.ctrl[N_JOINTS:] = 1.0
@@ -370,9 +371,10 @@ def simulation_steps_per_s(
     spec: RobotSpec | None = None,
     physics_dt_s: float = 0.001,
     control_period_s: float = 0.01,
+    visuals: bool = True,
 ) -> float:
     """Physics steps per wall-clock second of ``Simulation.step`` on the reference gait, one core."""
-    sim = Simulation(world, spec, physics_dt_s, control_period_s)
+    sim = Simulation(world, spec, physics_dt_s, control_period_s, visuals)
     gait = _reference_gait(round(sim_seconds / control_period_s), control_period_s)
     start = _time.perf_counter()
     for sp in gait:
