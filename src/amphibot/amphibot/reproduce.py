@@ -205,6 +205,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="grid total phase lags [cycles] (default: the seed's 0.25..1.5)")
     p.add_argument("--out", default="", help="report folder (default: runs/reproduce-<time>)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--rebuild", default=None, metavar="DIR",
+                   help="rewrite the report of an earlier study from its DIR/units.jsonl (no simulation)")
     p.add_argument("--readme", default=None, metavar="README.md",
                    help="also rewrite the measured block of this README (between its reproduce markers)")
 
@@ -213,7 +215,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from amphibot.reproduce_report import split_readme, update_readme, write_report
+    from amphibot.reproduce_report import split_readme, write_report
 
     if args.list:
         for c in CONDITIONS.values():
@@ -231,6 +233,8 @@ def run_reproduce(args: argparse.Namespace) -> int:
         raise ValueError(f"--scheduler = {args.scheduler!r}: expected tcp://HOST:PORT or local")
     if args.readme:
         split_readme(Path(args.readme))  # fail now, not after the study
+    if args.rebuild:
+        return _rebuild(Path(args.rebuild), conditions, args)
     jobs = args.jobs or os.cpu_count() or 1
     out = Path(args.out or time.strftime("runs/reproduce-%Y%m%d-%H%M%S"))
     store_dir = out / "stores"
@@ -256,6 +260,30 @@ def run_reproduce(args: argparse.Namespace) -> int:
     summary = write_report(out, conditions, results, {
         "wall_s": wall_s, "jobs": jobs, "scheduler": args.scheduler or "process pool", "mode": args.mode,
         "runs": args.runs, "budget": args.budget, "noise_std_m": args.noise, "seed": args.seed})
+    return _finish(summary, args, len(results), out)
+
+
+def _rebuild(folder: Path, conditions: list, args: argparse.Namespace) -> int:
+    """The report of an earlier study, from the results it logged as they arrived."""
+    from amphibot.reproduce_report import write_report
+
+    log, previous = folder / "units.jsonl", folder / "summary.json"
+    if not log.is_file():
+        raise ValueError(f"--rebuild {folder}: no units.jsonl there")
+    results = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
+    meta_keys = ("wall_s", "jobs", "scheduler", "mode", "runs", "budget", "noise_std_m", "seed")
+    meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in meta_keys} if previous.is_file() else {}
+    if set(meta) != set(meta_keys):
+        raise ValueError(f"--rebuild {folder}: summary.json is missing or lacks {sorted(set(meta_keys) - set(meta))}")
+    present = {r["condition"] for r in results}
+    summary = write_report(folder, [c for c in conditions if c.name in present], results, meta)
+    return _finish(summary, args, len(results), folder)
+
+
+def _finish(summary: dict, args: argparse.Namespace, units: int, out: Path) -> int:
+    from amphibot.reproduce_report import update_readme
+
+    wall_s = summary["wall_s"]
     if args.readme:
         update_readme(Path(args.readme), summary)
     if args.json:
@@ -263,7 +291,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
     else:
         for c in summary["conditions"]:
             print(_condition_line(c))
-        print(f"{len(results)} units in {wall_s:.0f} s wall; report {out / 'report.md'}")
+        print(f"{units} units in {wall_s:.0f} s wall; report {out / 'report.md'}")
     return 0 if all(r["status"] != "FAILED" for c in summary["conditions"] for r in c["runs"]) else 1
 
 

@@ -263,7 +263,11 @@ def _figures(folder: Path, conditions: list[Condition], grid: list[dict], runs: 
             ax_speed.axhline(seed["grid_max"]["speed_mps"], color="0.4", ls=":", label="seed's grid max")
             valid = [g["speed_mps"] for g in cells if g["speed_mps"] is not None]
             if valid:
-                ax_speed.axhline(max(valid), color="k", ls="--", label="grid max (this emulator)")
+                top = max(valid)
+                ax_speed.axhline(top, color="k", ls="--", label="grid max (this emulator)")
+                lowest = min((e["speed_mps"] for r in cond_runs for e in r["rows"] if not e["voided"]), default=0.0)
+                if top > 0 and lowest < -top:  # slides back far below: keep the forward speeds readable
+                    ax_speed.set_ylim(bottom=-top)
             ax_speed.set_xlabel("evaluation")
             ax_speed.set_ylabel("speed [m/s]")
             ax_speed.set_title(f"speed per evaluation (seed fig. {cond.seed_figure})")

@@ -113,10 +113,14 @@ def draw_landscape(fig, ax, results: list[dict], overlays: list[list[dict]]) -> 
         if r["speed_mps"] is not None and r["amplitude_deg"] in GRID_AMPLITUDES_DEG and r["phase_lag"] in GRID_PHASE_LAGS:
             grid[GRID_PHASE_LAGS.index(r["phase_lag"]), GRID_AMPLITUDES_DEG.index(r["amplitude_deg"])] = r["speed_mps"]
     da, dp = 5.0, 0.125
-    im = ax.imshow(grid, origin="lower", cmap="viridis", aspect="auto",
+    top = np.nanmax(grid) if np.isfinite(grid).any() else 1.0
+    # Slides back (large negative speeds on a slope) would flatten the colours of the gaits
+    # that move forward: the scale stops at -top and everything below shares its colour.
+    low = max(np.nanmin(grid), -abs(top)) if np.isfinite(grid).any() else 0.0
+    im = ax.imshow(grid, origin="lower", cmap="viridis", aspect="auto", vmin=low, vmax=top,
                    extent=(GRID_AMPLITUDES_DEG[0] - da, GRID_AMPLITUDES_DEG[-1] + da,
                            GRID_PHASE_LAGS[0] - dp, GRID_PHASE_LAGS[-1] + dp))
-    fig.colorbar(im, ax=ax, label="grid speed [m/s] (α1 = 1)")
+    fig.colorbar(im, ax=ax, label="grid speed [m/s] (α1 = 1)", extend="min" if np.nanmin(grid) < low else "neither")
     single = len(overlays) == 1
     for k, run in enumerate(overlays):
         valid = [r for r in run if not r.get("voided") and r["speed_mps"] is not None]
