@@ -92,18 +92,19 @@ def findings(summaries: dict[str, dict], grid: list[dict]) -> list[dict[str, Any
 
     freqs = ("0.4", "1.0")
     # 1. Optima differ between media.
-    pairs, differ = [], []
+    same, differ = [], []
     for f in freqs:
         present = [m for m in MEDIA if best(f"{m}_{f}") is not None]
         for i, m in enumerate(present):
             for n in present[i + 1:]:
-                moved = _moved(best(f"{m}_{f}"), best(f"{n}_{f}"))
-                pairs.append(f"{m} vs {n} at {f} Hz: {', '.join(moved) or 'same'}")
-                differ.append(bool(moved))
+                moved = bool(_moved(best(f"{m}_{f}"), best(f"{n}_{f}")))
+                differ.append(moved)
+                if not moved:
+                    same.append(f"{m} and {n} at {f} Hz")
     add("The fastest gaits differ from one medium to the other",
         None if not differ else sum(differ) >= 0.8 * len(differ),
-        f"{sum(differ)} of {len(differ)} pairs of media differ by > {MOVED_FRACTION:.0%} of a parameter's range"
-        + (f" ({'; '.join(pairs)})" if pairs else ""))
+        f"{sum(differ)} of {len(differ)} pairs of media have optima that differ by > {MOVED_FRACTION:.0%} of a "
+        f"parameter's range" + (f"; alike: {', '.join(same)}" if same else ""))
     # 2. Climbing wants larger amplitudes, descending very small ones.
     parts, ok = [], []
     for f in freqs:
