@@ -4,9 +4,12 @@ Each optimizer runs ``--seeds`` times from the seed's start point through the
 in-process runner (run k: tracker-noise seed and optimizer seed ``k``), in parallel
 with the seed's grid on the same protocol (the landscape, noise-free), so every run is
 scored against the grid maximum measured in the same command. The protocol is the one
-the world has in the reproduction of the seed's study: ``simulation`` on the slopes
-(a slide is a negative score), ``swim`` in water, and on flat ground the real-robot
-``online`` crawl (the main job's).
+the world has in the reproduction of the seed's study: ``simulation`` on flat ground
+and on the slopes (from the start pose, a slide is a negative score, never voided) and
+``swim`` in water. On flat ground ``--protocol online`` runs the real-robot crawl
+instead; there an optimizer that explores the corners of the box (kriging's MSE step,
+a GA's random individuals) can ask a gait that leaves the arena on every attempt, and
+its run then fails after three voided attempts, as the driver does for any optimizer.
 
 Per optimizer: evaluations until the best-so-far speed first reaches 95 % of the grid
 maximum (median and quartiles over the seeds; a run that never reaches it counts as
@@ -34,9 +37,9 @@ from optimizer_node.protocols import PROTOCOL_NAMES
 DEFAULT_OPTIMIZERS = tuple(n for n in OPTIMIZER_NAMES if n != "grid")
 """Every optimizer but the grid itself."""
 
-WORLD_PROTOCOLS = {"flat": "online", "slope_up": "simulation", "slope_down": "simulation", "water": "swim",
+WORLD_PROTOCOLS = {"flat": "simulation", "slope_up": "simulation", "slope_down": "simulation", "water": "swim",
                    "ground_to_water": "swim"}
-"""The protocol each world has in the reproduction of the seed's study (``amphibot.conditions``)."""
+"""The protocol each world has in the seed's simulated study (``amphibot.conditions``; swimming: the aquarium's)."""
 
 TARGET_FRACTION = 0.95
 """Best-so-far must reach this share of the grid maximum."""
