@@ -58,6 +58,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDR|local", help="Dask scheduler (see amphibot reproduce)")
     p.add_argument("--out", default="", help="output folder (default: runs/compare-<time>-<world>)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--rebuild", default=None, metavar="DIR",
+                   help="rewrite the tables and figure of an earlier comparison from DIR/units.jsonl (no simulation)")
 
 
 def _optimizer_list(text: str) -> list[str]:
@@ -85,10 +87,9 @@ def evals_to_reach(curve: list[float], target_mps: float) -> int | None:
 
 
 def _quartiles(values: list[float]) -> tuple[float, float, float]:
-    if len(values) == 1:
-        return values[0], values[0], values[0]
-    q1, q2, q3 = statistics.quantiles(values, n=4, method="inclusive")
-    return q1, q2, q3
+    """Nearest-rank quartiles (no interpolation, so a "never" = inf stays inf instead of becoming nan)."""
+    ranked = sorted(values)
+    return tuple(ranked[max(0, math.ceil(p * len(ranked)) - 1)] for p in (0.25, 0.5, 0.75))
 
 
 def summarize(optimizers: list[str], runs: list[dict], grid_max_mps: float | None) -> list[dict]:
@@ -122,6 +123,8 @@ def run_compare(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+    if args.rebuild:
+        return _rebuild(Path(args.rebuild), args)
     optimizers = _optimizer_list(args.optimizers)
     if not 1 <= args.seeds <= 100:
         raise ValueError(f"--seeds = {args.seeds}, allowed 1..100")
@@ -147,17 +150,33 @@ def run_compare(args: argparse.Namespace) -> int:
             log.write(json.dumps(result) + "\n")
             log.flush()
             bar.advance(task)
+    meta = {"world": args.world, "frequency_hz": args.frequency, "protocol": protocol, "seeds": args.seeds,
+            "budget": args.budget, "noise_std_m": args.noise, "wall_s": time.monotonic() - t0}
+    return _finish(out, optimizers, results, meta, args)
+
+
+def _rebuild(folder: Path, args: argparse.Namespace) -> int:
+    """The tables and figure of an earlier comparison, from the results it logged as they arrived."""
+    log, previous = folder / "units.jsonl", folder / "compare.json"
+    if not (log.is_file() and previous.is_file()):
+        raise ValueError(f"--rebuild {folder}: units.jsonl and compare.json must both be there")
+    results = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
+    keys = ("world", "frequency_hz", "protocol", "seeds", "budget", "noise_std_m", "wall_s")
+    meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in keys}
+    optimizers = list(dict.fromkeys(r["optimizer"] for r in results if r["kind"] == "run"))
+    return _finish(folder, optimizers, results, meta, args)
+
+
+def _finish(out: Path, optimizers: list[str], results: list[dict], meta: dict, args: argparse.Namespace) -> int:
     cells = [r for r in results if r["kind"] == "grid" and r["speed_mps"] is not None]
     grid_best = max(cells, key=lambda r: r["speed_mps"]) if cells else None
     runs = [r for r in results if r["kind"] == "run"]
     grid_max = None if grid_best is None else grid_best["speed_mps"]
-    summary = {"world": args.world, "frequency_hz": args.frequency, "protocol": protocol, "seeds": args.seeds,
-               "budget": args.budget, "noise_std_m": args.noise, "grid_best": grid_best,
-               "optimizers": summarize(optimizers, runs, grid_max), "wall_s": time.monotonic() - t0,
+    summary = {**meta, "grid_best": grid_best, "optimizers": summarize(optimizers, runs, grid_max),
                "out": str(out.resolve())}
     _write(out, summary, runs)
     if args.json:
-        print(json.dumps(summary))
+        print(json.dumps(summary, allow_nan=False))
     else:
         print(_markdown_table(summary))
         print(f"\n{len(results)} units in {summary['wall_s']:.0f} s wall; folder {out}")
@@ -185,7 +204,7 @@ def _markdown_table(summary: dict) -> str:
 
 
 def _write(out: Path, summary: dict, runs: list[dict]) -> None:
-    (out / "compare.json").write_text(json.dumps(summary, indent=1) + "\n")
+    (out / "compare.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
     (out / "compare.md").write_text("# Optimizers compared\n\n" + _markdown_table(summary)
                                     + "\n\n![best so far](best_so_far.png)\n")
     with open(out / "runs.csv", "w", newline="") as fh:

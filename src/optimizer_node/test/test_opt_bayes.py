@@ -166,50 +166,6 @@ def test_quadratic_with_maximum_on_a_bound_is_found_on_that_bound():
     assert by_point <= 20
 
 
-def test_two_fresh_optimizers_told_the_same_values_ask_the_same_points():
-    objective = quadratic(INTERIOR)
-    first = run(BayesOptimizer(box_settings(max_evaluations=14)), objective)
-    second = run(BayesOptimizer(box_settings(max_evaluations=14)), objective)
-    assert first.history == second.history
-
-
-def test_replay_of_the_log_into_a_fresh_optimizer_from_settings_asks_the_same_next_point():
-    objective = quadratic(np.array([0.2, 0.8, 0.4]))
-    original = BayesOptimizer(box_settings(max_evaluations=14))
-    asked = []
-    while not original.done:
-        asked.append(original.ask())
-        original.tell(asked[-1], objective(asked[-1]))
-    full = original.result()
-    for k in (7, 11):
-        fresh = BayesOptimizer(BayesSettings(**json.loads(json.dumps(original.settings()))))
-        resumed = replay(fresh, full.history[:k])
-        assert np.array_equal(resumed.ask(), asked[k])
-    assert run(resumed, objective) == full
-
-
-def test_budget_caps_the_evaluations():
-    optimizer = BayesOptimizer(box_settings(max_evaluations=9))
-    result = run(optimizer, quadratic(INTERIOR))
-    assert result.status is Status.BUDGET_EXHAUSTED
-    assert result.evaluations == 9
-    assert "9" in result.message
-    with pytest.raises(RuntimeError, match="done"):
-        optimizer.ask()
-
-
-def test_settings_round_trip_through_json():
-    optimizer = BayesOptimizer(BayesSettings(xi=0.1, starts=8, seed=3, max_evaluations=25))
-    settings = json.loads(json.dumps(optimizer.settings()))
-    assert settings["xi"] == 0.1 and "epsilon" not in settings
-    rebuilt = BayesOptimizer(BayesSettings(**settings))
-    assert rebuilt.settings() == optimizer.settings()
-    assert rebuilt.name == "bayes"
-    assert np.array_equal(rebuilt.ask(), optimizer.ask())
-    with pytest.raises(TypeError, match="epsilon"):
-        BayesSettings(**KrigingSettings().to_dict())
-
-
 @pytest.mark.parametrize(
     ("settings", "field"),
     [

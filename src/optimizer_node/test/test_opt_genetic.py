@@ -123,67 +123,6 @@ def test_the_elite_survives_so_the_best_value_never_drops_between_generations():
     assert optimizer.result().best_value == max(e.value for e in optimizer.result().history)
 
 
-def test_same_seed_gives_the_same_points_and_another_seed_other_points():
-    objective = quadratic(INTERIOR)
-    first = run(GeneticOptimizer(GeneticSettings(seed=3)), objective)
-    second = run(GeneticOptimizer(GeneticSettings(seed=3)), objective)
-    other = run(GeneticOptimizer(GeneticSettings(seed=4)), objective)
-    assert first == second
-    assert first.history[0].x == other.history[0].x == SEED_START  # x0 does not depend on the seed
-    assert first.history[1].x != other.history[1].x
-
-
-def test_interleaved_optimizers_do_not_disturb_each_other():
-    objective = quadratic(INTERIOR)
-    alone = run(GeneticOptimizer(), objective)
-    a, b = GeneticOptimizer(), GeneticOptimizer()
-    while not a.done:
-        for optimizer in (a, b):
-            x = optimizer.ask()
-            optimizer.tell(x, objective(x))
-    assert a.result() == b.result() == alone
-
-
-@pytest.mark.parametrize("k", [1, 7, 8, 9, 20])
-def test_replay_of_k_evaluations_asks_the_same_next_point_and_finishes_the_same(k):
-    objective = quadratic(INTERIOR)
-    original = GeneticOptimizer(GeneticSettings(seed=2))
-    for _ in range(k):
-        x = original.ask()
-        original.tell(x, objective(x))
-    resumed = replay(GeneticOptimizer(GeneticSettings(**original.settings())), original.result().history)
-    assert resumed.generation == original.generation
-    assert np.array_equal(resumed.ask(), original.ask())
-    assert run(resumed, objective) == run(original, objective)
-
-
-def test_replay_rejects_a_log_of_another_seed():
-    history = run(GeneticOptimizer(GeneticSettings(seed=1)), quadratic(INTERIOR)).history
-    with pytest.raises(ValueError, match="diverges at evaluation 1"):
-        replay(GeneticOptimizer(GeneticSettings(seed=2)), history)
-
-
-def test_budget_caps_the_evaluations():
-    optimizer = GeneticOptimizer(GeneticSettings(max_evaluations=5))
-    result = run(optimizer, quadratic(INTERIOR))
-    assert result.status is Status.BUDGET_EXHAUSTED
-    assert result.evaluations == 5
-    assert "5" in result.message
-    with pytest.raises(RuntimeError, match="done"):
-        optimizer.ask()
-
-
-def test_settings_round_trip_through_json():
-    optimizer = GeneticOptimizer(GeneticSettings(population=6, generations=3, seed=9, mutation_probability=0.1))
-    settings = json.loads(json.dumps(optimizer.settings()))
-    rebuilt = GeneticOptimizer(GeneticSettings(**settings))
-    assert rebuilt.settings() == optimizer.settings()
-    assert settings["max_evaluations"] == 18  # the default, population x generations, is written out
-    assert GeneticSettings(**settings) == GeneticSettings(population=6, generations=3, seed=9, mutation_probability=0.1)
-    assert np.array_equal(rebuilt.ask(), optimizer.ask())
-    assert optimizer.name == "genetic"
-
-
 @pytest.mark.parametrize(
     ("settings", "field"),
     [

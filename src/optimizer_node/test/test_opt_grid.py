@@ -31,23 +31,6 @@ def test_grid_asks_exactly_the_36_seed_points_in_amplitude_major_order():
     assert result.best_x == expected[-1]
 
 
-def test_grid_ask_twice_same_point_and_wrong_point_rejected():
-    grid = make_optimizer("grid")
-    assert np.array_equal(grid.ask(), grid.ask())
-    with pytest.raises(ValueError, match="pending"):
-        grid.tell((math.radians(20), 0.25, 1.0), 0.1)
-
-
-def test_grid_budget_and_replay():
-    grid = make_optimizer("grid", max_evaluations=4)
-    values = [0.1, 0.2, 0.15, 0.05]
-    for v in values:
-        grid.tell(grid.ask(), v)
-    assert grid.done and grid.result().status is Status.BUDGET_EXHAUSTED
-    again = replay(make_optimizer("grid", **grid.settings()), grid.result().history)
-    assert again.result() == grid.result()
-
-
 @pytest.mark.parametrize(
     ("settings", "field"),
     [

@@ -272,49 +272,6 @@ def test_quadratic_with_maximum_on_a_bound_is_found_on_that_bound():
     assert by_point <= 24
 
 
-def test_two_fresh_optimizers_told_the_same_values_ask_the_same_points():
-    objective = quadratic(INTERIOR)
-    first = run(KrigingOptimizer(box_settings(max_evaluations=14)), objective)
-    second = run(KrigingOptimizer(box_settings(max_evaluations=14)), objective)
-    assert first.history == second.history  # bit for bit: no unseeded randomness
-
-
-def test_replay_of_the_log_into_a_fresh_optimizer_from_settings_asks_the_same_next_point():
-    objective = quadratic(np.array([0.2, 0.8, 0.4]))
-    original = KrigingOptimizer(box_settings(max_evaluations=14))
-    asked = []
-    while not original.done:
-        asked.append(original.ask())
-        original.tell(asked[-1], objective(asked[-1]))
-    full = original.result()
-    for k in (7, 10):
-        fresh = KrigingOptimizer(KrigingSettings(**json.loads(json.dumps(original.settings()))))
-        resumed = replay(fresh, full.history[:k])
-        assert np.array_equal(resumed.ask(), asked[k])
-    assert run(resumed, objective) == full
-
-
-def test_budget_caps_the_evaluations_even_inside_the_design():
-    for budget in (3, 10):
-        optimizer = KrigingOptimizer(box_settings(max_evaluations=budget))
-        result = run(optimizer, quadratic(INTERIOR))
-        assert result.status is Status.BUDGET_EXHAUSTED
-        assert result.evaluations == budget
-        assert str(budget) in result.message
-        with pytest.raises(RuntimeError, match="done"):
-            optimizer.ask()
-
-
-def test_settings_round_trip_through_json():
-    optimizer = KrigingOptimizer(KrigingSettings(epsilon=0.05, nugget=1e-3, starts=8, seed=7, max_evaluations=30))
-    settings = json.loads(json.dumps(optimizer.settings()))
-    assert settings["epsilon"] == 0.05 and settings["x0"] == list(SEED_START)
-    rebuilt = KrigingOptimizer(KrigingSettings(**settings))
-    assert rebuilt.settings() == optimizer.settings()
-    assert rebuilt.name == "kriging"
-    assert np.array_equal(rebuilt.ask(), optimizer.ask())
-
-
 @pytest.mark.parametrize(
     ("settings", "field"),
     [

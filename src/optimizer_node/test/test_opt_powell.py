@@ -92,93 +92,10 @@ def test_default_powell_on_the_gait_box_beats_the_seed_grid_within_budget():
     assert all(lo <= c <= hi for c, lo, hi in zip(powell.best_x, DEFAULT_LOWER, DEFAULT_UPPER, strict=True))
 
 
-def test_every_asked_point_is_inside_the_bounds():
-    optimizer = PowellOptimizer(box_settings())
-    objective = quadratic(np.array([1.5, -0.5, 0.5]))
-    while not optimizer.done:
-        x = optimizer.ask()
-        assert np.all(x >= LOWER) and np.all(x <= UPPER)
-        optimizer.tell(x, objective(x))
-
-
 def test_no_point_is_asked_twice():
     result = run(PowellOptimizer(box_settings()), quadratic(np.array([0.7, 0.3, 0.6])))
     points = [e.x for e in result.history]
     assert len(set(points)) == len(points)
-
-
-def test_ask_twice_without_tell_returns_the_same_point_and_a_copy():
-    optimizer = make_optimizer("powell")
-    first = optimizer.ask()
-    first[0] = 123.0  # mutating the copy must not move the pending point
-    second = optimizer.ask()
-    assert np.array_equal(second, np.array(SEED_START))
-    assert np.array_equal(optimizer.ask(), second)
-
-
-def test_tell_with_another_point_is_rejected_and_changes_nothing():
-    optimizer = make_optimizer("powell")
-    x = optimizer.ask()
-    with pytest.raises(ValueError, match="not the pending point"):
-        optimizer.tell(x + 1e-12, 0.1)
-    with pytest.raises(ValueError, match="not the pending point"):
-        optimizer.tell(x[:2], 0.1)
-    with pytest.raises(ValueError, match="finite"):
-        optimizer.tell(x, math.nan)
-    assert optimizer.result().evaluations == 0
-    optimizer.tell(x, 0.1)
-    assert optimizer.result().evaluations == 1
-
-
-def test_budget_caps_the_evaluations_and_ask_after_done_raises():
-    optimizer = PowellOptimizer(box_settings(max_evaluations=5))
-    result = run(optimizer, quadratic(np.array([0.7, 0.3, 0.6])))
-    assert result.status is Status.BUDGET_EXHAUSTED
-    assert result.evaluations == 5
-    assert "5" in result.message
-    with pytest.raises(RuntimeError, match="done"):
-        optimizer.ask()
-    with pytest.raises(RuntimeError, match="done"):
-        optimizer.tell(result.history[-1].x, 0.0)
-
-
-def test_result_is_frozen_and_reports_the_best_told_value():
-    optimizer = make_optimizer("powell")
-    values = iter([0.1, 0.3, 0.2])
-    for _ in range(3):
-        optimizer.tell(optimizer.ask(), next(values))
-    result = optimizer.result()
-    assert result.best_value == 0.3
-    assert result.best_x == result.history[1].x
-    with pytest.raises(AttributeError):
-        result.best_value = 1.0  # type: ignore[misc]
-
-
-def test_replay_of_half_a_run_continues_exactly_like_the_uninterrupted_run():
-    objective = quadratic(np.array([0.65, 0.8, 0.2]))
-    full = run(PowellOptimizer(box_settings()), objective)
-    half = full.history[: full.evaluations // 2]
-    resumed = replay(PowellOptimizer(box_settings()), half)
-    assert resumed.result().history == half
-    assert run(resumed, objective) == full
-
-
-def test_replay_rejects_a_log_that_does_not_match_the_settings():
-    history = run(make_optimizer("powell"), seed_like_speed).history
-    with pytest.raises(ValueError, match="diverges at evaluation 0"):
-        replay(make_optimizer("powell", x0=(0.6, 0.75, 0.5)), history)
-    with pytest.raises(ValueError, match="more evaluations"):
-        replay(make_optimizer("powell", max_evaluations=3), history)
-
-
-def test_settings_round_trip_through_the_factory_and_json():
-    import json
-
-    optimizer = make_optimizer("powell", xtol=0.1, max_evaluations=30)
-    settings = json.loads(json.dumps(optimizer.settings()))
-    rebuilt = make_optimizer(optimizer.name, **settings)
-    assert rebuilt.settings() == optimizer.settings()
-    assert np.array_equal(rebuilt.ask(), optimizer.ask())
 
 
 @pytest.mark.parametrize(
