@@ -1,4 +1,4 @@
-"""EGO (expected improvement on the kriging model): EI, shared model and design, optima, replay."""
+"""EGO (expected improvement on the kriging model): EI, shared model and design, optima (the contract: test_opt_contract)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 from scipy.integrate import quad
 from scipy.stats import norm
 
-from optimizer_node.ask_tell import Status, replay
+from optimizer_node.ask_tell import Status
 from optimizer_node.bayes import BayesOptimizer, BayesSettings, expected_improvement
 from optimizer_node.kriging import KrigingOptimizer, KrigingSettings, fit_dace
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
@@ -164,6 +164,14 @@ def test_quadratic_with_maximum_on_a_bound_is_found_on_that_bound():
     by_value, by_point = evaluations_within(result, optimum_u, optimum)
     assert by_value <= 14
     assert by_point <= 20
+
+
+def test_settings_are_not_those_of_kriging():
+    # The JSON round trip of every optimizer is in test_opt_contract; EGO has xi, not kriging's epsilon.
+    settings = json.loads(json.dumps(BayesOptimizer(BayesSettings(xi=0.1, starts=8, seed=3)).settings()))
+    assert settings["xi"] == 0.1 and "epsilon" not in settings
+    with pytest.raises(TypeError, match="epsilon"):
+        BayesSettings(**KrigingSettings().to_dict())
 
 
 @pytest.mark.parametrize(

@@ -1,14 +1,13 @@
-"""CMA-ES ask/tell on concave quadratics, contract, cma's stop criteria, determinism and replay."""
+"""CMA-ES ask/tell on concave quadratics, bounds and cma's stop criteria (the contract: test_opt_contract)."""
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pytest
 
-from optimizer_node.ask_tell import Status, replay
+from optimizer_node.ask_tell import Status
 from optimizer_node.cmaes import CmaesOptimizer, CmaesSettings
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
 

@@ -49,8 +49,8 @@ class Case:
     """A short run: replay, determinism, the box and the output are checked on it."""
     ends: Status
     """How that run, on the quadratic maximal at :data:`CENTRE`, ends."""
-    replay_at: tuple[int, ...]
-    """Evaluations replayed before resuming (the whole log is replayed too)."""
+    replay_at: tuple[int | None, ...]
+    """Evaluations replayed before resuming; ``None``: the whole log (the budget test replays a capped one)."""
     state: tuple[str, ...]
     """Properties of the optimizer that a replay must restore."""
     budgets: tuple[int, ...]
@@ -66,7 +66,7 @@ class Case:
 CASES: dict[str, Case] = {
     # 30 evaluations to convergence (milliseconds): the replay resumes a run that converges.
     "powell": Case(
-        PowellSettings, {**ODD_BOX, "max_evaluations": 40}, Status.CONVERGED, (1, 15, 29), ("iterations",),
+        PowellSettings, {**ODD_BOX, "max_evaluations": 40}, Status.CONVERGED, (1, 15, 29, None), ("iterations",),
         (5,), {"x0": ODD_OTHER_X0}, {"xtol": 0.1, "max_evaluations": 30},
     ),
     # 3 x 4 points: the budget is the grid's size, and the grid completes.
@@ -74,13 +74,13 @@ CASES: dict[str, Case] = {
         GridSettings,
         {"amplitudes_rad": (math.radians(10.0), math.radians(30.0), math.radians(50.0)),
          "phase_lags": (0.25, 0.75, 1.25, 1.5), "max_evaluations": 12},
-        Status.COMPLETED, (1, 4, 11), (), (4,), {"amplitude_gain": 0.5},
+        Status.COMPLETED, (1, 4, 11, None), (), (4,), {"amplitude_gain": 0.5},
         {"amplitudes_rad": (0.2, 0.4), "phase_lags": (0.5,), "amplitude_gain": 0.8, "max_evaluations": 2},
     ),
     # 4 + 3 x 3 = 13 evaluations (the elite is not asked again): generations end at 4, 7, 10.
     "genetic": Case(
         GeneticSettings, {"population": 4, "generations": 4, "seed": 2, "max_evaluations": 16}, Status.COMPLETED,
-        (1, 3, 4, 5, 7, 8, 12), ("generation",), (5,), {"x0": DEFAULT_OTHER_X0},
+        (1, 3, 4, 5, 7, 8, 12, None), ("generation",), (5,), {"x0": DEFAULT_OTHER_X0},
         {"population": 6, "generations": 3, "seed": 9, "mutation_probability": 0.1},
         seed_diverges=range(1, 2),  # the first individual is x0, whatever the seed
     ),
@@ -93,7 +93,7 @@ CASES: dict[str, Case] = {
     ),
     # Seed 0 is a seed like any other (not cma's "random"); generations of 4 end at 4, 8, ...
     "cmaes": Case(
-        CmaesSettings, {"seed": 0, "max_evaluations": 20}, Status.BUDGET_EXHAUSTED, (1, 3, 4, 5, 13),
+        CmaesSettings, {"seed": 0, "max_evaluations": 20}, Status.BUDGET_EXHAUSTED, (1, 3, 4, 5, 13, None),
         ("generation",), (9,), {"x0": DEFAULT_OTHER_X0},
         {"sigma0": 0.2, "popsize": 4, "seed": 7, "max_evaluations": 30},
         seed_diverges=range(0, 1),  # even the first point is sampled
@@ -106,7 +106,7 @@ CASES: dict[str, Case] = {
     ),
 }
 
-REPLAYS = [(name, k) for name in OPTIMIZER_NAMES for k in (*CASES[name].replay_at, None)]
+REPLAYS = [(name, k) for name in OPTIMIZER_NAMES for k in CASES[name].replay_at]
 BUDGETS = [(name, budget) for name in OPTIMIZER_NAMES for budget in CASES[name].budgets]
 
 
@@ -221,13 +221,6 @@ def test_interleaved_optimizers_and_numpys_global_generator_do_not_disturb_each_
     assert after[0] == before[0] and np.array_equal(after[1], before[1]) and after[2:] == before[2:]
 
 
-@pytest.mark.parametrize("name", OPTIMIZER_NAMES)
-def test_nothing_is_printed(name, capfd):
-    run(fresh(name), quadratic(name, CENTRE))
-    captured = capfd.readouterr()
-    assert captured.out == "" and captured.err == ""
-
-
 @pytest.mark.parametrize("name", SEEDED_OPTIMIZERS)
 def test_replay_rejects_a_log_of_another_seed(name):
     history = uninterrupted(name).result.history
@@ -280,7 +273,7 @@ def test_settings_round_trip_through_json(name):
 
 
 @pytest.mark.parametrize("name", OPTIMIZER_NAMES)
-def test_every_asked_point_is_inside_the_box(name):
+def test_every_asked_point_is_inside_the_box_and_nothing_is_printed(name, capfd):
     lower, upper = box(name)
     optimizer = fresh(name)
     objective = quadratic(name, CORNER)
@@ -288,6 +281,8 @@ def test_every_asked_point_is_inside_the_box(name):
         x = optimizer.ask()
         assert np.all(x >= lower) and np.all(x <= upper)
         optimizer.tell(x, objective(x))
+    captured = capfd.readouterr()  # pressed against the bounds, where cma would warn
+    assert captured.out == "" and captured.err == ""
 
 
 @pytest.mark.parametrize("name", OPTIMIZER_NAMES)

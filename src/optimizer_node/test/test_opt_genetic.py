@@ -1,4 +1,4 @@
-"""Genetic algorithm ask/tell on concave quadratics, negative speeds, contract, determinism and replay."""
+"""Genetic algorithm ask/tell on concave quadratics, negative speeds, selection and elite (the contract: test_opt_contract)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from optimizer_node.ask_tell import Status, replay
+from optimizer_node.ask_tell import Status
 from optimizer_node.genetic import GeneticOptimizer, GeneticSettings
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
 
@@ -121,6 +121,13 @@ def test_the_elite_survives_so_the_best_value_never_drops_between_generations():
     values = [best_by_generation[g] for g in sorted(best_by_generation)]
     assert values == sorted(values)
     assert optimizer.result().best_value == max(e.value for e in optimizer.result().history)
+
+
+def test_the_default_budget_population_times_generations_is_written_out_in_the_settings():
+    optimizer = GeneticOptimizer(GeneticSettings(population=6, generations=3, seed=9, mutation_probability=0.1))
+    settings = json.loads(json.dumps(optimizer.settings()))
+    assert settings["max_evaluations"] == 18
+    assert GeneticSettings(**settings) == GeneticSettings(population=6, generations=3, seed=9, mutation_probability=0.1)
 
 
 @pytest.mark.parametrize(

@@ -1,13 +1,12 @@
-"""The seed's systematic grid on the ask/tell contract."""
+"""The seed's systematic grid: its points and settings (the ask/tell contract: test_opt_contract)."""
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 
-from optimizer_node.ask_tell import Status, replay
+from optimizer_node.ask_tell import Status
 from optimizer_node.optimizers import make_optimizer
 from optimizer_node.space import describe
 

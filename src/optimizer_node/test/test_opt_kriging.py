@@ -1,14 +1,13 @@
-"""Sequential kriging (seed 002, Algorithm 1): design, DACE model, steps, analytic optima, replay."""
+"""Sequential kriging (seed 002, Algorithm 1): design, DACE model, steps, analytic optima (the contract: test_opt_contract)."""
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pytest
 
-from optimizer_node.ask_tell import Status, replay
+from optimizer_node.ask_tell import Status
 from optimizer_node.kriging import (
     KrigingOptimizer,
     KrigingSettings,

@@ -1,4 +1,4 @@
-"""Powell + Brent ask/tell on analytic functions with known optima, contract, replay."""
+"""Powell + Brent ask/tell on analytic functions with known optima (the contract: test_opt_contract)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from optimizer_node.ask_tell import Status, replay
+from optimizer_node.ask_tell import Status
 from optimizer_node.grid import GridOptimizer
 from optimizer_node.optimizers import make_optimizer
 from optimizer_node.powell import PowellOptimizer, PowellSettings
