@@ -103,7 +103,7 @@ def dace_data(n: int = 25, seed: int = 3):
 
 
 def test_dace_model_matches_smt_krg_at_the_same_theta_and_fits_a_likelihood_at_least_as_high():
-    smt = pytest.importorskip("smt.surrogate_models")
+    import smt.surrogate_models as smt  # pinned in ros_ws/requirements.txt as this test's oracle
     points, values = dace_data()
     model = fit_dace(points, values, 1e-4)
     # smt standardizes the inputs (std with ddof=1): its theta is ours times the std squared.
