@@ -49,11 +49,6 @@ class Condition:
         """Registry name, e.g. ``sim_up_0.4``."""
         return f"{self.medium}_{self.frequency_hz:.1f}"
 
-    @property
-    def real_robot(self) -> bool:
-        """Whether the seed ran it on the real robot (its protocol voids) rather than in its simulator."""
-        return self.protocol != "simulation"
-
     def seed(self) -> dict[str, Any]:
         """What the seed reports for this condition (see ``seed_results.yaml``)."""
         return seed_results()["conditions"][self.name]
