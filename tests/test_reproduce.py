@@ -100,12 +100,16 @@ def test_reproduce_on_a_local_dask_cluster_gives_the_same_numbers(small_study, t
 
 
 @pytest.mark.graph
-def test_reproduce_through_the_lockstep_graph_gives_the_same_numbers(small_study, tmp_path):
-    summary, _ = small_study
-    graph_summary, _ = _reproduce(tmp_path, "lockstep", "--conditions", "sim_down_1.0", *SMALL, "--mode", "lockstep")
-    (a,), (b,) = [c for c in summary["conditions"] if c["name"] == "sim_down_1.0"], graph_summary["conditions"]
+def test_reproduce_through_the_lockstep_graph_gives_the_same_numbers(tmp_path):
+    # One short run of the seed's simulation protocol (tracker following the robot off the arena).
+    tiny = ["--conditions", "sim_down_1.0", "--runs", "1", "--budget", "2", "--grid-amplitudes", "10",
+            "--grid-phase-lags", "0.75"]
+    in_process, _ = _reproduce(tmp_path, "inprocess", *tiny)
+    graph, _ = _reproduce(tmp_path, "lockstep", *tiny, "--mode", "lockstep")
+    (a,), (b,) = in_process["conditions"], graph["conditions"]
+    assert graph["mode"] == "lockstep" and b["runs"][0]["status"] == "BUDGET_EXHAUSTED"
     assert [r["best"] for r in a["runs"]] == [r["best"] for r in b["runs"]]
-    assert [r["evaluations"] for r in a["runs"]] == [r["evaluations"] for r in b["runs"]]
+    assert [r["evaluations"] for r in a["runs"]] == [r["evaluations"] for r in b["runs"]] == [2]
 
 
 def test_compare_scores_each_optimizer_against_the_grid_of_the_same_command(tmp_path):
