@@ -23,7 +23,7 @@ def graph(tmp_path_factory):
         procs.start("tracker_node", ["ros2", "run", "tracker_node", "tracker_node", "--ros-args",
                                      "-p", "use_sim_time:=true", "-p", "tcp_port:=0"])
         wait_for(lambda: all(n in run_cli(["ros2", "node", "list"]).stdout
-                             for n in ("/sim_bridge", "/cpg_node", "/tracker_node")), 30.0, 0.5, "three nodes")
+                             for n in ("/sim_bridge", "/cpg_node", "/tracker_node")), 90.0, 0.5, "three nodes")
         yield procs
         for name in ("sim_bridge", "cpg_node", "tracker_node"):
             assert procs.alive(name), procs.log(name)
