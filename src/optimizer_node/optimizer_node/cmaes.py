@@ -30,7 +30,7 @@ Display and log files are off (``verbose``, ``verb_disp``, ``verb_log``).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import cma
@@ -90,7 +90,7 @@ class CmaesSettings:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form; ``CmaesSettings(**d)`` rebuilds it exactly."""
-        return {key: list(v) if isinstance(v, tuple) else v for key, v in asdict(self).items()}
+        return validate.settings_dict(self)
 
 
 class CmaesOptimizer(AskTellOptimizer):

@@ -50,7 +50,7 @@ points are a pure function of the seed and the told values (replay = resume).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -125,7 +125,7 @@ class GeneticSettings:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form; ``GeneticSettings(**d)`` rebuilds it exactly."""
-        return {key: list(v) if isinstance(v, tuple) else v for key, v in asdict(self).items()}
+        return validate.settings_dict(self)
 
 
 class GeneticOptimizer(AskTellOptimizer):

@@ -79,7 +79,7 @@ from __future__ import annotations
 import math
 from abc import abstractmethod
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -384,7 +384,7 @@ class SurrogateSettings:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form; ``type(self)(**d)`` rebuilds it exactly."""
-        return {key: list(v) if isinstance(v, tuple) else v for key, v in asdict(self).items()}
+        return validate.settings_dict(self)
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Generator
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -101,7 +101,7 @@ class PowellSettings:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form; ``PowellSettings(**d)`` rebuilds it exactly."""
-        return {key: list(v) if isinstance(v, tuple) else v for key, v in asdict(self).items()}
+        return validate.settings_dict(self)
 
 
 class PowellOptimizer(AskTellOptimizer):

@@ -8,6 +8,7 @@ fast with the field's name and the accepted range.
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 from typing import Any
 
 
@@ -67,3 +68,8 @@ def box_and_start(settings: Any) -> None:
             raise ValueError(f"lower[{i}] = {lo} must be < upper[{i}] = {hi}")
         if not lo <= start <= hi:
             raise ValueError(f"x0[{i}] = {start} must be in [lower, upper] = [{lo}, {hi}]")
+
+
+def settings_dict(settings: Any) -> dict[str, Any]:
+    """JSON-able form of a settings dataclass (tuples as lists); ``type(settings)(**d)`` rebuilds it."""
+    return {key: list(v) if isinstance(v, tuple) else v for key, v in asdict(settings).items()}
