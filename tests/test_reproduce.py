@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from amphibot.conditions import CONDITIONS, MEDIA, get_conditions, seed_results
-from optimizer_node.protocols import BODY_LENGTH_M
+from lab_core.robot import BODY_LENGTH_M
 
 SMALL = ["--runs", "2", "--budget", "3", "--grid-amplitudes", "10,40", "--grid-phase-lags", "0.75"]
 

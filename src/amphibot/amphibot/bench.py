@@ -31,7 +31,7 @@ import time
 
 import numpy as np
 
-from optimizer_node.protocols import BODY_LENGTH_M
+from lab_core.robot import BODY_LENGTH_M
 
 
 def inprocess_steps_per_s(world: str = "flat", sim_seconds: float = 10.0) -> float:

@@ -31,7 +31,7 @@ SEED_RESULTS_PATH = Path(__file__).with_name("seed_results.yaml")
 
 @dataclass(frozen=True)
 class Condition:
-    """One experimental condition: ``world`` (sim_bridge.worlds), ``frequency_hz`` [Hz], ``protocol``.
+    """One experimental condition: ``world`` (lab_core.worlds), ``frequency_hz`` [Hz], ``protocol``.
 
     ``medium`` groups the two frequencies of one experiment (``sim_flat``, ``crawl``, ...);
     ``description`` is one line for humans; ``seed_figure`` is the seed's figure number.

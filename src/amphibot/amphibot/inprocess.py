@@ -22,15 +22,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cpg_node.conversions import NS_PER_S, TICK_NS
 from cpg_node.mcu import HeadMcu
-from cpg_node.params import OPERATOR_GAIT, GaitParams
+from lab_core.gait import OPERATOR_GAIT, GaitParams
+from lab_core.robot import NS_PER_S, TICK_NS
+from lab_core.worlds import get_world
 from optimizer_node.campaign import Request, gait_of, in_arena, open_driver
 from optimizer_node.driver import EvaluationDriver, Finished, Progress, Report, Reposition, SendGait
 from optimizer_node.store import RunStore
 from sim_bridge.robot import RobotSpec
 from sim_bridge.sim import Simulation
-from sim_bridge.worlds import get_world
 from tracker_node.head import HeadTracker
 from tracker_node.observation import ArenaBounds, Observation
 

@@ -104,7 +104,7 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
     from rclpy.action import ActionClient
 
     from amphibot.graph import Graph, graph_specs
-    from cpg_node.conversions import gait_to_msg
+    from lab_core.ros import gait_to_msg
     from optimizer_node.campaign import gait_of
     from optimizer_node.space import SEED_START
 

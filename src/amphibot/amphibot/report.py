@@ -7,7 +7,7 @@ import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from optimizer_node.protocols import BODY_LENGTH_M
+from lab_core.robot import BODY_LENGTH_M
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from amphibot.report import BODY_LENGTH_M, rows_from_store
+from amphibot.report import rows_from_store
+from lab_core.robot import BODY_LENGTH_M
 from optimizer_node.grid import SEED_AMPLITUDE_GAIN, SEED_AMPLITUDES_RAD, SEED_PHASE_LAGS
 
 GRID_AMPLITUDES_DEG = tuple(round(math.degrees(a), 9) for a in SEED_AMPLITUDES_RAD)

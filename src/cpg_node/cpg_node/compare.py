@@ -8,7 +8,8 @@ import numpy as np
 
 from cpg_node.fixed_point import FixedPointCpg
 from cpg_node.model import FloatCpg
-from cpg_node.params import CONTROL_PERIOD_S, GaitParams
+from lab_core.gait import GaitParams
+from lab_core.robot import CONTROL_PERIOD_S
 
 _BASE = GaitParams.straight(1.0, math.radians(40.0), 0.75, 1.0)
 

@@ -51,7 +51,8 @@ from typing import Literal
 import numpy as np
 
 from cpg_node.model import AMPLITUDE_RATE, TOPOLOGY, CpgState, Topology, target_amplitudes
-from cpg_node.params import CONTROL_PERIOD_S, GaitParams
+from lab_core.gait import GaitParams
+from lab_core.robot import CONTROL_PERIOD_S
 
 PHASE_BITS = 32
 PHASE_MASK = (1 << PHASE_BITS) - 1

@@ -16,7 +16,8 @@ import numpy as np
 
 from cpg_node.fixed_point import FixedPointCpg
 from cpg_node.model import FloatCpg
-from cpg_node.params import GaitParams
+from lab_core.gait import GaitParams
+from lab_core.robot import N_JOINTS, TICK_NS
 
 Integrator = Literal["fixed_point", "float64"]
 INTEGRATORS: tuple[str, ...] = ("fixed_point", "float64")
@@ -54,3 +55,13 @@ class HeadMcu:
                 self.cpg.set_params(due[-1])
         self.cpg.step()
         return self.cpg.setpoints_rad
+
+    def step_ticks(self, first_tick: int, n_ticks: int) -> np.ndarray:
+        """Setpoints of control ticks ``first_tick`` .. ``first_tick + n_ticks - 1``, shape (n_ticks, N_JOINTS) [rad].
+
+        Bit for bit the same as ``step(t * TICK_NS)`` for each tick t in turn (lockstep batches).
+        """
+        out = np.empty((n_ticks, N_JOINTS))
+        for i in range(n_ticks):
+            out[i] = self.step((first_tick + i) * TICK_NS)
+        return out

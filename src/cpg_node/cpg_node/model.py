@@ -51,7 +51,8 @@ import math
 
 import numpy as np
 
-from cpg_node.params import CONTROL_PERIOD_S, N_JOINTS, GaitParams
+from lab_core.gait import GaitParams
+from lab_core.robot import CONTROL_PERIOD_S, N_JOINTS
 
 COUPLING_WEIGHT: float = 4.0
 """w_ij on every connection [1/s]."""

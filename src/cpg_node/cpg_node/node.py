@@ -19,17 +19,17 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from cpg_node.conversions import TICK_NS, gait_from_msg, gait_to_msg, ns_from_time, time_from_ns
 from cpg_node.mcu import INTEGRATORS, HeadMcu
-from cpg_node.params import (
+from lab_core.gait import (
     AMPLITUDE_GAIN_MAX,
     AMPLITUDE_SIDE_MAX_RAD,
     FREQUENCY_MAX_HZ,
-    N_JOINTS,
     OPERATOR_GAIT,
     PHASE_LAG_MAX_CYCLES,
     GaitParams,
 )
+from lab_core.robot import N_JOINTS, TICK_NS
+from lab_core.ros import gait_from_msg, gait_to_msg, ns_from_time, time_from_ns
 
 JOINT_NAMES = [f"joint_{i}" for i in range(1, N_JOINTS + 1)]
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)

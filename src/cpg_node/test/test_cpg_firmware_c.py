@@ -9,7 +9,7 @@ import pytest
 import cpg_node
 from cpg_node.fixed_point import PHASE_MASK, SETPOINT_SCALE, TABLE_SIZE, FixedPointCpg
 from cpg_node.mcu import HeadMcu
-from cpg_node.params import (
+from lab_core.gait import (
     AMPLITUDE_GAIN_MAX,
     AMPLITUDE_SIDE_MAX_RAD,
     FREQUENCY_MAX_HZ,

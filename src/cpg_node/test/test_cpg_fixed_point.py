@@ -22,7 +22,8 @@ from cpg_node.fixed_point import (
     sin_q30,
 )
 from cpg_node.model import FloatCpg, initial_state
-from cpg_node.params import CONTROL_PERIOD_S, GaitParams
+from lab_core.gait import GaitParams
+from lab_core.robot import CONTROL_PERIOD_S
 
 EXTREME = GaitParams(3.0, 0.70, 0.70, 2.0, 1.5)
 

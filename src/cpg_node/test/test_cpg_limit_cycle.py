@@ -13,7 +13,8 @@ import pytest
 
 from cpg_node.fixed_point import FixedPointCpg
 from cpg_node.model import FloatCpg
-from cpg_node.params import CONTROL_PERIOD_S, N_JOINTS, GaitParams
+from lab_core.gait import GaitParams
+from lab_core.robot import CONTROL_PERIOD_S, N_JOINTS
 
 SETTLE_S = 30.0
 """The slowest phase mode of the ladder decays at ≈ 0.8 /s: e^-24 after 30 s."""

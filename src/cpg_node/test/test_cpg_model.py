@@ -15,7 +15,8 @@ from cpg_node.model import (
     setpoints,
     target_amplitudes,
 )
-from cpg_node.params import N_JOINTS, GaitParams
+from lab_core.gait import GaitParams
+from lab_core.robot import N_JOINTS
 
 GAITS = [
     GaitParams.straight(1.0, math.radians(40.0), 0.75, 1.0),

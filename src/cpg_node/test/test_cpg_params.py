@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from cpg_node.params import (
+from lab_core.gait import (
     AMPLITUDE_GAIN_MAX,
     AMPLITUDE_SIDE_MAX_RAD,
     FREQUENCY_MAX_HZ,

@@ -21,7 +21,8 @@ import pytest
 
 from cpg_node.fixed_point import FixedPointCpg
 from cpg_node.model import COUPLING_WEIGHT, MAX_INPUTS, CpgState, FloatCpg, setpoints, target_amplitudes
-from cpg_node.params import CONTROL_PERIOD_S, N_JOINTS, GaitParams
+from lab_core.gait import GaitParams
+from lab_core.robot import CONTROL_PERIOD_S, N_JOINTS
 
 CRAWL = GaitParams.straight(1.0, math.radians(40.0), 0.75, 1.0)
 JUMPS = [

@@ -11,13 +11,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from cpg_node.params import GaitParams
+from lab_core.gait import GaitParams
+from lab_core.worlds import get_world
 from optimizer_node.driver import EvaluationDriver
 from optimizer_node.optimizers import OPTIMIZER_NAMES, STARTED_OPTIMIZERS
 from optimizer_node.protocols import PROTOCOL_NAMES, make_protocol
 from optimizer_node.space import SEED_START
 from optimizer_node.store import EvaluationRecord, RunStore
-from sim_bridge.worlds import get_world
 
 
 @dataclass(frozen=True)

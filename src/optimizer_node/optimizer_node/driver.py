@@ -40,10 +40,11 @@ from dataclasses import dataclass, replace
 from enum import Enum
 from typing import Any
 
+from lab_core.robot import BODY_LENGTH_M
 from optimizer_node import validate
 from optimizer_node.ask_tell import AskTellOptimizer, Result, Status, replay
 from optimizer_node.optimizers import make_optimizer
-from optimizer_node.protocols import BODY_LENGTH_M, Outcome, Protocol, make_protocol
+from optimizer_node.protocols import Outcome, Protocol, make_protocol
 from optimizer_node.store import EvaluationRecord, RunStore
 
 DEFAULT_MAX_ATTEMPTS = 3

@@ -26,10 +26,10 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 
-from cpg_node.conversions import NS_PER_S, TICK_NS, gait_to_msg, ns_from_time, time_from_ns
+from lab_core.robot import BODY_LENGTH_M, NS_PER_S, TICK_NS
+from lab_core.ros import gait_to_msg, ns_from_time, time_from_ns
 from optimizer_node.campaign import Request, gait_of, in_arena, open_driver
 from optimizer_node.driver import EvaluationDriver, Finished, Report, Reposition, SendGait
-from optimizer_node.protocols import BODY_LENGTH_M
 from optimizer_node.store import EvaluationRecord, RunStore
 
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)

@@ -65,10 +65,8 @@ from dataclasses import asdict, dataclass
 from enum import Enum
 from typing import Any
 
+from lab_core.robot import BODY_LENGTH_M
 from optimizer_node import validate
-
-BODY_LENGTH_M = 0.77
-"""Length of AmphiBot II [m] (seed sec. II), for speeds in body lengths per second."""
 
 _TIME_EPS_S = 1e-9
 """Slack on window boundaries: sim times like k * (1/15) s carry rounding errors."""

@@ -6,7 +6,8 @@ import math
 
 import pytest
 
-from optimizer_node.protocols import BODY_LENGTH_M, PROTOCOL_NAMES, make_protocol, online, reset, simulation, swim
+from lab_core.robot import BODY_LENGTH_M
+from optimizer_node.protocols import PROTOCOL_NAMES, make_protocol, online, reset, simulation, swim
 
 FPS = 15.0
 

@@ -69,23 +69,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from sim_bridge.worlds import World
+from lab_core.robot import BODY_LENGTH_M, CAMERA_NAME, JOINT_NAMES, LED_SITE, N_ELEMENTS, N_JOINTS, START_KEY
+from lab_core.worlds import World
 
-N_ELEMENTS = 8
-N_JOINTS = 7
 BODY_NAMES: tuple[str, ...] = ("head",) + tuple(f"element_{i}" for i in range(1, N_ELEMENTS))
 """Element body names, head first."""
-JOINT_NAMES: tuple[str, ...] = tuple(f"joint_{i}" for i in range(1, N_JOINTS + 1))
-"""Yaw joint names, head to tail; joint_i joins BODY_NAMES[i-1] to BODY_NAMES[i]."""
 SERVO_NAMES: tuple[str, ...] = tuple(f"servo_{i}" for i in range(1, N_JOINTS + 1))
 """Servo (position actuator) names, in joint order; they are actuators 0..6."""
 ROOT_JOINT_NAMES: tuple[str, ...] = ("root_x", "root_y", "root_yaw")
 """The root's (tail element's) planar joints: two slides in the surface, the yaw hinge."""
-LED_SITE = "led"
 LED_GEOM = "led"
-CAMERA_NAME = "overhead"
 FLOOR_GEOM = "floor"
-START_KEY = "start"
 CAMERA_ASPECT = 4.0 / 3.0
 """Image aspect the overhead camera is framed for (the tracker's 800 x 600)."""
 MIN_WHEEL_REGULARIZATION_M_S = 0.02
@@ -144,7 +138,7 @@ class RobotSpec:
         joint_limit_rad: mechanical stop and setpoint clamp, +/- rad.
     """
 
-    total_length_m: float = 0.77
+    total_length_m: float = BODY_LENGTH_M
     element_width_m: float = 0.045
     element_height_m: float = 0.033
     density_kg_m3: float = 980.0
@@ -456,7 +450,7 @@ def build_mjcf(spec: RobotSpec, world: World, physics_dt_s: float = 0.001, visua
 
     Args:
         spec: robot parameters.
-        world: the environment; its slope tilts gravity (see ``sim_bridge.worlds``).
+        world: the environment; its slope tilts gravity (see ``lab_core.worlds``).
         physics_dt_s: MuJoCo time step, s.
         visuals: include the geoms that only a renderer sees (wheels, LED sphere, floor,
             water volume). Without them the dynamics are the same to the bit (the bodies'

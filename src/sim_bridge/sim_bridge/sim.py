@@ -17,7 +17,7 @@ its centre's x) scales, once per tick, its casing's fluid forces (MuJoCo's
 per-geom ``geom_fluid[0]`` multiplies all of them) and its wheel friction by
 (1 - f): a neutrally buoyant element in water carries no load on its wheels.
 
-Frames: everything is in the world's surface frame (``sim_bridge.worlds``).
+Frames: everything is in the world's surface frame (``lab_core.worlds``).
 Units: m, rad, s, Nm.
 """
 
@@ -30,21 +30,17 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from lab_core.robot import JOINT_NAMES, LED_SITE, N_ELEMENTS, N_JOINTS, START_KEY
+from lab_core.worlds import World, get_world
 from sim_bridge.friction import WheelFriction
 from sim_bridge.robot import (
     BODY_NAMES,
-    JOINT_NAMES,
-    LED_SITE,
-    N_ELEMENTS,
-    N_JOINTS,
     ROOT_JOINT_NAMES,
-    START_KEY,
     RobotSpec,
     build_mjcf,
     root_joint_values,
     wheel_regularization_m_s,
 )
-from sim_bridge.worlds import World, get_world
 
 # MuJoCo switches a body whose geoms all have geom_fluid[0] == 0 from the
 # ellipsoid model to the inertia-box model, which would then apply the global
@@ -76,7 +72,7 @@ class Simulation:
     """AmphiBot II in one world; one ``step`` = one control tick.
 
     Args:
-        world: a ``World`` or the name of one in ``sim_bridge.worlds.WORLDS``.
+        world: a ``World`` or the name of one in ``lab_core.worlds.WORLDS``.
         spec: robot parameters; None for the defaults.
         physics_dt_s: MuJoCo time step, s. 1 ms is converged: the test gait's
             crawl, climb and swim speeds are within 1.3 % of those at 0.25 ms.

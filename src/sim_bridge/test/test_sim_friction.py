@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from lab_core.worlds import GRAVITY_M_S2, WORLDS
 from sim_bridge.friction import WheelFriction, eq6_friction
 from sim_bridge.robot import (
     BODY_NAMES,
@@ -19,7 +20,6 @@ from sim_bridge.robot import (
     wheel_regularization_m_s,
 )
 from sim_bridge.sim import Simulation
-from sim_bridge.worlds import GRAVITY_M_S2, WORLDS
 
 SPEC = RobotSpec()
 NORMAL_N = SPEC.element_mass_kg * GRAVITY_M_S2

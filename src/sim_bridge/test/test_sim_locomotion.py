@@ -13,9 +13,8 @@ import math
 
 import numpy as np
 
+from lab_core.robot import BODY_LENGTH_M
 from sim_bridge.sim import Simulation
-
-BODY_LENGTH_M = 0.77
 
 
 def _wave(t_s: float) -> np.ndarray:

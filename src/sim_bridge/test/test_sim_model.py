@@ -9,18 +9,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim_bridge.robot import (
-    BODY_NAMES,
-    CAMERA_ASPECT,
-    CAMERA_NAME,
-    JOINT_NAMES,
-    LED_GEOM,
-    LED_SITE,
-    SERVO_NAMES,
-    RobotSpec,
-    build_mjcf,
-)
-from sim_bridge.worlds import WORLDS, FluidModel, World, get_world
+from lab_core.robot import CAMERA_NAME, JOINT_NAMES, LED_SITE
+from lab_core.worlds import WORLDS, FluidModel, World, get_world
+from sim_bridge.robot import BODY_NAMES, CAMERA_ASPECT, LED_GEOM, SERVO_NAMES, RobotSpec, build_mjcf
 
 
 def _compiled(world: str = "flat", spec: RobotSpec | None = None) -> tuple[mujoco.MjModel, mujoco.MjData]:

@@ -8,8 +8,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from lab_core.worlds import WORLDS
 from sim_bridge.sim import Simulation, bare_mujoco_steps_per_s, compute_n_substeps, simulation_steps_per_s
-from sim_bridge.worlds import WORLDS
 
 
 def _wave(t_s: float) -> np.ndarray:

@@ -66,7 +66,7 @@ class TrackerNode(Node):
             return self.declare_parameter(name, default, ParameterDescriptor(description=text, read_only=True)).value
 
         mode = d("mode", "head", "head: LED position from the bridge; camera: rendered overhead camera")
-        world_name = d("world", "flat", "world name (sim_bridge.worlds), for the arena and the camera")
+        world_name = d("world", "flat", "world name (lab_core.worlds), for the arena and the camera")
         rate_hz = d("rate_hz", 15.0, "frame rate [Hz of sim time]")
         noise = d("noise_std_m", 0.0, "head mode: Gaussian noise per axis [m]")
         seed = d("seed", 0, "head mode: noise seed")
@@ -82,7 +82,7 @@ class TrackerNode(Node):
         if follow and mode != "head":
             raise ValueError("follow = true needs mode = head: the overhead camera is fixed to the arena")
 
-        from sim_bridge.worlds import get_world  # the world is the bridge's: one definition
+        from lab_core.worlds import get_world
 
         world = get_world(world_name)
         bounds = ArenaBounds(world.arena_x_m[0], world.arena_x_m[1], world.arena_y_m[0], world.arena_y_m[1])

@@ -12,8 +12,9 @@ from collections.abc import Sequence
 
 import mujoco
 
-from sim_bridge.robot import LED_SITE, START_KEY, RobotSpec, build_mjcf
-from sim_bridge.worlds import World
+from lab_core.robot import LED_SITE, START_KEY
+from lab_core.worlds import World
+from sim_bridge.robot import RobotSpec, build_mjcf
 from tracker_node.camera import CameraTracker
 from tracker_node.observation import ArenaBounds, Observation
 from tracker_node.projection import Plane

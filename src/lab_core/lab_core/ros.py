@@ -1,7 +1,8 @@
-"""Conversions between amphibot_msgs / builtin_interfaces messages and the CPG core.
+"""Conversions between amphibot_msgs / builtin_interfaces messages and the lab core.
 
-The one place where gait messages meet :class:`cpg_node.params.GaitParams`; the
-optimizer and the entry script use it too, since the gait is the CPG's.
+The one module of lab_core that imports message types (no rclpy): where gait
+messages meet :class:`lab_core.gait.GaitParams` and stamps meet integer
+nanoseconds of sim time. Only the nodes' ``node.py`` files import it.
 """
 
 from __future__ import annotations
@@ -9,11 +10,8 @@ from __future__ import annotations
 from amphibot_msgs.msg import GaitParameters
 from builtin_interfaces.msg import Time
 
-from cpg_node.params import CONTROL_PERIOD_S, GaitParams
-
-NS_PER_S = 1_000_000_000
-TICK_NS = round(CONTROL_PERIOD_S * NS_PER_S)
-"""One control tick in integer nanoseconds; sim time of tick k is k * TICK_NS exactly."""
+from lab_core.gait import GaitParams
+from lab_core.robot import NS_PER_S, TICK_NS
 
 
 def time_from_ns(ns: int) -> Time:

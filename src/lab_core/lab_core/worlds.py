@@ -25,7 +25,7 @@ class FluidModel:
     """Water as MuJoCo's ellipsoid fluid model sees it (``<option density viscosity>``).
 
     MuJoCo applies lift, drag and added-mass forces but no buoyancy; the
-    planar robot model does not need it (see ``sim_bridge.sim``).
+    planar robot model does not need it (the sim bridge, see its sim module).
     """
 
     density_kg_m3: float = 1000.0

@@ -6,7 +6,7 @@ The five control parameters of seed eq. 3-5 (Crespi & Ijspeert 2008, sec. IV):
 - ``amplitude_left_rad`` / ``amplitude_right_rad``: A_L, A_R [rad]. The target
   amplitude of left oscillator i is R_i = α_i·A_L, of right oscillator N+i
   R_{N+i} = α_i·A_R. Joint i then oscillates with amplitude α_i·(A_L + A_R)
-  around the offset α_i·(A_L − A_R) (seed eq. 5, see :mod:`cpg_node.model`).
+  around the offset α_i·(A_L − A_R) (seed eq. 5, see cpg_node.model).
   A, "the amplitude" of a gait, is the peak angle of the tail joint (α_N = 1),
   so a straight gait has A_L = A_R = A/2 (:meth:`GaitParams.straight`);
   A_L ≠ A_R bends the body to one side (turning).
@@ -36,11 +36,7 @@ from numbers import Real
 
 import numpy as np
 
-N_JOINTS: int = 7
-"""Actuated yaw joints of AmphiBot II, numbered 1..N from head to tail."""
-
-CONTROL_PERIOD_S: float = 0.01
-"""Control (Euler) period of the head microcontroller [s]."""
+from lab_core.robot import N_JOINTS
 
 FREQUENCY_MAX_HZ: float = 3.0
 AMPLITUDE_SIDE_MAX_RAD: float = 0.70

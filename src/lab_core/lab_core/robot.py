@@ -1,0 +1,47 @@
+"""AmphiBot II's constants that every device shares (seed 000, sec. II and IV).
+
+The head MCU, the servos, the sim, the tracker and the optimizer all speak in
+these terms: seven yaw joints named ``joint_1`` (head) to ``joint_7`` (tail), a
+0.77 m body, one control tick of 10 ms, and sim time as an integer count of
+nanoseconds (tick k is at exactly k * TICK_NS). The model's naming contract
+(the LED site, the overhead camera, the start keyframe) lives here too, so a
+renderer built from ``/robot_description`` finds what the sim put there.
+"""
+
+from __future__ import annotations
+
+N_ELEMENTS: int = 8
+"""Rigid elements, the head first."""
+
+N_JOINTS: int = N_ELEMENTS - 1
+"""Actuated yaw joints of AmphiBot II, numbered 1..N from head to tail."""
+
+JOINT_NAMES: tuple[str, ...] = tuple(f"joint_{i}" for i in range(1, N_JOINTS + 1))
+"""Yaw joint names, head to tail: the names in every JointState of the graph."""
+
+BODY_LENGTH_M: float = 0.77
+"""Length of AmphiBot II, head tip to tail tip [m] (seed sec. II): the unit of speeds in BL/s."""
+
+CONTROL_PERIOD_S: float = 0.01
+"""Control (Euler) period of the head microcontroller [s]."""
+
+NS_PER_S: int = 1_000_000_000
+TICK_NS: int = round(CONTROL_PERIOD_S * NS_PER_S)
+"""One control tick in integer nanoseconds; sim time of tick k is k * TICK_NS exactly."""
+
+LED_SITE: str = "led"
+"""MuJoCo site of the head LED the overhead camera tracks."""
+CAMERA_NAME: str = "overhead"
+"""MuJoCo camera of the lab's overhead tracking camera."""
+START_KEY: str = "start"
+"""MuJoCo keyframe of the world's start pose."""
+
+
+def tick_of_ns(stamp_ns: int) -> int | None:
+    """The control tick a sim-time stamp names, or None if it is not on a tick."""
+    return stamp_ns // TICK_NS if stamp_ns >= 0 and stamp_ns % TICK_NS == 0 else None
+
+
+def seconds_of_tick(tick: int) -> float:
+    """Sim time of control tick ``tick`` [s]."""
+    return tick * TICK_NS / NS_PER_S
