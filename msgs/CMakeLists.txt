@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/EvaluationRecord.msg"
   "msg/SimTick.msg"
   "msg/LockstepAck.msg"
+  "msg/SetpointBatch.msg"
   "srv/Reposition.srv"
   "action/Optimize.action"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs

@@ -27,9 +27,9 @@ def _record_lockstep_led(tmp_path, ticks: int = TICKS) -> dict[int, tuple[float,
     sim waits for it and it sees the graph from tick 0.
     """
     with processes(tmp_path) as procs:
-        procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "mode:=lockstep",
-                                   "-p", "lockstep_participants:=[tracker_node, recorder]"])
-        procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "mode:=lockstep"])
+        procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "mode:=lockstep"])
+        procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "mode:=lockstep",
+                                 "-p", "lockstep_participants:=[tracker_node, recorder]"])
         procs.start("tracker_node", ["ros2", "run", "tracker_node", "tracker_node", "--ros-args",
                                      "-p", "lockstep:=true"])
         rclpy.init()
@@ -66,8 +66,7 @@ def _inprocess_led(last_tick: int) -> dict[int, tuple[float, float, float]]:
     out = {}
     for k in range(last_tick + 1):
         out[k] = lab.sim.led_position()
-        lab.observe()
-        lab.advance()
+        lab.step()
     return out
 
 
@@ -112,9 +111,9 @@ def test_killed_optimizer_resumes_the_run_without_loss_or_duplicates(tmp_path):
     optimizer_cmd = ["ros2", "run", "optimizer_node", "optimizer_node", "--ros-args", "-p", f"store_path:={store}",
                      "-p", "lockstep:=true", "-p", "hold_when_idle:=true", "-p", "use_sim_time:=true"]
     with processes(tmp_path) as procs:
-        procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "mode:=lockstep",
-                                   "-p", "lockstep_participants:=[tracker_node, optimizer_node]"])
-        procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "mode:=lockstep"])
+        procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "mode:=lockstep"])
+        procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "mode:=lockstep",
+                                 "-p", "lockstep_participants:=[tracker_node, optimizer_node]"])
         procs.start("tracker_node", ["ros2", "run", "tracker_node", "tracker_node", "--ros-args",
                                      "-p", "lockstep:=true"])
         first = procs.start("optimizer_1", optimizer_cmd)

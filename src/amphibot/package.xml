@@ -7,11 +7,21 @@
   <maintainer email="amphibot-dev@example.com">AmphiBot emulator team</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>amphibot_msgs</exec_depend>
+  <exec_depend>lab_core</exec_depend>
   <exec_depend>cpg_node</exec_depend>
   <exec_depend>sim_bridge</exec_depend>
   <exec_depend>tracker_node</exec_depend>
   <exec_depend>optimizer_node</exec_depend>
-  <exec_depend>amphibot_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-rich-pip</exec_depend>
+  <exec_depend>python3-dask-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

@@ -15,6 +15,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>amphibot_msgs</test_depend>
+  <test_depend>builtin_interfaces</test_depend>
   <test_depend>std_msgs</test_depend>
   <test_depend>std_srvs</test_depend>
   <test_depend>sensor_msgs</test_depend>

@@ -7,8 +7,11 @@
   <maintainer email="amphibot-dev@example.com">AmphiBot emulator team</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>amphibot_msgs</exec_depend>
+  <exec_depend>lab_core</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

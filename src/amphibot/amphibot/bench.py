@@ -9,6 +9,12 @@ Prints one JSON object (with --json) with:
 - ``lockstep_graph_vs_bare_mujoco``: the same for the four-process lockstep graph
   (sim bridge, CPG, tracker; DDS round trip every frame), over plain ``mj_step`` on the
   bridge's model with its visual geoms (``bare_mujoco_full_model_steps_per_s``);
+- ``dds_round_trip_ms`` (and ``_p90``): a ping-pong between two processes spun like the
+  graph's nodes (:mod:`amphibot.dds_probe`), the transport's own limit;
+  ``lockstep_wall_ms_per_frame``: the lockstep graph's wall time per tracker frame (15 Hz
+  of sim time, 6.67 ticks), beside ``lockstep_physics_ms_per_frame`` (bare MuJoCo for
+  those ticks) and ``lockstep_frame_in_round_trips`` (one frame is three one-way hops:
+  bridge -> tracker -> CPG -> bridge, i.e. 1.5 round trips, plus the physics);
 - ``realtime_period_p99_error_ms`` and ``realtime_missed_ticks``: the realtime CPG's
   10 ms period, as the wake-up error of its loop after each deadline: the worst p99
   and the sum of missed ticks of the CPG's own 10 s reports that fall inside the
@@ -31,7 +37,7 @@ import time
 
 import numpy as np
 
-from lab_core.robot import BODY_LENGTH_M
+from lab_core.robot import BODY_LENGTH_M, TRACKER_RATE_HZ
 
 
 def inprocess_steps_per_s(world: str = "flat", sim_seconds: float = 10.0) -> float:
@@ -112,6 +118,7 @@ def _graph_probe(mode: str, seconds: float, topic: str, lines: list[tuple[float,
 
 
 def run_bench(args: argparse.Namespace) -> int:
+    from amphibot.dds_probe import round_trip_ms
     from cpg_node.compare import fixed_point_max_error_deg
     from sim_bridge.sim import Simulation, bare_mujoco_steps_per_s, simulation_steps_per_s
 
@@ -124,10 +131,14 @@ def run_bench(args: argparse.Namespace) -> int:
     bare = 0.5 * (bare + bare_again)
     bare_full = bare_mujoco_steps_per_s("flat", 10.0)
 
+    rtt = round_trip_ms()
     wall, sim = _graph_probe("lockstep", min(20.0, seconds), "/clock")
     lockstep_ticks_per_s = (sim[-1] - sim[0]) / 0.01 / (wall[-1] - wall[0]) if len(sim) > 1 else 0.0
     lockstep_steps = lockstep_ticks_per_s * n_substeps
     bare_full_after = bare_mujoco_steps_per_s("flat", 10.0)
+    bare_full_mean = 0.5 * (bare_full + bare_full_after)
+    ticks_per_frame = 100.0 / TRACKER_RATE_HZ
+    frame_ms = 1e3 / (lockstep_ticks_per_s / ticks_per_frame) if lockstep_ticks_per_s > 0 else math.inf
 
     lines: list[tuple[float, str]] = []
     recv, _ = _graph_probe("realtime", seconds, "/cpg/setpoints", lines)
@@ -144,9 +155,14 @@ def run_bench(args: argparse.Namespace) -> int:
         "inprocess_vs_bare_mujoco": inproc / bare,
         "simulation_only_vs_bare_mujoco": sim_only / bare,
         "lockstep_graph_steps_per_s": lockstep_steps,
-        "bare_mujoco_full_model_steps_per_s": 0.5 * (bare_full + bare_full_after),
-        "lockstep_graph_vs_bare_mujoco": lockstep_steps / (0.5 * (bare_full + bare_full_after)),
+        "bare_mujoco_full_model_steps_per_s": bare_full_mean,
+        "lockstep_graph_vs_bare_mujoco": lockstep_steps / bare_full_mean,
         "lockstep_realtime_factor": lockstep_ticks_per_s * 0.01,
+        "lockstep_wall_ms_per_frame": frame_ms,
+        "lockstep_physics_ms_per_frame": 1e3 * ticks_per_frame * n_substeps / bare_full_mean,
+        "dds_round_trip_ms": rtt["p50"],
+        "dds_round_trip_p90_ms": rtt["p90"],
+        "lockstep_frame_in_round_trips": frame_ms / rtt["p50"],
         "realtime_seconds": seconds,
         "realtime_windows_10s": len(windows),
         "realtime_period_p99_error_ms": max((float(m.group(1)) for m in windows), default=math.nan),

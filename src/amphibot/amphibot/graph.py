@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
+from lab_core.lockstep import OPTIMIZER, TRACKER
+
 MODES = ("realtime", "lockstep")
 TRACKERS = ("head", "camera")
 
@@ -82,11 +84,11 @@ def graph_specs(
     if tracker not in TRACKERS:
         raise ValueError(f"tracker = {tracker!r}, allowed: {', '.join(TRACKERS)}")
     lockstep = mode == "lockstep"
-    participants = ["tracker_node"] + (["optimizer_node"] if optimizer else [])
+    participants = [TRACKER] + ([OPTIMIZER] if optimizer else [])
     specs = [
-        NodeSpec("sim_bridge", "sim_bridge", {"world": world, "mode": mode,
-                                              **({"lockstep_participants": participants} if lockstep else {})}),
-        NodeSpec("cpg_node", "cpg_node", {"mode": mode, "use_sim_time": True}),
+        NodeSpec("sim_bridge", "sim_bridge", {"world": world, "mode": mode}),
+        NodeSpec("cpg_node", "cpg_node", {"mode": mode, "use_sim_time": True,
+                                          **({"lockstep_participants": participants} if lockstep else {})}),
         NodeSpec("tracker_node", "tracker_node", {"mode": tracker, "world": world, "lockstep": lockstep,
                                                   "use_sim_time": True}),
     ]

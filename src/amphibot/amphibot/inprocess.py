@@ -1,15 +1,17 @@
 """The in-process runner: the graph's core objects in one Python loop, no DDS.
 
-The embedded fast path for sweeps, benchmarks and tests. Per control tick k it
-does exactly what the lockstep graph does, in the same order:
+The embedded fast path for sweeps, benchmarks and tests. It runs the lockstep
+protocol's own state machines (:mod:`lab_core.lockstep`: the CPG's gate, the
+bridge's setpoint buffer) with function calls where the graph has messages, so
+each control tick goes through the same five steps in the same order:
 
-1. the state of tick k is "published": the tracker takes a frame if one is due
-   at tick k (same FrameClock, same seeded noise);
-2. whoever watches the observation may react before the tick ends: queue a gait
-   for tick k + 1 (the optimizer's radio message) or reposition the robot;
-3. the head MCU applies the gaits due at tick k, integrates 10 ms and outputs
-   the setpoints of tick k;
-4. the sim advances one 10 ms control tick with those setpoints.
+1. wait: no setpoints for tick k, the lab waits (only ever at frame ticks);
+2. frame: the tracker takes the frame due at k and acknowledges it to the gate;
+3. react: whoever watches the observation queues a gait for tick k + 1 (the
+   optimizer's radio message) or repositions the robot;
+4. compute: the gate releases ticks k .. next frame tick - 1, the head MCU
+   computes them in one batch (applying each gait at its tick);
+5. step: the sim steps through them, one 10 ms control tick per row.
 
 So for the same inputs it gives the same head trajectory as the lockstep graph,
 bit for bit (a test checks it).
@@ -20,11 +22,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import numpy as np
-
 from cpg_node.mcu import HeadMcu
 from lab_core.gait import OPERATOR_GAIT, GaitParams
-from lab_core.robot import NS_PER_S, TICK_NS
+from lab_core.lockstep import TRACKER, Batch, CpgGate, SetpointBuffer
+from lab_core.robot import NS_PER_S, TICK_NS, TRACKER_RATE_HZ
 from lab_core.worlds import get_world
 from optimizer_node.campaign import Request, gait_of, in_arena, open_driver
 from optimizer_node.driver import EvaluationDriver, Finished, Progress, Report, Reposition, SendGait
@@ -40,7 +41,7 @@ class InProcessLab:
 
     def __init__(self, world: str = "flat", gait: GaitParams = OPERATOR_GAIT, *, integrator: str = "fixed_point",
                  noise_std_m: float = 0.0, seed: int = 0, physics_dt_s: float = 0.001,
-                 spec: RobotSpec | None = None, frame_rate_hz: float = 15.0, follow: bool = False) -> None:
+                 spec: RobotSpec | None = None, frame_rate_hz: float = TRACKER_RATE_HZ, follow: bool = False) -> None:
         """``follow``: the tracker follows the robot (no arena edge), as the ``simulation`` protocol needs."""
         w = get_world(world)
         # Nobody renders this sim: the model without visual-only geoms (same dynamics, cheaper steps).
@@ -48,7 +49,10 @@ class InProcessLab:
         self.mcu = HeadMcu(gait, integrator)  # type: ignore[arg-type]
         bounds = None if follow else ArenaBounds(w.arena_x_m[0], w.arena_x_m[1], w.arena_y_m[0], w.arena_y_m[1])
         self.tracker = HeadTracker(frame_rate_hz, noise_std_m, seed, bounds)
-        self._frame_tick = 0  # the tick of the next frame: between frames the LED is not read
+        # In one process the reaction (step 3) is done before step 4 starts: the tracker is the
+        # only participant that must acknowledge, as the optimizer's acknowledgement is implied.
+        self.gate = CpgGate([TRACKER])
+        self.buffer = SetpointBuffer()
 
     @property
     def tick(self) -> int:
@@ -58,39 +62,50 @@ class InProcessLab:
     def time_s(self) -> float:
         return self.sim.tick * TICK_NS / NS_PER_S
 
-    def observe(self) -> Observation | None:
-        """Step 1: the tracker's frame of the current tick, if one is due."""
-        if self.sim.tick < self._frame_tick:
-            return None
-        x, y, _ = self.sim.led_position()
-        obs = self.tracker.sample(self.sim.tick * TICK_NS / NS_PER_S, float(x), float(y))
-        clock = self.tracker.clock
-        self._frame_tick = clock.first_tick_of_frame(clock.last_index + 1, TICK_NS)
-        return obs
-
     def send_gait(self, gait: GaitParams, not_before_tick: int | None = None) -> None:
-        """Step 2: the radio link; by default the gait applies from the next tick."""
+        """Step 3: the radio link; by default the gait applies from the next tick."""
         tick = self.sim.tick + 1 if not_before_tick is None else not_before_tick
         self.mcu.receive(gait, tick * TICK_NS)
 
     def reposition(self) -> float:
-        """Step 2: the robot to the world's start pose; returns the sim time [s]."""
+        """Step 3: the robot to the world's start pose; returns the sim time [s]."""
         self.sim.reset()
         return self.time_s
 
-    def advance(self) -> np.ndarray:
-        """Steps 3-4: MCU step of this tick, then one sim control tick; returns the setpoints [rad]."""
-        setpoints = self.mcu.step(self.sim.tick * TICK_NS)
-        self.sim.step(setpoints)
-        return setpoints
+    def step(self, react: Callable[[Observation], None] | None = None) -> Observation | None:
+        """One control tick; where the lab waits (a frame tick), steps 1-4 first. Returns the frame, if any."""
+        k = self.sim.tick
+        row = self.buffer.pop(k)
+        obs = None
+        if row is None:
+            for repair in self.gate.on_wait(k):  # step 1 (nothing is ever lost in one process)
+                self.buffer.receive(repair, k)
+            obs = self._frame(k)  # step 2
+            if obs is not None and react is not None:
+                react(obs)  # step 3
+            ticks = self.gate.releasable()  # step 4
+            if not ticks:
+                raise RuntimeError(f"lockstep gate released nothing at tick {k}: no frame was due there")
+            batch = Batch(ticks.start, self.mcu.step_ticks(ticks.start, len(ticks)))
+            self.gate.sent(batch)
+            self.buffer.receive(batch, k)
+            row = self.buffer.pop(k)
+        self.sim.step(row)  # step 5
+        return obs
+
+    def _frame(self, k: int) -> Observation | None:
+        """Step 2: the tracker's frame of tick ``k`` if one is due, acknowledged with the next frame tick."""
+        x, y, _ = self.sim.led_position()
+        obs = self.tracker.sample(k * TICK_NS / NS_PER_S, float(x), float(y))
+        if obs is not None:
+            clock = self.tracker.clock
+            self.gate.on_ack(TRACKER, k, clock.first_tick_of_frame(clock.last_index + 1, TICK_NS))
+        return obs
 
     def run(self, seconds: float, on_observation: Callable[[Observation], None] | None = None) -> None:
         """Run ``seconds`` of sim time, calling ``on_observation`` at every frame."""
         for _ in range(round(seconds * NS_PER_S / TICK_NS)):
-            obs = self.observe()
-            if obs is not None and on_observation is not None:
-                on_observation(obs)
-            self.advance()
+            self.step(on_observation)
 
 
 @dataclass(frozen=True)
@@ -127,17 +142,22 @@ def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float 
                 return command
         return None
 
-    obs = lab.observe()
-    finished = carry_out(driver.start(obs.stamp_s if obs is not None else 0.0))
-    lab.advance()
+    started = False
+    finished: Finished | None = None
+
+    def react(obs: Observation) -> None:
+        nonlocal started, finished
+        if not started:
+            started = True
+            finished = carry_out(driver.start(obs.stamp_s))
+        elif finished is None:
+            visible = obs.visible
+            finished = carry_out(driver.on_observation(obs.stamp_s, obs.x_m, obs.y_m, visible,
+                                                       in_arena(request.world, visible, obs.x_m, obs.y_m)))
+
     max_ticks = round(max_sim_s * NS_PER_S / TICK_NS)
     while finished is None:
         if lab.tick > max_ticks:
             raise RuntimeError(f"optimization did not finish within {max_sim_s} s of sim time")
-        obs = lab.observe()
-        if obs is not None:
-            visible = obs.visible
-            finished = carry_out(driver.on_observation(obs.stamp_s, obs.x_m, obs.y_m, visible,
-                                                       in_arena(request.world, visible, obs.x_m, obs.y_m)))
-        lab.advance()
+        lab.step(react)
     return InProcessOutcome(driver, finished, lab.time_s)

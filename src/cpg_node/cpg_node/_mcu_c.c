@@ -13,7 +13,9 @@
  *
  * One call per 10 ms tick, step(setpoints_rad), integrates and writes the
  * float64 setpoints [rad] of the new state, so the emulator's tick costs one C
- * call. Storage is static, sized for MAX_OSCILLATORS, as on the MCU.
+ * call; step_rows(rows) does the same for a run of ticks in one call (one row
+ * per tick: the lockstep batches between two gait changes). Storage is static,
+ * sized for MAX_OSCILLATORS, as on the MCU.
  */
 
 #define PY_SSIZE_T_CLEAN
@@ -297,6 +299,16 @@ Firmware_read_setpoints(Firmware *f, PyObject *raw)
     Py_RETURN_NONE;
 }
 
+/* One Euler step, then the setpoints of the new state [rad] into out[0 .. N-1]. */
+static void
+step_into(Firmware *f, double *out)
+{
+    euler_step(f);
+    for (int i = 0; i < f->n_osc / 2; i++) {
+        out[i] = setpoint_raw(f, i) / SETPOINT_SCALE;
+    }
+}
+
 static PyObject *
 Firmware_step(Firmware *f, PyObject *setpoints_rad)
 {
@@ -304,10 +316,33 @@ Firmware_step(Firmware *f, PyObject *setpoints_rad)
     if (get_buffer(setpoints_rad, f->n_osc / 2, "d", 1, "setpoints_rad", &view) < 0) {
         return NULL;
     }
-    euler_step(f);
+    step_into(f, view.buf);
+    PyBuffer_Release(&view);
+    Py_RETURN_NONE;
+}
+
+/* As step, once per row of a writable C-contiguous float64 buffer of shape (n, N), n >= 0:
+   row k gets the setpoints after k + 1 steps, the same bits as n calls of step. */
+static PyObject *
+Firmware_step_rows(Firmware *f, PyObject *rows)
+{
+    Py_buffer view;
+    Py_ssize_t row_bytes = (Py_ssize_t)(f->n_osc / 2) * (Py_ssize_t)sizeof(double);
+    int ok = PyObject_GetBuffer(rows, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) == 0;
+    if (ok && (view.itemsize != (Py_ssize_t)sizeof(double) || view.format[0] != 'd' || view.format[1] != '\0'
+               || view.ndim != 2 || view.shape[1] != f->n_osc / 2 || view.len != view.shape[0] * row_bytes)) {
+        PyBuffer_Release(&view);
+        ok = 0;
+    }
+    if (!ok) {
+        /* also for a buffer that cannot be had at all (read-only, not contiguous): one message */
+        PyErr_Clear();
+        return PyErr_Format(PyExc_ValueError, "rows must be a writable C-contiguous float64 array of shape (n, %d)",
+                            f->n_osc / 2);
+    }
     double *out = view.buf;
-    for (int i = 0; i < f->n_osc / 2; i++) {
-        out[i] = setpoint_raw(f, i) / SETPOINT_SCALE;
+    for (Py_ssize_t k = 0, n = view.shape[0]; k < n; k++) {
+        step_into(f, out + k * (f->n_osc / 2));
     }
     PyBuffer_Release(&view);
     Py_RETURN_NONE;
@@ -326,6 +361,9 @@ static PyMethodDef Firmware_methods[] = {
     {"step", (PyCFunction)Firmware_step, METH_O,
      "step(setpoints_rad): one 10 ms Euler step, then write the setpoints of the new state [rad] into a float64 "
      "array of shape (N,)."},
+    {"step_rows", (PyCFunction)Firmware_step_rows, METH_O,
+     "step_rows(rows): as step, once per row of a float64 array of shape (n, N): row k gets the setpoints [rad] "
+     "after k + 1 steps (n = 0: nothing)."},
     {NULL, NULL, 0, NULL},
 };
 

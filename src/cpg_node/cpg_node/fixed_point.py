@@ -8,7 +8,8 @@ a gait once in :meth:`FixedPointCpg.set_params`, and the rad outputs.
 The integer program exists twice, bit for bit the same: as the MCU firmware is
 written, in C with 32-bit registers and 64-bit products (:mod:`cpg_node._mcu_c`,
 built with the package; the default, as one numpy step costs as much as the
-physics of a tick), and as :class:`NumpyFirmware`, numpy int64 arrays used as
+physics of a tick, and one C call also integrates a whole run of ticks:
+:meth:`FixedPointCpg.step_rows`), and as :class:`NumpyFirmware`, numpy int64 arrays used as
 32-bit registers: the readable reference that the tests hold the C against.
 
 Number formats (every value fits a 32-bit register: θ as uint32, the rest int32):
@@ -193,6 +194,14 @@ class NumpyFirmware:
         self.euler_step()
         setpoints_rad[:] = self.setpoints_raw() / SETPOINT_SCALE
 
+    def step_rows(self, rows: np.ndarray) -> None:
+        """``step`` once per row of ``rows`` (float64, shape (n, N)): row k gets the setpoints after k + 1 steps."""
+        if not (rows.dtype == np.float64 and rows.ndim == 2 and rows.shape[1] == self._n_joints
+                and rows.flags.c_contiguous and rows.flags.writeable):
+            raise ValueError(f"rows must be a writable C-contiguous float64 array of shape (n, {self._n_joints})")
+        for row in rows:
+            self.step(row)
+
     def setpoints_raw(self) -> np.ndarray:
         """φ_i = x_i − x_{N+i} of the current state in Q8.24 rad, shape (N,)."""
         cos = sin_q30((self._theta + QUARTER_TURN) & PHASE_MASK)
@@ -327,3 +336,25 @@ class FixedPointCpg:
         """Advance 10 ms: one explicit Euler step in integer arithmetic only."""
         self._firmware.step(self._setpoints_rad)
         self._tick += 1
+
+    def step_setpoints(self) -> np.ndarray:
+        """``step()``, then return ``setpoints_rad`` (a fresh array): the MCU's tick in one call."""
+        self._firmware.step(self._setpoints_rad)
+        self._tick += 1
+        return self._setpoints_rad.copy()
+
+    def step_rows(self, rows: np.ndarray) -> None:
+        """Advance ``len(rows)`` steps; row k of ``rows`` gets the setpoints [rad] after k + 1 of them.
+
+        ``rows`` is a C-contiguous float64 array of shape (n, N), n >= 0, e.g. a
+        slice of rows of a bigger one. Bit for bit the same as n ``step()`` calls
+        with ``setpoints_rad`` read after each, in one call of the firmware.
+
+        Raises:
+            ValueError: ``rows`` of another dtype, shape or layout.
+        """
+        self._firmware.step_rows(rows)  # checks rows before the first step
+        n = len(rows)
+        if n:
+            self._setpoints_rad[:] = rows[n - 1]
+            self._tick += n

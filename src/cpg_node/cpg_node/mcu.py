@@ -6,10 +6,15 @@ in arrival order, every received gait whose time has come, then integrates one
 10 ms step and outputs the setpoints. This is the rule that makes the lockstep
 graph deterministic (a gait stamped for tick k is applied exactly at tick k,
 whenever it arrived before) and that the in-process runner shares.
+
+``step_ticks`` computes a run of ticks at once, bit for bit as ``step`` tick by
+tick: with the fixed-point integrator, one call of the C firmware per stretch
+of ticks between two gait changes.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
@@ -22,6 +27,9 @@ from lab_core.robot import N_JOINTS, TICK_NS
 Integrator = Literal["fixed_point", "float64"]
 INTEGRATORS: tuple[str, ...] = ("fixed_point", "float64")
 
+_NEVER = float("inf")
+"""The due time of an empty inbox: later than every ``now_ns``."""
+
 
 class HeadMcu:
     """One CPG integrator plus the inbox of pending gaits (times in integer ns of sim time)."""
@@ -30,13 +38,23 @@ class HeadMcu:
         if integrator not in INTEGRATORS:
             raise ValueError(f"integrator = {integrator!r}, allowed: {', '.join(INTEGRATORS)}")
         self.integrator_name = integrator
-        self.cpg = FixedPointCpg(gait) if integrator == "fixed_point" else FloatCpg(gait)
+        self._cpg: FixedPointCpg | FloatCpg = FixedPointCpg(gait) if integrator == "fixed_point" else FloatCpg(gait)
         self._inbox: list[tuple[int, GaitParams]] = []
+        self._next_due: float = _NEVER  # the earliest not_before_ns in the inbox
+        cpg = self._cpg
+        self._advance: Callable[[], np.ndarray] = (
+            cpg.step_setpoints if isinstance(cpg, FixedPointCpg) else self._float_step
+        )
+
+    @property
+    def cpg(self) -> FixedPointCpg | FloatCpg:
+        """The integrator (fixed for the MCU's life)."""
+        return self._cpg
 
     @property
     def gait(self) -> GaitParams:
         """The gait used by the last (and next) step."""
-        return self.cpg.params
+        return self._cpg.params
 
     @property
     def pending(self) -> int:
@@ -44,24 +62,53 @@ class HeadMcu:
 
     def receive(self, gait: GaitParams, not_before_ns: int = 0) -> None:
         """Queue a validated gait; it is applied at the first tick at or after ``not_before_ns``."""
-        self._inbox.append((int(not_before_ns), gait))
+        not_before_ns = int(not_before_ns)
+        self._inbox.append((not_before_ns, gait))
+        if not_before_ns < self._next_due:
+            self._next_due = not_before_ns
 
     def step(self, now_ns: int) -> np.ndarray:
         """Apply the gaits that are due at sim time ``now_ns``, integrate 10 ms, return setpoints [rad]."""
-        if self._inbox:
-            due = [g for t, g in self._inbox if t <= now_ns]
-            if due:
-                self._inbox = [(t, g) for t, g in self._inbox if t > now_ns]
-                self.cpg.set_params(due[-1])
-        self.cpg.step()
-        return self.cpg.setpoints_rad
+        if now_ns >= self._next_due:
+            self._apply_due(now_ns)
+        return self._advance()
 
     def step_ticks(self, first_tick: int, n_ticks: int) -> np.ndarray:
         """Setpoints of control ticks ``first_tick`` .. ``first_tick + n_ticks - 1``, shape (n_ticks, N_JOINTS) [rad].
 
         Bit for bit the same as ``step(t * TICK_NS)`` for each tick t in turn (lockstep batches).
+        The fixed-point integrator computes each stretch of ticks without a gait
+        change in one firmware call; the run is split at every tick where a
+        pending gait becomes due.
         """
         out = np.empty((n_ticks, N_JOINTS))
-        for i in range(n_ticks):
-            out[i] = self.step((first_tick + i) * TICK_NS)
+        cpg = self._cpg
+        if not isinstance(cpg, FixedPointCpg):
+            for i in range(n_ticks):
+                out[i] = self.step((first_tick + i) * TICK_NS)
+            return out
+        i = 0
+        while i < n_ticks:
+            now_ns = (first_tick + i) * TICK_NS
+            if now_ns >= self._next_due:
+                self._apply_due(now_ns)
+            end = n_ticks
+            if self._inbox:
+                # the first tick t with t * TICK_NS >= the next due time (ceiling division)
+                due_tick = -(-self._next_due // TICK_NS)
+                end = min(n_ticks, due_tick - first_tick)  # > i: nothing left is due at tick i
+            cpg.step_rows(out[i:end])
+            i = end
         return out
+
+    def _apply_due(self, now_ns: int) -> None:
+        """Apply the last-received of the gaits due at ``now_ns`` and drop them all from the inbox."""
+        due = [g for t, g in self._inbox if t <= now_ns]
+        if due:
+            self._inbox = [(t, g) for t, g in self._inbox if t > now_ns]
+            self._next_due = min((t for t, _ in self._inbox), default=_NEVER)
+            self._cpg.set_params(due[-1])
+
+    def _float_step(self) -> np.ndarray:
+        self._cpg.step()
+        return self._cpg.setpoints_rad

@@ -10,13 +10,10 @@ import time
 from collections import deque
 
 import numpy as np
-import rclpy
-from amphibot_msgs.msg import GaitParameters, SimTick
+from amphibot_msgs.msg import GaitParameters, LockstepAck, SetpointBatch, SimTick
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from cpg_node.mcu import INTEGRATORS, HeadMcu
@@ -28,12 +25,19 @@ from lab_core.gait import (
     PHASE_LAG_MAX_CYCLES,
     GaitParams,
 )
-from lab_core.robot import N_JOINTS, TICK_NS
-from lab_core.ros import gait_from_msg, gait_to_msg, ns_from_time, time_from_ns
+from lab_core.lockstep import Batch, CpgGate
+from lab_core.robot import JOINT_NAMES, TICK_NS
+from lab_core.ros import (
+    LATCHED,
+    RELIABLE,
+    batch_to_msg,
+    gait_from_msg,
+    gait_to_msg,
+    ns_from_time,
+    spin_node,
+    time_from_ns,
+)
 
-JOINT_NAMES = [f"joint_{i}" for i in range(1, N_JOINTS + 1)]
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 REPORT_TICKS = 1000
 GAIT_PARAMS = ("frequency_hz", "amplitude_deg", "turn", "phase_lag_cycles", "amplitude_gain")
 
@@ -64,14 +68,19 @@ class CpgNode(Node):
     Publishes:
         /cpg/setpoints (sensor_msgs/JointState): joint_1..joint_7 head to tail, position [rad],
             header.stamp = sim time of the control tick the setpoints are for.
+            Lockstep: for each tick only while someone subscribes (a viewer).
+        /lockstep/setpoints (amphibot_msgs/SetpointBatch): lockstep, the setpoints of each run of
+            ticks the lockstep gate releases (lab_core.lockstep.CpgGate).
         /cpg/gait (amphibot_msgs/GaitParameters, latched): every gait accepted, stamped with the
             time it applies from (the radio acknowledgement).
     Subscribes:
         /gait (amphibot_msgs/GaitParameters): the radio link; invalid gaits are rejected (logged
             with the reason) and the last good gait is kept.
-        /sim/tick (amphibot_msgs/SimTick): lockstep mode only, one step per announced tick.
+        /sim/tick (amphibot_msgs/SimTick): lockstep, the bridge waits at a tick.
+        /lockstep/ack (amphibot_msgs/LockstepAck): lockstep, the participants' acknowledgements.
     Parameters:
-        mode (realtime|lockstep), integrator (fixed_point|float64), and the operator's gait:
+        mode (realtime|lockstep), integrator (fixed_point|float64), lockstep_participants (node
+        names that acknowledge every frame tick; the tracker first), and the operator's gait:
         frequency_hz, amplitude_deg (A, tail peak angle), turn ((A_L-A_R)/(A_L+A_R)),
         phase_lag_cycles (Φ), amplitude_gain (α_1). Set them at any time
         (`ros2 param set /cpg_node amplitude_deg 40`); they apply at the next tick.
@@ -91,6 +100,11 @@ class CpgNode(Node):
             "integrator",
             "fixed_point",
             ParameterDescriptor(description="fixed_point (the MCU) or float64 (reference)", read_only=True),
+        ).value
+        participants = d(
+            "lockstep_participants", [""],
+            ParameterDescriptor(description="lockstep: nodes that acknowledge every frame tick "
+                                "(the tracker, which announces the frame ticks, and the optimizer)", read_only=True),
         ).value
         g = OPERATOR_GAIT
         ranges = {
@@ -119,18 +133,16 @@ class CpgNode(Node):
         self._missed = 0
         self._reported_missed = 0
         self._wake_error_ns: deque[int] = deque(maxlen=360_000)  # an hour of ticks
-        self._last_tick = -1
-        self._last_msg: JointState | None = None
-        self._answers: dict[int, JointState] = {}  # lockstep: the setpoints of the last announcement, by tick
+        self._gate = CpgGate(participants)
         self._pub = self.create_publisher(JointState, "/cpg/setpoints", RELIABLE)
         self._gait_pub = self.create_publisher(GaitParameters, "/cpg/gait", LATCHED)
         self._gait_pub.publish(gait_to_msg(self._mcu.gait))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_subscription(GaitParameters, "/gait", self._on_gait, RELIABLE)
         if mode == "lockstep":
-            self.create_subscription(
-                SimTick, "/sim/tick", self._on_tick, QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-            )
+            self._batch_pub = self.create_publisher(SetpointBatch, "/lockstep/setpoints", RELIABLE)
+            self.create_subscription(SimTick, "/sim/tick", self._on_wait, RELIABLE)
+            self.create_subscription(LockstepAck, "/lockstep/ack", self._on_ack, RELIABLE)
         else:
             # The MCU's own crystal: a 10 ms loop on the monotonic clock, in its own thread with
             # absolute deadlines (no drift, and no executor latency in the period).
@@ -138,7 +150,9 @@ class CpgNode(Node):
             sys.setswitchinterval(0.0002)
             self._thread = threading.Thread(target=self._realtime_loop, name="cpg_10ms", daemon=True)
             self._thread.start()
-        self.get_logger().info(f"CPG ready: mode={mode}, integrator={integrator}, gait={self._mcu.gait}")
+        self.get_logger().info(f"CPG ready: mode={mode}, integrator={integrator}, gait={self._mcu.gait}"
+                               + (f", lockstep participants={sorted(self._gate.participants) or 'none'}"
+                                  if mode == "lockstep" else ""))
 
     # --- gait updates -------------------------------------------------------------
     def _accept(self, gait: GaitParams, not_before_ns: int) -> None:
@@ -189,9 +203,8 @@ class CpgNode(Node):
 
     # --- control ticks ------------------------------------------------------------
     def _publish(self, stamp_ns: int, positions) -> None:
-        msg = JointState(name=JOINT_NAMES, position=positions.tolist())
+        msg = JointState(name=list(JOINT_NAMES), position=positions.tolist())
         msg.header.stamp = time_from_ns(stamp_ns)
-        self._last_msg = msg
         self._pub.publish(msg)
 
     def _realtime_loop(self) -> None:
@@ -227,31 +240,33 @@ class CpgNode(Node):
             self.get_logger().info(timing_report(self._wake_error_ns, self._missed, "since start"))
         super().destroy_node()
 
-    def _on_tick(self, msg: SimTick) -> None:
-        """One Euler step per tick, for every tick from ``msg.tick`` through ``msg.horizon``."""
-        k, horizon = msg.tick, max(msg.tick, msg.horizon)
-        if k <= self._last_tick and k in self._answers:  # the bridge re-announced: the same answers again
-            for t in range(k, self._last_tick + 1):
-                self._pub.publish(self._answers[t])
+    # --- lockstep (lab_core.lockstep, step 4) ----------------------------------------
+    def _on_wait(self, msg: SimTick) -> None:
+        for batch in self._gate.on_wait(msg.tick):  # the bridge lost a batch: the same rows again
+            self._batch_pub.publish(batch_to_msg(batch))
+        if self._gate.restarted:
+            self.get_logger().warning(f"lockstep: the bridge waits at tick {msg.tick}, after "
+                                      f"{self._gate.computed_through + 1} (sim restarted?); resuming there")
+        self._release()
+
+    def _on_ack(self, msg: LockstepAck) -> None:
+        self._gate.on_ack(msg.participant, msg.tick, msg.next_tick)
+        self._release()
+
+    def _release(self) -> None:
+        """Compute and send every tick the gate releases, in one batch."""
+        ticks = self._gate.releasable()
+        if not ticks:
             return
-        if k != self._last_tick + 1 and self._last_tick >= 0:
-            self.get_logger().warning(f"lockstep tick went from {self._last_tick} to {k} (sim restarted?)")
-        self._answers = {}
-        for t in range(k, horizon + 1):
-            self._publish(t * TICK_NS, self._mcu.step(t * TICK_NS))
-            self._answers[t] = self._last_msg
-        self._last_tick = horizon
+        with self._lock:
+            rows = self._mcu.step_ticks(ticks.start, len(ticks))
+        batch = Batch(ticks.start, rows)
+        self._gate.sent(batch)
+        self._batch_pub.publish(batch_to_msg(batch))
+        if self._pub.get_subscription_count():  # someone watches /cpg/setpoints: one message per tick
+            for tick, row in zip(ticks, rows, strict=True):
+                self._publish(tick * TICK_NS, row)
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = CpgNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(CpgNode, args)

@@ -29,6 +29,9 @@ NS_PER_S: int = 1_000_000_000
 TICK_NS: int = round(CONTROL_PERIOD_S * NS_PER_S)
 """One control tick in integer nanoseconds; sim time of tick k is k * TICK_NS exactly."""
 
+TRACKER_RATE_HZ: float = 15.0
+"""Frame rate of the lab's overhead camera tracking [Hz of sim time] (the seed's tracking system)."""
+
 LED_SITE: str = "led"
 """MuJoCo site of the head LED the overhead camera tracks."""
 CAMERA_NAME: str = "overhead"

@@ -1,17 +1,32 @@
-"""Conversions between amphibot_msgs / builtin_interfaces messages and the lab core.
+"""The lab core's ROS side: message conversions, the lockstep topics' QoS, and the nodes' main loop.
 
-The one module of lab_core that imports message types (no rclpy): where gait
-messages meet :class:`lab_core.gait.GaitParams` and stamps meet integer
-nanoseconds of sim time. Only the nodes' ``node.py`` files import it.
+The one module of lab_core that imports ROS: where gait messages meet
+:class:`lab_core.gait.GaitParams`, setpoint batches meet
+:class:`lab_core.lockstep.Batch`, and stamps meet integer nanoseconds of sim
+time. Only the nodes' ``node.py`` files (and the entry script) import it.
 """
 
 from __future__ import annotations
 
-from amphibot_msgs.msg import GaitParameters
+from collections.abc import Callable
+
+import numpy as np
+import rclpy
+from amphibot_msgs.msg import GaitParameters, SetpointBatch
 from builtin_interfaces.msg import Time
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from lab_core.gait import GaitParams
-from lab_core.robot import NS_PER_S, TICK_NS
+from lab_core.lockstep import Batch
+from lab_core.robot import JOINT_NAMES, N_JOINTS, NS_PER_S, TICK_NS
+
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+"""Every lockstep topic and the graph's data topics: nothing may be dropped between ticks."""
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""Last value kept for late joiners: /cpg/gait, /robot_description."""
 
 
 def time_from_ns(ns: int) -> Time:
@@ -48,3 +63,47 @@ def gait_to_msg(gait: GaitParams, stamp_ns: int = 0) -> GaitParameters:
     )
     msg.header.stamp = time_from_ns(stamp_ns)
     return msg
+
+
+def batch_to_msg(batch: Batch) -> SetpointBatch:
+    return SetpointBatch(first_tick=batch.first_tick, name=list(JOINT_NAMES),
+                         positions=np.ascontiguousarray(batch.rows, dtype=np.float64).reshape(-1).tolist())
+
+
+def batch_from_msg(msg: SetpointBatch) -> Batch:
+    """The batch of a message; raises ValueError naming the bad field."""
+    if list(msg.name) != list(JOINT_NAMES):
+        raise ValueError(f"name = {list(msg.name)}, expected {list(JOINT_NAMES)}")
+    rows = np.asarray(msg.positions, dtype=np.float64)
+    if rows.size % N_JOINTS:
+        raise ValueError(f"positions has {rows.size} values, not a multiple of {N_JOINTS} joints")
+    rows = rows.reshape(-1, N_JOINTS)
+    if not np.all(np.isfinite(rows)):
+        raise ValueError("positions holds non-finite values")
+    return Batch(int(msg.first_tick), rows)
+
+
+def spin_node(make_node: Callable[[], Node], args: list[str] | None = None, *, events: bool = True) -> None:
+    """A node's ``main``: init, build, spin until SIGINT/SIGTERM or shutdown, clean up.
+
+    ``events`` picks rclpy's EventsExecutor (about half the DDS round trip of the
+    default executor). It is spun with a timeout: an EventsExecutor spun without
+    one ignores SIGINT and busy-waits; with it, a signal ends the loop within 0.1 s.
+    """
+    rclpy.init(args=args)
+    node = None
+    executor = None
+    try:
+        node = make_node()
+        executor = EventsExecutor() if events else SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

@@ -13,7 +13,6 @@ import os
 from collections import deque
 from pathlib import Path
 
-import rclpy
 from amphibot_msgs.action import Optimize
 from amphibot_msgs.msg import EvaluationRecord as EvaluationMsg
 from amphibot_msgs.msg import GaitParameters, LockstepAck, TrackerObservation
@@ -21,19 +20,15 @@ from amphibot_msgs.srv import Reposition as RepositionSrv
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 
+from lab_core.lockstep import OPTIMIZER
 from lab_core.robot import BODY_LENGTH_M, NS_PER_S, TICK_NS
-from lab_core.ros import gait_to_msg, ns_from_time, time_from_ns
+from lab_core.ros import LATCHED, RELIABLE, gait_to_msg, ns_from_time, spin_node, time_from_ns
 from optimizer_node.campaign import Request, gait_of, in_arena, open_driver
 from optimizer_node.driver import EvaluationDriver, Finished, Report, Reposition, SendGait
 from optimizer_node.store import EvaluationRecord, RunStore
-
-RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def record_to_msg(run_id: str, record: EvaluationRecord, frequency_hz: float) -> EvaluationMsg:
@@ -195,7 +190,7 @@ class OptimizerNode(Node):
             elif isinstance(command, Finished):
                 self._finish(command)
         if not self._queue and self._blocked is None and self._ack_tick is not None:
-            self._ack_pub.publish(LockstepAck(tick=self._ack_tick, participant="optimizer_node"))
+            self._ack_pub.publish(LockstepAck(tick=self._ack_tick, participant=OPTIMIZER))
             self._acked_tick, self._ack_tick = self._ack_tick, None
 
     def _apply_tick(self) -> int:
@@ -241,7 +236,7 @@ class OptimizerNode(Node):
         tick = ns_from_time(msg.header.stamp) // TICK_NS
         if self._last_obs is not None and msg.header.stamp == self._last_obs.header.stamp:
             if self._lockstep and self._acked_tick == tick:  # the sim re-announced a frame we finished
-                self._ack_pub.publish(LockstepAck(tick=tick, participant="optimizer_node"))
+                self._ack_pub.publish(LockstepAck(tick=tick, participant=OPTIMIZER))
             return
         self._last_obs = msg
         if self._lockstep:
@@ -266,14 +261,4 @@ class OptimizerNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = OptimizerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(OptimizerNode, args)

@@ -32,6 +32,8 @@ from numpy.typing import NDArray
 
 from sim_bridge.robot import wheel_actuator_names
 
+_hypot, _maximum, _divide, _multiply = np.hypot, np.maximum, np.divide, np.multiply
+
 
 def eq6_friction(
     v_par_m_s: NDArray[np.float64] | float,
@@ -73,13 +75,14 @@ class WheelFriction:
         if ids != list(range(ids[0], ids[0] + len(ids))):
             raise ValueError("the wheel dampers must be consecutive actuators, (along, across) per element")
         block = slice(ids[0], ids[0] + len(ids))
-        # Cached views and buffers: the update is a handful of ufuncs, no allocation.
+        # Cached views and buffers: the update is four ufunc calls on them, no allocation.
+        # v_reg is an array, not a scalar: a ufunc then skips converting a scalar every call.
         velocity = data.actuator_velocity[block].reshape(len(elements), 2)
         self._v_along, self._v_across = velocity[:, 0], velocity[:, 1]
         self._ctrl = data.ctrl[block].reshape(len(elements), 2)
         self._scale = np.empty(len(elements))
         self._scale_column = self._scale[:, None]
-        self._regularization = np.float64(regularization_m_s)
+        self._regularization = np.full(len(elements), regularization_m_s, dtype=np.float64)
 
     def update(self, dry_fraction: NDArray[np.float64] | None = None) -> None:
         """Set the dampers' scale from the current element speeds; call once per control tick.
@@ -89,9 +92,9 @@ class WheelFriction:
                 (1 on dry ground, 0 afloat); None for all dry.
         """
         scale = self._scale
-        np.hypot(self._v_along, self._v_across, out=scale)
-        np.maximum(scale, self._regularization, out=scale)
-        np.divide(self._regularization, scale, out=scale)
+        _hypot(self._v_along, self._v_across, scale)
+        _maximum(scale, self._regularization, out=scale)
+        _divide(self._regularization, scale, scale)
         if dry_fraction is not None:
-            scale *= dry_fraction
+            _multiply(scale, dry_fraction, scale)
         self._ctrl[:] = self._scale_column

@@ -2,10 +2,13 @@
 
 ``Simulation`` owns sim time: ``step(setpoints)`` applies the seven joint
 setpoints and runs exactly ``control_period_s / physics_dt_s`` MuJoCo steps, the
-PD servos acting at every one of them (MuJoCo position actuators, so a substep
-is a bare ``mj_step``). Per tick, in Python and vectorised, it only refreshes
-the wheel law's speed normalisation (``sim_bridge.friction``) and, in the
-ground-to-water world, which part of each element is in the water.
+PD servos acting at every one of them (MuJoCo position actuators, so the
+substeps are one ``mj_step(nstep)`` call). Per tick, in Python and vectorised,
+it only refreshes the wheel law's speed normalisation (``sim_bridge.friction``)
+and, in the ground-to-water world, which part of each element is in the water:
+a handful of numpy calls on preallocated views, the only Python work of a tick
+besides the call into MuJoCo (``amphibot bench`` holds it against bare
+``mj_step``).
 
 Water. MuJoCo's ellipsoid fluid model (global ``density``/``viscosity``) acts on
 the element casings and supplies drag, lift and added mass; it has no
@@ -47,6 +50,12 @@ from sim_bridge.robot import (
 # water density to a dry element; a vanishing positive scale keeps the
 # ellipsoid model and makes its forces zero to machine precision.
 _DRY_FLUID_SCALE = 1e-12
+
+# Bound once: the per-tick calls skip the module attribute look-ups.
+_mj_step = mujoco.mj_step
+_mj_kinematics = mujoco.mj_kinematics
+_mj_com_pos = mujoco.mj_comPos
+_SETPOINTS_SHAPE = (N_JOINTS,)
 
 
 def compute_n_substeps(control_period_s: float, physics_dt_s: float) -> int:
@@ -98,7 +107,9 @@ class Simulation:
         self._n_substeps = compute_n_substeps(control_period_s, physics_dt_s)
         self._physics_dt_s = physics_dt_s
         self._control_period_s = control_period_s
-        self._model = mujoco.MjModel.from_xml_string(build_mjcf(self._spec, self._world, physics_dt_s, visuals))
+        self.mjcf = build_mjcf(self._spec, self._world, physics_dt_s, visuals)
+        """The MJCF this sim runs (the bridge publishes it on /robot_description)."""
+        self._model = mujoco.MjModel.from_xml_string(self.mjcf)
         self._data = mujoco.MjData(self._model)
         m = self._model
         body_ids = [m.body(b).id for b in BODY_NAMES]
@@ -116,6 +127,11 @@ class Simulation:
         self._led_id = m.site(LED_SITE).id
         self._key_id = m.key(START_KEY).id
         d = self._data
+        # Views of the state the readers return (MuJoCo never reallocates its buffers).
+        self._led_xpos = d.site_xpos[self._led_id]
+        self._head_xy = d.xpos[self._head_id, :2]
+        self._head_xmat = d.xmat[self._head_id]
+        self._root_com = d.subtree_com[self._root_id]
         self._wheels = (
             WheelFriction(m, d, BODY_NAMES, wheel_regularization_m_s(self._spec, self._world, physics_dt_s))
             if self._world.floor_contact
@@ -131,7 +147,10 @@ class Simulation:
             np.array([m.geom(f"{b}_casing").id for b in BODY_NAMES], dtype=np.intp) * m.geom_fluid.shape[1]
         )
         self._tick = 0
-        self._stale = False  # kinematics lag the state until a reader asks (see step)
+        # The kinematics (mj_kinematics: poses) and the centres of mass (mj_comPos) lag the
+        # state until a reader asks for them (see step); the poses alone are enough for most.
+        self._stale = False
+        self._com_stale = False
         self.reset(time=True)
 
     # --- configuration -------------------------------------------------------------------------
@@ -156,13 +175,25 @@ class Simulation:
         """The MuJoCo state; its kinematics match the current state after every ``step``/``reset``."""
         return self._current()
 
-    def _current(self) -> mujoco.MjData:
-        """The data with kinematics of the current state (computed on the first read after a step)."""
+    def _poses(self) -> mujoco.MjData:
+        """The data with body and site poses (``xpos``, ``xmat``, ``site_xpos``, ...) of the current state.
+
+        Computed on the first read after a step: mj_step leaves the kinematics of
+        the state before its last integration. Neither this nor ``_current``
+        changes the trajectory: every mj_step recomputes them from the state.
+        """
         if self._stale:
-            # mj_step leaves the kinematics of the state before its last integration.
-            mujoco.mj_kinematics(self._model, self._data)
-            mujoco.mj_comPos(self._model, self._data)
+            _mj_kinematics(self._model, self._data)
             self._stale = False
+            self._com_stale = True
+        return self._data
+
+    def _current(self) -> mujoco.MjData:
+        """The data with all the kinematics of the current state: the poses and the centres of mass."""
+        self._poses()
+        if self._com_stale:
+            _mj_com_pos(self._model, self._data)
+            self._com_stale = False
         return self._data
 
     @property
@@ -224,7 +255,7 @@ class Simulation:
         else:
             d.time = keep
         mujoco.mj_forward(self._model, d)
-        self._stale = False
+        self._stale = self._com_stale = False
         self._update_environment()
 
     def step(self, setpoints_rad: NDArray[np.float64]) -> None:
@@ -236,14 +267,17 @@ class Simulation:
         Raises:
             ValueError: not 7 finite numbers.
         """
-        sp = np.asarray(setpoints_rad, dtype=np.float64)
-        # sp @ sp is finite iff every entry is (short of ~1e154): one cheap scalar test.
-        if sp.shape != (N_JOINTS,) or not math.isfinite(sp @ sp):
+        sp = np.asarray(setpoints_rad, np.float64)
+        # The sum of the entries is finite iff every entry is (short of a sum beyond
+        # ~1e308, no angle): one cheap scalar test, on Python floats.
+        if sp.shape != _SETPOINTS_SHAPE or not math.isfinite(sum(sp.tolist())):
             raise ValueError(f"setpoints_rad must be {N_JOINTS} finite angles (rad), got {setpoints_rad!r}")
-        d = self._data
         self._servo_ctrl[:] = sp
-        self._update_environment()
-        mujoco.mj_step(self._model, d, nstep=self._n_substeps)
+        if self._pool is not None:
+            self._update_environment()
+        elif self._wheels is not None:
+            self._wheels.update()
+        _mj_step(self._model, self._data, self._n_substeps)
         # Kinematics are brought to the new state only when read (most ticks nobody
         # reads them: the tracker samples 15 of 100 ticks per second).
         self._stale = True
@@ -274,28 +308,28 @@ class Simulation:
 
     def head_pose(self) -> tuple[float, float, float]:
         """Head element centre and heading (x m, y m, yaw rad in (-pi, pi]) in the surface frame."""
-        d = self._current()
-        x, y = d.xpos[self._head_id, :2]
-        r = d.xmat[self._head_id]
-        return (float(x), float(y), math.atan2(r[3], r[0]))
+        self._poses()
+        x, y = self._head_xy.tolist()
+        r = self._head_xmat.tolist()
+        return (x, y, math.atan2(r[3], r[0]))
 
     def led_position(self) -> tuple[float, float, float]:
         """Tracking LED on top of the head (x, y, z), m, in the surface frame (z above the floor)."""
-        x, y, z = self._current().site_xpos[self._led_id]
-        return (float(x), float(y), float(z))
+        self._poses()
+        return tuple(self._led_xpos.tolist())
 
     def com_position(self) -> tuple[float, float, float]:
         """Whole-robot centre of mass (x, y, z), m, in the surface frame."""
-        x, y, z = self._current().subtree_com[self._root_id]
-        return (float(x), float(y), float(z))
+        self._current()
+        return tuple(self._root_com.tolist())
 
     def element_positions(self) -> NDArray[np.float64]:
         """Element centres (8, 2), m, head first, in the surface frame."""
-        return self._current().xpos[self._bodies, :2].copy()
+        return self._poses().xpos[self._bodies, :2].copy()
 
     def in_arena(self) -> bool:
         """True while every element centre is inside the arena rectangle."""
-        p = self._current().xpos[self._bodies]
+        p = self._poses().xpos[self._bodies]
         (x0, x1), (y0, y1) = self._world.arena_x_m, self._world.arena_y_m
         return bool(np.all((p[:, 0] >= x0) & (p[:, 0] <= x1) & (p[:, 1] >= y0) & (p[:, 1] <= y1)))
 
@@ -306,7 +340,7 @@ class Simulation:
             return np.zeros(N_ELEMENTS)
         # Share of [x - L/2, x + L/2] past the pool's near edge minus the share past its far
         # edge; clipping makes both exactly 0 or 1 away from the edges.
-        self._current()
+        self._poses()
         x = self._element_x
         length = self._spec.element_length_m
         entered = np.clip((x - water[0]) / length + 0.5, 0.0, 1.0)
@@ -318,7 +352,7 @@ class Simulation:
         water = self._world.water_x_m
         if water is None:
             return np.zeros(N_ELEMENTS, dtype=bool)
-        p = self._current().xpos[self._bodies]
+        p = self._poses().xpos[self._bodies]
         y0, y1 = self._world.arena_y_m
         return (p[:, 0] >= water[0]) & (p[:, 0] <= water[1]) & (p[:, 1] >= y0) & (p[:, 1] <= y1)
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
+from lab_core.robot import TRACKER_RATE_HZ
+
 _NS_PER_S = 10**9
 
 
@@ -27,7 +29,7 @@ class FrameClock:
     frame again; call :meth:`reset` after a sim reset.
     """
 
-    def __init__(self, rate_hz: float = 15.0) -> None:
+    def __init__(self, rate_hz: float = TRACKER_RATE_HZ) -> None:
         """Create a clock at ``rate_hz`` frames per second of sim time (Hz, > 0)."""
         if not (math.isfinite(rate_hz) and rate_hz > 0.0):
             raise ValueError(f"rate_hz must be finite and > 0 Hz, got {rate_hz!r}")

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from lab_core.robot import TRACKER_RATE_HZ
 from tracker_node.frame_clock import FrameClock
 from tracker_node.observation import ArenaBounds, Observation
 
@@ -27,7 +28,7 @@ class HeadTracker:
 
     def __init__(
         self,
-        rate_hz: float = 15.0,
+        rate_hz: float = TRACKER_RATE_HZ,
         noise_std_m: float = 0.0,
         seed: int = 0,
         arena_bounds: ArenaBounds | None = None,

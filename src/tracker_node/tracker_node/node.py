@@ -4,27 +4,21 @@ from __future__ import annotations
 
 import math
 
-import rclpy
-from amphibot_msgs.msg import LockstepAck, TrackerObservation
+from amphibot_msgs.msg import LockstepAck, SimTick, TrackerObservation
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
+from lab_core.lockstep import TRACKER
+from lab_core.robot import NS_PER_S, TICK_NS, TRACKER_RATE_HZ
+from lab_core.ros import LATCHED, RELIABLE, ns_from_time, spin_node
+from lab_core.worlds import get_world
 from tracker_node.head import HeadTracker
 from tracker_node.observation import ArenaBounds, Observation
 from tracker_node.sim_camera import CameraFrontend
 from tracker_node.tcp_server import ObservationServer
-
-NS_PER_S = 1_000_000_000
-TICK_NS = 10_000_000
-RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-
-
-def _ns(stamp) -> int:
-    return stamp.sec * NS_PER_S + stamp.nanosec
 
 
 def observation_to_msg(obs: Observation) -> TrackerObservation:
@@ -49,9 +43,11 @@ class TrackerNode(Node):
         /lockstep/ack (amphibot_msgs/LockstepAck): when `lockstep` is true, after each frame,
             with the tick of the next frame.
     Subscribes:
-        /sim/led (geometry_msgs/PointStamped): head mode, the LED position from the bridge.
-        /sim/state (sensor_msgs/JointState, every dof of the model): camera mode, to pose the
-            robot in the tracker's own copy of the world before rendering.
+        /sim/tick (amphibot_msgs/SimTick): lockstep, the state where the bridge waits (LED, qpos).
+        /sim/led (geometry_msgs/PointStamped): realtime head mode, the LED position from the bridge.
+        /sim/state (sensor_msgs/JointState, every dof of the model): realtime camera mode.
+        /robot_description (std_msgs/String, latched): camera mode, the model the bridge runs;
+            the tracker renders its own copy of exactly that model.
     Parameters:
         mode (head|camera), world, rate_hz (15), noise_std_m (head mode, 0), seed (0),
         width/height/threshold (camera: 800, 600, 192), tcp_port (-1 off, 0 ephemeral),
@@ -67,7 +63,7 @@ class TrackerNode(Node):
 
         mode = d("mode", "head", "head: LED position from the bridge; camera: rendered overhead camera")
         world_name = d("world", "flat", "world name (lab_core.worlds), for the arena and the camera")
-        rate_hz = d("rate_hz", 15.0, "frame rate [Hz of sim time]")
+        rate_hz = d("rate_hz", TRACKER_RATE_HZ, "frame rate [Hz of sim time]")
         noise = d("noise_std_m", 0.0, "head mode: Gaussian noise per axis [m]")
         seed = d("seed", 0, "head mode: noise seed")
         width = d("width", 800, "camera mode: image width [px]")
@@ -82,25 +78,37 @@ class TrackerNode(Node):
         if follow and mode != "head":
             raise ValueError("follow = true needs mode = head: the overhead camera is fixed to the arena")
 
-        from lab_core.worlds import get_world
 
         world = get_world(world_name)
         bounds = ArenaBounds(world.arena_x_m[0], world.arena_x_m[1], world.arena_y_m[0], world.arena_y_m[1])
         self._pub = self.create_publisher(TrackerObservation, "/tracker/observation", RELIABLE)
         self._ack_pub = self.create_publisher(LockstepAck, "/lockstep/ack", RELIABLE)
         self._last: tuple[int, TrackerObservation, int] | None = None  # (stamp ns, msg, next tick)
+        self._camera: CameraFrontend | None = None
+        self._camera_args = (width, height, threshold, rate_hz, bounds)
         self._server = ObservationServer(tcp_host, tcp_port) if tcp_port >= 0 else None
         if self._server is not None:
             host, port = self._server.address
             self.get_logger().info(f"TCP observation server on {host}:{port}")
+        self._mode = mode
         if mode == "head":
             self._tracker = HeadTracker(rate_hz, noise, seed, None if follow else bounds)
+        else:
+            self.create_subscription(String, "/robot_description", self._on_description, LATCHED)
+        if self._lockstep:
+            self.create_subscription(SimTick, "/sim/tick", self._on_wait, RELIABLE)
+        elif mode == "head":
             self.create_subscription(PointStamped, "/sim/led", self._on_led, RELIABLE)
         else:
-            self._camera = CameraFrontend(world, width, height, threshold, rate_hz, bounds)
-            self._tracker = self._camera.tracker
             self.create_subscription(JointState, "/sim/state", self._on_state, RELIABLE)
         self.get_logger().info(f"tracker ready: mode={mode}, world={world.name}, {rate_hz} Hz")
+
+    def _on_description(self, msg: String) -> None:
+        if self._camera is not None:
+            return  # one model per run: the bridge publishes it once
+        self._camera = CameraFrontend(msg.data, *self._camera_args)
+        self._tracker = self._camera.tracker
+        self.get_logger().info(f"camera built from /robot_description ({len(msg.data)} characters of MJCF)")
 
     def _repeat(self, stamp_ns: int) -> bool:
         """A re-sent state of the frame just processed: answer it again (lockstep retransmission)."""
@@ -109,6 +117,11 @@ class TrackerNode(Node):
             self._ack(stamp_ns, self._last[2])
             return True
         return False
+
+    def _camera_ready(self) -> bool:
+        if self._camera is None:
+            self.get_logger().warning("no /robot_description yet: cannot render a frame", throttle_duration_sec=5.0)
+        return self._camera is not None
 
     def _emit(self, stamp_ns: int, obs: Observation) -> None:
         msg = observation_to_msg(obs)
@@ -121,38 +134,41 @@ class TrackerNode(Node):
 
     def _ack(self, stamp_ns: int, next_tick: int) -> None:
         if self._lockstep:
-            self._ack_pub.publish(LockstepAck(tick=stamp_ns // TICK_NS, participant="tracker_node", next_tick=next_tick))
+            self._ack_pub.publish(LockstepAck(tick=stamp_ns // TICK_NS, participant=TRACKER, next_tick=next_tick))
 
-    def _on_led(self, msg: PointStamped) -> None:
-        stamp_ns = _ns(msg.header.stamp)
+    def _on_wait(self, msg: SimTick) -> None:
+        """Lockstep step 2: the frame due where the bridge waits, then the acknowledgement."""
+        stamp_ns = ns_from_time(msg.stamp)
         if self._repeat(stamp_ns):
             return
+        t_s = stamp_ns / NS_PER_S
+        if self._mode == "head":
+            obs = self._tracker.sample(t_s, msg.led.x, msg.led.y)
+        elif self._camera_ready() and self._tracker.due(t_s):
+            obs = self._camera.observe_qpos(msg.qpos, t_s)
+        else:
+            obs = None
+        if obs is not None:
+            self._emit(stamp_ns, obs)
+
+    def _on_led(self, msg: PointStamped) -> None:
+        stamp_ns = ns_from_time(msg.header.stamp)
         obs = self._tracker.sample(stamp_ns / NS_PER_S, msg.point.x, msg.point.y)
         if obs is not None:
             self._emit(stamp_ns, obs)
 
     def _on_state(self, msg: JointState) -> None:
-        stamp_ns = _ns(msg.header.stamp)
-        if self._repeat(stamp_ns):
-            return
-        if self._tracker.due(stamp_ns / NS_PER_S):
+        stamp_ns = ns_from_time(msg.header.stamp)
+        if self._camera_ready() and self._tracker.due(stamp_ns / NS_PER_S):
             self._emit(stamp_ns, self._camera.observe(msg.name, msg.position, stamp_ns / NS_PER_S))
 
     def destroy_node(self) -> None:
         if self._server is not None:
             self._server.close()
+        if self._camera is not None:
+            self._camera.close()
         super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = TrackerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(TrackerNode, args)

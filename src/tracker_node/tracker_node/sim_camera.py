@@ -1,9 +1,11 @@
-"""The camera tracker on the simulated lab: the tracker's own copy of the world, posed from the sim's state.
+"""The camera tracker on the simulated lab: the tracker's own copy of the sim's model, posed from its state.
 
-The bridge publishes every dof of its model (``/sim/state``); this front end sets
-them by joint name in a private MjData of the same world and renders the overhead
-camera through :class:`tracker_node.camera.CameraTracker`, calibrated on the plane
-of the LED (its height above the surface at the start pose).
+The bridge publishes the model it runs (``/robot_description``, MJCF) and its
+state (every dof: ``/sim/state`` by joint name, or the lockstep ``/sim/tick`` as
+qpos in the model's order). This front end builds a private MjData of exactly
+that model, poses it, and renders the overhead camera through
+:class:`tracker_node.camera.CameraTracker`, calibrated on the plane of the LED
+(its height above the surface at the start pose).
 """
 
 from __future__ import annotations
@@ -12,25 +14,26 @@ from collections.abc import Sequence
 
 import mujoco
 
-from lab_core.robot import LED_SITE, START_KEY
-from lab_core.worlds import World
-from sim_bridge.robot import RobotSpec, build_mjcf
+from lab_core.robot import CAMERA_NAME, LED_SITE, START_KEY, TRACKER_RATE_HZ
 from tracker_node.camera import CameraTracker
 from tracker_node.observation import ArenaBounds, Observation
 from tracker_node.projection import Plane
 
 
 class CameraFrontend:
-    """Render-and-track for one world; ``observe(names, positions, stamp_s)`` per frame."""
+    """Render-and-track on the model ``mjcf`` (the bridge's ``/robot_description``).
 
-    def __init__(self, world: World, width: int = 800, height: int = 600, threshold: int = 192,
-                 rate_hz: float = 15.0, bounds: ArenaBounds | None = None, spec: RobotSpec | None = None) -> None:
-        self.model = mujoco.MjModel.from_xml_string(build_mjcf(spec or RobotSpec(), world))
+    ``observe(names, positions, stamp_s)`` or ``observe_qpos(qpos, stamp_s)`` per frame.
+    """
+
+    def __init__(self, mjcf: str, width: int = 800, height: int = 600, threshold: int = 192,
+                 rate_hz: float = TRACKER_RATE_HZ, bounds: ArenaBounds | None = None) -> None:
+        self.model = mujoco.MjModel.from_xml_string(mjcf)
         self.data = mujoco.MjData(self.model)
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(START_KEY).id)
         mujoco.mj_forward(self.model, self.data)
         led_z = float(self.data.site_xpos[self.model.site(LED_SITE).id][2])
-        self.tracker = CameraTracker(self.model, "overhead", width, height, threshold, rate_hz,
+        self.tracker = CameraTracker(self.model, CAMERA_NAME, width, height, threshold, rate_hz,
                                      plane=Plane.horizontal(led_z), arena_bounds=bounds)
         self._qpos_adr = {self.model.joint(j).name: int(self.model.jnt_qposadr[j]) for j in range(self.model.njnt)}
 
@@ -40,6 +43,16 @@ class CameraFrontend:
             adr = self._qpos_adr.get(name)
             if adr is not None:
                 self.data.qpos[adr] = q
+        return self._render(stamp_s)
+
+    def observe_qpos(self, qpos: Sequence[float], stamp_s: float) -> Observation:
+        """Pose the robot from the model's whole qpos vector, render, and track the LED."""
+        if len(qpos) != self.model.nq:
+            raise ValueError(f"qpos has {len(qpos)} values, the model on /robot_description has nq = {self.model.nq}")
+        self.data.qpos[:] = qpos
+        return self._render(stamp_s)
+
+    def _render(self, stamp_s: float) -> Observation:
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_comPos(self.model, self.data)
         mujoco.mj_camlight(self.model, self.data)

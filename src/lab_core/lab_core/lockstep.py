@@ -1,0 +1,162 @@
+"""The lockstep protocol and the tick's step order, as state machines (ROS-free).
+
+One definition, used twice: the lockstep graph's nodes feed these objects from
+DDS messages, the in-process runner calls them directly. Either way a control
+tick k goes through the same five steps, in this order:
+
+1. **wait** — the sim (the bridge) has the state of tick k and no setpoints for
+   it: it waits and announces the state the lab needs (``/sim/tick``: the tick,
+   the LED, every dof). With participants it only ever waits at frame ticks;
+2. **frame** — the tracker takes the frame due at k (if one is) and
+   acknowledges ``(k, next frame tick)`` on ``/lockstep/ack``;
+3. **react** — every other participant handles the observation (the optimizer
+   stores the record, sends the next gait stamped k + 1 and sees the CPG accept
+   it, or repositions the robot) and acknowledges k;
+4. **compute** — once every participant acknowledged frame k, the CPG's
+   :class:`CpgGate` releases ticks k .. (next frame tick - 1): no gait can
+   arrive for them (a gait from frame k applies from k + 1 and is in the MCU's
+   inbox before the optimizer acknowledges). The MCU computes them in one batch
+   and sends them (``/lockstep/setpoints``);
+5. **step** — the bridge's :class:`SetpointBuffer` holds them; the sim steps
+   through every tick it has setpoints for and waits again (step 1) at the next
+   frame tick.
+
+So the only round trips are the ones the science needs: one per tracker frame,
+the frame's own chain sim -> tracker -> optimizer -> CPG -> sim. A message that
+is lost is repaired by the bridge's re-announcement of the tick it waits at:
+the tracker and the optimizer acknowledge a frame they already handled again,
+the gate re-sends what it already computed (:meth:`CpgGate.on_wait`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from lab_core.robot import N_JOINTS
+
+TRACKER = "tracker_node"
+"""The participant that takes frames and announces the next frame tick."""
+OPTIMIZER = "optimizer_node"
+"""The participant that reacts to each observation."""
+
+LOOKAHEAD_TICKS = 10
+"""Without participants nobody sends gaits: how many ticks the CPG computes per announcement."""
+
+
+@dataclass(frozen=True)
+class Batch:
+    """Setpoints for ticks ``first_tick`` .. ``first_tick + len(rows) - 1``, rows (n, N_JOINTS) [rad]."""
+
+    first_tick: int
+    rows: np.ndarray
+
+    @property
+    def ticks(self) -> range:
+        return range(self.first_tick, self.first_tick + len(self.rows))
+
+
+class CpgGate:
+    """The CPG's side of the barrier: which ticks the MCU may compute now (step 4).
+
+    ``participants`` must each acknowledge every frame tick; the tracker's
+    acknowledgement also names the next frame tick. The first frame is at tick 0
+    (a tracker's frame index 0 is due at sim time 0). Without participants the
+    gate releases :data:`LOOKAHEAD_TICKS` ticks whenever the bridge waits.
+    """
+
+    def __init__(self, participants: Iterable[str], lookahead_ticks: int = LOOKAHEAD_TICKS) -> None:
+        self.participants = frozenset(p for p in participants if p)
+        if lookahead_ticks < 1:
+            raise ValueError(f"lookahead_ticks = {lookahead_ticks!r}, allowed >= 1")
+        self.lookahead_ticks = lookahead_ticks
+        self.computed_through = -1
+        """The last tick released (its setpoints computed and sent)."""
+        self.frame_tick = 0
+        """The frame tick whose acknowledgements the gate waits for (participants only)."""
+        self._next_frame_tick: int | None = None
+        self._acked: dict[str, int] = {}
+        self._sent: list[Batch] = []  # what the bridge may still ask again: ticks >= its waiting tick
+        self._bridge_tick: int | None = None
+        self.restarted = False
+        """The last :meth:`on_wait` found the sim somewhere the gate did not expect it (restart, jump)."""
+
+    # --- inputs ----------------------------------------------------------------------
+    def on_ack(self, participant: str, tick: int, next_tick: int = 0) -> None:
+        """A participant finished frame ``tick``; the tracker says its next frame is at ``next_tick``."""
+        if participant not in self.participants:
+            return
+        self._acked[participant] = max(self._acked.get(participant, -1), tick)
+        if tick == self.frame_tick and next_tick > tick:
+            self._next_frame_tick = next_tick
+
+    def on_wait(self, tick: int) -> tuple[Batch, ...]:
+        """The bridge waits at ``tick``: what was already sent for ``tick`` onwards, to send again.
+
+        Empty in the normal case (``tick`` is the first tick not yet released).
+        Non-empty when a batch was lost (the bridge re-announces). A ``tick`` that
+        is neither (the sim restarted or jumped) resets the gate to resume there,
+        and sets :attr:`restarted`.
+        """
+        self._bridge_tick = tick
+        self._sent = [b for b in self._sent if b.ticks.stop > tick]
+        covered = bool(self._sent) and self._sent[0].first_tick <= tick
+        self.restarted = tick != self.computed_through + 1 and not covered
+        if self.restarted:
+            self.computed_through, self._sent = tick - 1, []
+            self.frame_tick, self._next_frame_tick, self._acked = tick, None, {}
+        if not covered:
+            return ()
+        return tuple(Batch(max(b.first_tick, tick), b.rows[max(0, tick - b.first_tick):]) for b in self._sent)
+
+    # --- decisions -------------------------------------------------------------------
+    def releasable(self) -> range:
+        """Ticks the MCU may compute now; empty while waiting for acknowledgements (or the bridge)."""
+        first = self.computed_through + 1
+        if not self.participants:
+            if self._bridge_tick is None or self._bridge_tick < first:
+                return range(first, first)
+            return range(first, self._bridge_tick + self.lookahead_ticks)
+        while self._frame_acknowledged() and self._next_frame_tick is not None:
+            self.frame_tick, self._next_frame_tick = self._next_frame_tick, None
+        return range(first, max(first, self.frame_tick))
+
+    def sent(self, batch: Batch) -> None:
+        """The MCU computed ``batch`` (the range :meth:`releasable` gave) and it went out."""
+        if batch.first_tick != self.computed_through + 1:
+            raise ValueError(f"batch starts at tick {batch.first_tick}, expected {self.computed_through + 1}")
+        self.computed_through = batch.ticks.stop - 1
+        self._sent.append(batch)
+
+    def waiting_for(self) -> list[str]:
+        """Participants that have not acknowledged the frame the gate waits at (for logs)."""
+        return sorted(p for p in self.participants if self._acked.get(p, -1) < self.frame_tick)
+
+    def _frame_acknowledged(self) -> bool:
+        return all(self._acked.get(p, -1) >= self.frame_tick for p in self.participants)
+
+
+class SetpointBuffer:
+    """The bridge's side (step 5): setpoints received, by tick, until the sim steps through them."""
+
+    def __init__(self) -> None:
+        self._rows: dict[int, np.ndarray] = {}
+
+    def receive(self, batch: Batch, current_tick: int) -> None:
+        """Keep the rows of ``batch`` for ticks the sim has not passed (repeats overwrite with equal rows)."""
+        if batch.rows.ndim != 2 or batch.rows.shape[1] != N_JOINTS:
+            raise ValueError(f"setpoint rows have shape {batch.rows.shape}, expected (n, {N_JOINTS})")
+        for tick, row in zip(batch.ticks, batch.rows, strict=True):
+            if tick >= current_tick:
+                self._rows[tick] = row
+
+    def pop(self, tick: int) -> np.ndarray | None:
+        """The setpoints of ``tick``, if here; older ticks are dropped."""
+        for stale in [t for t in self._rows if t < tick]:
+            del self._rows[stale]
+        return self._rows.pop(tick, None)
+
+    def has(self, tick: int) -> bool:
+        return tick in self._rows
