@@ -95,6 +95,8 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None, *, e
     executor = None
     try:
         node = make_node()
+        import os
+        events = os.environ.get('AMPHIBOT_EXEC', 'events') == 'events'
         executor = EventsExecutor() if events else SingleThreadedExecutor()
         executor.add_node(node)
         while rclpy.ok():

@@ -118,23 +118,22 @@ class SimBridgeNode(Node):
         sim, stamp = self.sim, time_from_ns(self._now_ns())
         if self._mode == "realtime":
             self._clock_pub.publish(ClockMsg(clock=stamp))
-        data = sim.data
         if self._joint_pub.get_subscription_count():
             js = JointState(name=list(JOINT_NAMES), position=sim.joint_positions_rad().tolist(),
                             velocity=sim.joint_velocities_rad_s().tolist(), effort=sim.joint_torques_nm().tolist())
             js.header.stamp = stamp
             self._joint_pub.publish(js)
         if self._state_pub.get_subscription_count():
-            full = JointState(name=self._dof_names, position=data.qpos[self._qpos_adr].tolist(),
-                              velocity=data.qvel[self._qvel_adr].tolist())
+            full = JointState(name=self._dof_names, position=sim.data.qpos[self._qpos_adr].tolist(),
+                              velocity=sim.data.qvel[self._qvel_adr].tolist())
             full.header.stamp = stamp
             self._state_pub.publish(full)
         if self._pose_pub.get_subscription_count():
             pose = PoseStamped()
             pose.header.stamp, pose.header.frame_id = stamp, "arena"
             p, q = pose.pose.position, pose.pose.orientation
-            p.x, p.y, p.z = (float(v) for v in data.xpos[self._head_id])
-            q.w, q.x, q.y, q.z = (float(v) for v in data.xquat[self._head_id])
+            p.x, p.y, p.z = (float(v) for v in sim.data.xpos[self._head_id])
+            q.w, q.x, q.y, q.z = (float(v) for v in sim.data.xquat[self._head_id])
             self._pose_pub.publish(pose)
         if self._led_pub.get_subscription_count():
             led = PointStamped()
