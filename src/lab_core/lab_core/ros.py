@@ -8,6 +8,7 @@ time. Only the nodes' ``node.py`` files (and the entry script) import it.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 
 import numpy as np
@@ -83,21 +84,31 @@ def batch_from_msg(msg: SetpointBatch) -> Batch:
     return Batch(int(msg.first_tick), rows)
 
 
-def spin_node(make_node: Callable[[], Node], args: list[str] | None = None, *, events: bool = True) -> None:
+EXECUTORS = ("events", "single")
+
+
+def executor_kind() -> str:
+    """``AMPHIBOT_EXECUTOR``: ``events`` (default) or ``single`` (rclpy's SingleThreadedExecutor)."""
+    kind = os.environ.get("AMPHIBOT_EXECUTOR", "events")
+    if kind not in EXECUTORS:
+        raise ValueError(f"AMPHIBOT_EXECUTOR = {kind!r}, allowed: {', '.join(EXECUTORS)}")
+    return kind
+
+
+def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> None:
     """A node's ``main``: init, build, spin until SIGINT/SIGTERM or shutdown, clean up.
 
-    ``events`` picks rclpy's EventsExecutor (about half the DDS round trip of the
-    default executor). It is spun with a timeout: an EventsExecutor spun without
-    one ignores SIGINT and busy-waits; with it, a signal ends the loop within 0.1 s.
+    The executor is rclpy's EventsExecutor (about half the DDS round trip of the
+    default executor) unless ``AMPHIBOT_EXECUTOR=single``. It is spun with a
+    timeout: an EventsExecutor spun without one ignores SIGINT and busy-waits;
+    with it, a signal ends the loop within 0.1 s.
     """
     rclpy.init(args=args)
     node = None
     executor = None
     try:
         node = make_node()
-        import os
-        events = os.environ.get('AMPHIBOT_EXEC', 'events') == 'events'
-        executor = EventsExecutor() if events else SingleThreadedExecutor()
+        executor = EventsExecutor() if executor_kind() == "events" else SingleThreadedExecutor()
         executor.add_node(node)
         while rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
