@@ -320,6 +320,9 @@ class FixedPointCpg:
     @property
     def setpoints_rad(self) -> np.ndarray:
         """Joint setpoints of the current state [rad], shape (N,), head to tail (a fresh array)."""
+        if self._setpoints_stale:  # after step_rows: the last row's bits, from the registers
+            self._setpoints_rad = self.setpoints_raw / SETPOINT_SCALE
+            self._setpoints_stale = False
         return self._setpoints_rad.copy()
 
     def reset(self) -> None:
@@ -330,16 +333,19 @@ class FixedPointCpg:
         zeros = np.zeros(2 * n_joints, dtype=np.int64)
         self._firmware.load(np.concatenate([left, (left + HALF_TURN) & PHASE_MASK]), zeros, zeros)
         self._setpoints_rad = self.setpoints_raw / SETPOINT_SCALE
+        self._setpoints_stale = False
         self._tick = 0
 
     def step(self) -> None:
         """Advance 10 ms: one explicit Euler step in integer arithmetic only."""
         self._firmware.step(self._setpoints_rad)
+        self._setpoints_stale = False
         self._tick += 1
 
     def step_setpoints(self) -> np.ndarray:
         """``step()``, then return ``setpoints_rad`` (a fresh array): the MCU's tick in one call."""
         self._firmware.step(self._setpoints_rad)
+        self._setpoints_stale = False
         self._tick += 1
         return self._setpoints_rad.copy()
 
@@ -356,5 +362,5 @@ class FixedPointCpg:
         self._firmware.step_rows(rows)  # checks rows before the first step
         n = len(rows)
         if n:
-            self._setpoints_rad[:] = rows[n - 1]
+            self._setpoints_stale = True  # setpoints_rad reads them back only if asked
             self._tick += n

@@ -42,9 +42,9 @@ class HeadMcu:
         self._inbox: list[tuple[int, GaitParams]] = []
         self._next_due: float = _NEVER  # the earliest not_before_ns in the inbox
         cpg = self._cpg
-        self._advance: Callable[[], np.ndarray] = (
-            cpg.step_setpoints if isinstance(cpg, FixedPointCpg) else self._float_step
-        )
+        fixed_point = isinstance(cpg, FixedPointCpg)
+        self._advance: Callable[[], np.ndarray] = cpg.step_setpoints if fixed_point else self._float_step
+        self._step_rows: Callable[[np.ndarray], None] | None = cpg.step_rows if fixed_point else None
 
     @property
     def cpg(self) -> FixedPointCpg | FloatCpg:
@@ -82,24 +82,26 @@ class HeadMcu:
         pending gait becomes due.
         """
         out = np.empty((n_ticks, N_JOINTS))
-        cpg = self._cpg
-        if not isinstance(cpg, FixedPointCpg):
+        step_rows = self._step_rows
+        if step_rows is not None and n_ticks > 0 and (first_tick + n_ticks - 1) * TICK_NS < self._next_due:
+            step_rows(out)  # the common case: no gait becomes due in the run
+            return out
+        if step_rows is None or not n_ticks:
             for i in range(n_ticks):
                 out[i] = self.step((first_tick + i) * TICK_NS)
             return out
         i = 0
-        while i < n_ticks:
+        while True:
             now_ns = (first_tick + i) * TICK_NS
             if now_ns >= self._next_due:
                 self._apply_due(now_ns)
-            end = n_ticks
-            if self._inbox:
-                # the first tick t with t * TICK_NS >= the next due time (ceiling division)
-                due_tick = -(-self._next_due // TICK_NS)
-                end = min(n_ticks, due_tick - first_tick)  # > i: nothing left is due at tick i
-            cpg.step_rows(out[i:end])
-            i = end
-        return out
+            # up to the first tick t with t * TICK_NS >= the next due time (ceiling division): > i,
+            # as nothing left in the inbox is due at tick i
+            stop = min(n_ticks, -(-self._next_due // TICK_NS) - first_tick) if self._inbox else n_ticks
+            step_rows(out[i:stop])
+            if stop == n_ticks:
+                return out
+            i = stop
 
     def _apply_due(self, now_ns: int) -> None:
         """Apply the last-received of the gaits due at ``now_ns`` and drop them all from the inbox."""

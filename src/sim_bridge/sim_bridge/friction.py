@@ -26,13 +26,15 @@ flat ground and 1.3 % on the +15 degree slope, at about an eighth of the cost.
 
 from __future__ import annotations
 
+from array import array as _array
+
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from sim_bridge.robot import wheel_actuator_names
 
-_hypot, _maximum, _divide, _multiply = np.hypot, np.maximum, np.divide, np.multiply
+_hypot = np.hypot
 
 
 def eq6_friction(
@@ -75,26 +77,39 @@ class WheelFriction:
         if ids != list(range(ids[0], ids[0] + len(ids))):
             raise ValueError("the wheel dampers must be consecutive actuators, (along, across) per element")
         block = slice(ids[0], ids[0] + len(ids))
-        # Cached views and buffers: the update is four ufunc calls on them, no allocation.
-        # v_reg is an array, not a scalar: a ufunc then skips converting a scalar every call.
-        velocity = data.actuator_velocity[block].reshape(len(elements), 2)
+        n = len(elements)
+        # Cached views and buffers. The update runs right after mj_step, when numpy's code
+        # is out of the CPU caches and each numpy call costs microseconds: only |v| is a
+        # ufunc (np.hypot, the libm hypot that defines the law's bits); max, divide and
+        # the weight share are the same IEEE operations on Python floats, written into the
+        # dampers' ctrl through memoryviews (no numpy call).
+        velocity = data.actuator_velocity[block].reshape(n, 2)
         self._v_along, self._v_across = velocity[:, 0], velocity[:, 1]
-        self._ctrl = data.ctrl[block].reshape(len(elements), 2)
-        self._scale = np.empty(len(elements))
-        self._scale_column = self._scale[:, None]
-        self._regularization = np.full(len(elements), regularization_m_s, dtype=np.float64)
+        ctrl = memoryview(data.ctrl[block])  # float64, (along, across) per element
+        self._ctrl_along, self._ctrl_across = ctrl[0::2], ctrl[1::2]
+        self._speed = np.empty(n)
+        self._speeds = memoryview(self._speed)  # its tolist() needs no numpy call
+        self._shape = (n,)
+        self._regularization = float(regularization_m_s)
 
-    def update(self, dry_fraction: NDArray[np.float64] | None = None) -> None:
+    def update(self, dry_fraction: NDArray[np.float64] | list[float] | None = None) -> None:
         """Set the dampers' scale from the current element speeds; call once per control tick.
 
         Args:
             dry_fraction: per element, the share of its weight on the wheels
                 (1 on dry ground, 0 afloat); None for all dry.
         """
-        scale = self._scale
-        _hypot(self._v_along, self._v_across, scale)
-        _maximum(scale, self._regularization, out=scale)
-        _divide(self._regularization, scale, scale)
-        if dry_fraction is not None:
-            _multiply(scale, dry_fraction, scale)
-        self._ctrl[:] = self._scale_column
+        _hypot(self._v_along, self._v_across, self._speed)
+        reg = self._regularization
+        # reg / np.maximum(|v|, reg), element by element (a NaN speed stays NaN, as in np.maximum)
+        if dry_fraction is None:
+            scale = _array("d", [reg / (reg if h <= reg else h) for h in self._speeds.tolist()])
+        else:
+            if type(dry_fraction) is list and len(dry_fraction) == self._shape[0]:
+                dry = dry_fraction  # the per-tick call from Simulation: floats already
+            else:
+                dry = np.asarray(dry_fraction, dtype=np.float64)
+                dry = (dry if dry.shape == self._shape else np.broadcast_to(dry, self._shape)).tolist()
+            scale = _array("d", [reg / (reg if h <= reg else h) * f for h, f in zip(self._speeds.tolist(), dry, strict=True)])
+        self._ctrl_along[:] = scale
+        self._ctrl_across[:] = scale

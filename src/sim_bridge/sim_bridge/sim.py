@@ -3,12 +3,16 @@
 ``Simulation`` owns sim time: ``step(setpoints)`` applies the seven joint
 setpoints and runs exactly ``control_period_s / physics_dt_s`` MuJoCo steps, the
 PD servos acting at every one of them (MuJoCo position actuators, so the
-substeps are one ``mj_step(nstep)`` call). Per tick, in Python and vectorised,
-it only refreshes the wheel law's speed normalisation (``sim_bridge.friction``)
-and, in the ground-to-water world, which part of each element is in the water:
-a handful of numpy calls on preallocated views, the only Python work of a tick
-besides the call into MuJoCo (``amphibot bench`` holds it against bare
-``mj_step``).
+substeps are one ``mj_step(nstep)`` call). Per tick, in Python, it only
+refreshes the wheel law's speed normalisation (``sim_bridge.friction``) and, in
+the ground-to-water world, which part of each element is in the water. That is
+the only Python work of a tick besides the call into MuJoCo (``amphibot bench``
+holds it against bare ``mj_step``), and it runs right after the last tick's
+physics, with numpy's code out of the CPU caches, where each numpy call costs
+microseconds: so it is a few float operations on the eight elements, read and
+written through memoryviews of MuJoCo's buffers, with one numpy call (the
+wheels' ``np.hypot``). The kinematics of the new state are computed only when
+read (``led_position`` etc.).
 
 Water. MuJoCo's ellipsoid fluid model (global ``density``/``viscosity``) acts on
 the element casings and supplies drag, lift and added mass; it has no
@@ -28,6 +32,7 @@ from __future__ import annotations
 
 import math
 import time as _time
+from array import array as _array
 
 import mujoco
 import numpy as np
@@ -56,6 +61,8 @@ _mj_step = mujoco.mj_step
 _mj_kinematics = mujoco.mj_kinematics
 _mj_com_pos = mujoco.mj_comPos
 _SETPOINTS_SHAPE = (N_JOINTS,)
+_FLOAT64 = np.dtype(np.float64)
+_isfinite = math.isfinite
 
 
 def compute_n_substeps(control_period_s: float, physics_dt_s: float) -> int:
@@ -127,25 +134,24 @@ class Simulation:
         self._led_id = m.site(LED_SITE).id
         self._key_id = m.key(START_KEY).id
         d = self._data
-        # Views of the state the readers return (MuJoCo never reallocates its buffers).
-        self._led_xpos = d.site_xpos[self._led_id]
-        self._head_xy = d.xpos[self._head_id, :2]
-        self._head_xmat = d.xmat[self._head_id]
-        self._root_com = d.subtree_com[self._root_id]
+        # Views of the state the readers return (MuJoCo never reallocates its buffers), as
+        # memoryviews: their tolist() gives the same floats without a call into numpy.
+        self._led_xpos = memoryview(d.site_xpos[self._led_id])
+        self._head_xy = memoryview(d.xpos[self._head_id, :2])
+        self._head_xmat = memoryview(d.xmat[self._head_id])
+        self._root_com = memoryview(d.subtree_com[self._root_id])
         self._wheels = (
             WheelFriction(m, d, BODY_NAMES, wheel_regularization_m_s(self._spec, self._world, physics_dt_s))
             if self._world.floor_contact
             else None
         )
-        self._servo_ctrl = d.ctrl[:N_JOINTS]
+        self._servo_ctrl = memoryview(d.ctrl[:N_JOINTS])  # float64, written once per tick
         # Only a world with both ground and water needs per-element immersion.
         self._pool = self._world.water_x_m if self._world.floor_contact else None
         # Views kept for the per-tick immersion update (MuJoCo never reallocates its buffers).
-        self._element_x = d.xpos[self._bodies, 0]
-        self._geom_fluid_flat = m.geom_fluid.reshape(-1)
-        self._fluid_scale_idx = (
-            np.array([m.geom(f"{b}_casing").id for b in BODY_NAMES], dtype=np.intp) * m.geom_fluid.shape[1]
-        )
+        self._element_x = memoryview(d.xpos[self._bodies, 0])
+        self._geom_fluid_flat = memoryview(m.geom_fluid.reshape(-1))
+        self._fluid_scale_idx = [m.geom(f"{b}_casing").id * m.geom_fluid.shape[1] for b in BODY_NAMES]
         self._tick = 0
         # The kinematics (mj_kinematics: poses) and the centres of mass (mj_comPos) lag the
         # state until a reader asks for them (see step); the poses alone are enough for most.
@@ -267,12 +273,19 @@ class Simulation:
         Raises:
             ValueError: not 7 finite numbers.
         """
-        sp = np.asarray(setpoints_rad, np.float64)
-        # The sum of the entries is finite iff every entry is (short of a sum beyond
-        # ~1e308, no angle): one cheap scalar test, on Python floats.
-        if sp.shape != _SETPOINTS_SHAPE or not math.isfinite(sum(sp.tolist())):
+        # This runs right after the last tick's mj_step, when numpy's code is out of the
+        # CPU caches and each numpy call costs microseconds: the setpoints travel as
+        # Python floats (the same bits) into a buffer copy.
+        sp = setpoints_rad
+        if type(sp) is not np.ndarray or sp.dtype is not _FLOAT64:
+            sp = np.asarray(sp, np.float64)
+        if sp.shape != _SETPOINTS_SHAPE:
             raise ValueError(f"setpoints_rad must be {N_JOINTS} finite angles (rad), got {setpoints_rad!r}")
-        self._servo_ctrl[:] = sp
+        values = sp.tolist()
+        # The sum is finite iff every entry is (short of a sum beyond ~1e308, no angle).
+        if not _isfinite(sum(values)):
+            raise ValueError(f"setpoints_rad must be {N_JOINTS} finite angles (rad), got {setpoints_rad!r}")
+        self._servo_ctrl[:] = _array("d", values)
         if self._pool is not None:
             self._update_environment()
         elif self._wheels is not None:
@@ -284,11 +297,17 @@ class Simulation:
         self._tick += 1
 
     def _update_environment(self) -> None:
-        """Per-tick refresh of the wheel law and, with a pool, the per-element immersion."""
+        """Per-tick refresh of the wheel law and, with a pool, the per-element immersion.
+
+        In Python floats, as the wheel law (``sim_bridge.friction``): the same IEEE
+        operations as ``np.maximum(f, _DRY_FLUID_SCALE)`` and ``1.0 - f``, no numpy call.
+        """
         if self._pool is not None:
-            f = self.submerged_fraction()
-            self._geom_fluid_flat[self._fluid_scale_idx] = np.maximum(f, _DRY_FLUID_SCALE)
-            self._wheels.update(1.0 - f)
+            f = self._submerged()
+            fluid = self._geom_fluid_flat
+            for i, share in zip(self._fluid_scale_idx, f, strict=True):
+                fluid[i] = share if share >= _DRY_FLUID_SCALE or share != share else _DRY_FLUID_SCALE
+            self._wheels.update([1.0 - share for share in f])
         elif self._wheels is not None:
             self._wheels.update()
 
@@ -335,17 +354,31 @@ class Simulation:
 
     def submerged_fraction(self) -> NDArray[np.float64]:
         """Per element (8, head first), the share of its length inside the water, from its centre's x; zeros when dry."""
-        water = self._world.water_x_m
-        if water is None:
+        if self._world.water_x_m is None:
             return np.zeros(N_ELEMENTS)
-        # Share of [x - L/2, x + L/2] past the pool's near edge minus the share past its far
-        # edge; clipping makes both exactly 0 or 1 away from the edges.
-        self._poses()
-        x = self._element_x
+        return np.array(self._submerged())
+
+    def _submerged(self) -> list[float]:
+        """``submerged_fraction`` as Python floats, the per-tick path (no numpy call).
+
+        Share of [x - L/2, x + L/2] past the pool's near edge minus the share past its
+        far edge, i.e. ``clip((x - near) / L + 0.5, 0, 1) - clip((x - far) / L + 0.5, 0, 1)``
+        with numpy's clip (a bound replaces what lies beyond it, NaN stays); clipping
+        makes both exactly 0 or 1 away from the edges.
+        """
+        near, far = self._world.water_x_m
         length = self._spec.element_length_m
-        entered = np.clip((x - water[0]) / length + 0.5, 0.0, 1.0)
-        entered -= np.clip((x - water[1]) / length + 0.5, 0.0, 1.0)
-        return entered
+        self._poses()
+        shares = []
+        for x in self._element_x.tolist():
+            entered = (x - near) / length + 0.5
+            entered = entered if entered >= 0.0 or entered != entered else 0.0
+            entered = entered if entered <= 1.0 or entered != entered else 1.0
+            left = (x - far) / length + 0.5
+            left = left if left >= 0.0 or left != left else 0.0
+            left = left if left <= 1.0 or left != left else 1.0
+            shares.append(entered - left)
+        return shares
 
     def in_water(self) -> NDArray[np.bool_]:
         """Per element (8, head first), True if its centre is in the water."""

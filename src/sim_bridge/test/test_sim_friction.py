@@ -144,3 +144,29 @@ def test_the_stick_regime_stays_stable_for_coarse_steps_and_high_friction(dt: fl
     for _ in range(200):
         sim.step(np.zeros(7))
     assert np.abs(sim.data.qvel).max() < 1e-4, "at rest the wheels hold still instead of chattering"
+
+
+@pytest.mark.parametrize("dry", [None, np.linspace(0.0, 1.0, len(BODY_NAMES))])
+def test_update_sets_the_dampers_to_the_numpy_law_bit_for_bit(dry: np.ndarray | None) -> None:
+    """ctrl = v_reg / max(hypot(v_along, v_across), v_reg) (* dry share), both dampers of an element alike."""
+    sim = Simulation("flat")
+    model, data = sim.model, sim.data
+    v_reg = wheel_regularization_m_s(SPEC, WORLDS["flat"], 0.001)
+    wheels = WheelFriction(model, data, BODY_NAMES, v_reg)
+    first = model.actuator(f"{BODY_NAMES[0]}_wheel_along").id
+    block = slice(first, first + 2 * len(BODY_NAMES))
+    rng = np.random.default_rng(3)
+    edge = [v_reg, 0.0, np.nextafter(v_reg, 0.0), np.nextafter(v_reg, 1.0), math.inf, math.nan, 1e-300, -v_reg]
+    for trial in range(200):
+        velocity = rng.standard_normal(2 * len(BODY_NAMES)) * 10.0 ** rng.uniform(-4.0, 1.0)
+        if trial < len(edge):
+            velocity[0], velocity[1] = edge[trial], 0.0
+            velocity[2], velocity[3] = 0.0, edge[trial]
+        data.actuator_velocity[block] = velocity
+        wheels.update(dry)
+        v = velocity.reshape(-1, 2)
+        scale = v_reg / np.maximum(np.hypot(v[:, 0], v[:, 1]), v_reg)
+        if dry is not None:
+            scale *= dry
+        expected = np.repeat(scale, 2)
+        assert data.ctrl[block].tobytes() == expected.tobytes(), f"trial {trial}"

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from lab_core.worlds import WORLDS
+from sim_bridge import robot as sim_robot
 from sim_bridge.sim import Simulation, bare_mujoco_steps_per_s, compute_n_substeps, simulation_steps_per_s
 
 
@@ -130,6 +131,28 @@ def test_state_readers_are_consistent_with_the_current_state() -> None:
     assert sim.body_length_m == 0.77
 
 
+def test_lazy_kinematics_match_a_full_forward_whatever_is_read_first() -> None:
+    """After a step the poses (LED, head) and the centres of mass are computed when read, in any order."""
+    root = sim_robot.BODY_NAMES[-1]  # nested tail first: the tail is the root body
+    for first in ("led", "com", "data", "none"):
+        sim = Simulation("flat")
+        for _ in range(24):
+            sim.step(_wave(sim.time_s))
+        readers = {"led": sim.led_position, "com": sim.com_position, "data": lambda s=sim: s.data, "none": lambda: None}
+        readers[first]()
+        sim.step(_wave(sim.time_s))
+        readers[first]()
+        data = mujoco.MjData(sim.model)
+        data.qpos[:] = sim.data.qpos
+        mujoco.mj_kinematics(sim.model, data)
+        mujoco.mj_comPos(sim.model, data)
+        assert sim.led_position() == tuple(data.site_xpos[sim.model.site("led").id].tolist())
+        assert sim.com_position() == tuple(data.subtree_com[sim.model.body(root).id].tolist())
+        assert np.array_equal(sim.data.subtree_com, data.subtree_com)
+        assert np.array_equal(sim.data.xpos, data.xpos) and np.array_equal(sim.data.site_xpos, data.site_xpos)
+        assert all(type(v) is float for v in (*sim.led_position(), *sim.head_pose(), *sim.com_position()))
+
+
 def test_in_water_per_element() -> None:
     assert not Simulation("flat").in_water().any()
     assert Simulation("water").in_water().all()
@@ -141,6 +164,30 @@ def test_in_water_per_element() -> None:
     assert wet[:2].all() and not wet[3:].any()
     f = sim.submerged_fraction()
     assert f[0] == 1.0 and f[-1] == 0.0 and 0.0 < f[2] < 1.0
+
+
+def test_immersion_fluid_and_wheel_scales_are_the_numpy_formulas_bit_for_bit() -> None:
+    """The per-tick pool update (Python floats) computes what the documented numpy expressions do."""
+    sim = Simulation("ground_to_water", visuals=False)
+    near, far = WORLDS["ground_to_water"].water_x_m
+    length = sim.spec.element_length_m
+    casings = [sim.model.geom(f"{b}_casing").id for b in sim_robot.BODY_NAMES]
+    bodies = [sim.model.body(b).id for b in sim_robot.BODY_NAMES]
+    edges = [near, far, near - length / 2, near + length / 2, far - length / 2, far + length / 2, near + 0.3 * length]
+    wave = _wave(0.3)
+    for x0 in [*np.linspace(near - 1.0, far + 1.0, 61), *edges]:
+        sim.reset(pose=(float(x0), 0.0, 0.0))
+        for _ in range(2):  # after a reset (at rest) and after a step (moving)
+            x = sim.data.xpos[bodies, 0]
+            f = np.clip((x - near) / length + 0.5, 0.0, 1.0) - np.clip((x - far) / length + 0.5, 0.0, 1.0)
+            assert sim.submerged_fraction().tobytes() == f.tobytes()
+            v = sim.data.actuator_velocity[7:].reshape(-1, 2)
+            sim._update_environment()
+            assert sim.model.geom_fluid[casings, 0].tobytes() == np.maximum(f, 1e-12).tobytes()
+            reg = sim_robot.wheel_regularization_m_s(sim.spec, sim.world, sim.physics_dt_s)
+            scale = reg / np.maximum(np.hypot(v[:, 0], v[:, 1]), reg) * (1.0 - f)
+            assert sim.data.ctrl[7:].tobytes() == np.repeat(scale, 2).tobytes()
+            sim.step(wave)
 
 
 def test_water_acts_only_on_immersed_elements() -> None:
