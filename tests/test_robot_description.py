@@ -30,12 +30,15 @@ def _bounds(world: str) -> ArenaBounds:
 
 def test_camera_built_from_the_sims_mjcf_finds_the_led_of_a_changed_robot():
     """A longer robot than the default: the camera on the sim's own MJCF sees its LED where the sim has it."""
-    sim = Simulation("flat", RobotSpec(total_length_m=1.1))
+    # as the bridge: it steps the model without visual-only geoms, renderers get the one with them
+    sim = Simulation("flat", RobotSpec(total_length_m=1.1), visuals=False)
     for _ in range(150):
         sim.step(np.radians(30.0) * np.sin(np.arange(7) + sim.tick * 0.06))
-    camera = CameraFrontend(sim.mjcf, bounds=_bounds("flat"))
+    camera = CameraFrontend(sim.description_mjcf, bounds=_bounds("flat"))
     try:
         assert camera.model.nq == sim.model.nq
+        names = [mujoco.mj_id2name(sim.model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(sim.model.njnt)]
+        assert names == [mujoco.mj_id2name(camera.model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(camera.model.njnt)]
         obs = camera.observe_qpos(sim.data.qpos.tolist(), sim.time_s)
         x, y, _ = sim.led_position()
         assert obs.visible

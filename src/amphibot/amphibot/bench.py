@@ -5,7 +5,8 @@ Prints one JSON object (with --json) with:
 - ``inprocess_vs_bare_mujoco``: physics steps/s of the in-process runner (CPG,
   servos, tracker, wheel law) over plain ``mj_step`` on the same model: the
   physics-only model without the visual geoms, which the in-process runner uses
-  (``bare_mujoco_steps_per_s``; goal >= 0.8);
+  (``bare_mujoco_steps_per_s``; goal >= 0.8); the median of the ratios of
+  ``inprocess_rounds`` interleaved rounds (bare, in-process, wrapper, bare again);
 - ``lockstep_graph_vs_bare_mujoco``: the same for the four-process lockstep graph
   (sim bridge, CPG, tracker; DDS round trip every frame), over plain ``mj_step`` on the
   bridge's model with its visual geoms (``bare_mujoco_full_model_steps_per_s``);
@@ -38,6 +39,10 @@ import time
 import numpy as np
 
 from lab_core.robot import BODY_LENGTH_M, TRACKER_RATE_HZ
+
+BENCH_ROUNDS = 7
+ROUND_SIM_S = 3.0
+"""In-process against bare MuJoCo: 7 interleaved rounds of 3 s of sim time each."""
 
 
 def inprocess_steps_per_s(world: str = "flat", sim_seconds: float = 10.0) -> float:
@@ -124,11 +129,19 @@ def run_bench(args: argparse.Namespace) -> int:
 
     seconds = args.seconds
     n_substeps = Simulation("flat").n_substeps
-    bare = bare_mujoco_steps_per_s("flat", 10.0, visuals=False)
-    inproc = inprocess_steps_per_s("flat", 10.0)
-    sim_only = simulation_steps_per_s("flat", 10.0, visuals=False)
-    bare_again = bare_mujoco_steps_per_s("flat", 10.0, visuals=False)  # bracket the measurements against load changes
-    bare = 0.5 * (bare + bare_again)
+    # Interleaved rounds (bare, in-process, wrapper alone, bare again), ratio per round, median:
+    # on a shared machine the speed of the core drifts by tens of percent within a minute.
+    rounds = []
+    for _ in range(BENCH_ROUNDS):
+        bare_a = bare_mujoco_steps_per_s("flat", ROUND_SIM_S, visuals=False)
+        inproc_r = inprocess_steps_per_s("flat", ROUND_SIM_S)
+        sim_r = simulation_steps_per_s("flat", ROUND_SIM_S, visuals=False)
+        bare_b = bare_mujoco_steps_per_s("flat", ROUND_SIM_S, visuals=False)
+        rounds.append((0.5 * (bare_a + bare_b), inproc_r, sim_r))
+    bare = float(np.median([r[0] for r in rounds]))
+    inproc = float(np.median([r[1] for r in rounds]))
+    inproc_ratio = float(np.median([r[1] / r[0] for r in rounds]))
+    sim_only_ratio = float(np.median([r[2] / r[0] for r in rounds]))
     bare_full = bare_mujoco_steps_per_s("flat", 10.0)
 
     rtt = round_trip_ms()
@@ -152,8 +165,9 @@ def run_bench(args: argparse.Namespace) -> int:
     out = {
         "bare_mujoco_steps_per_s": bare,
         "inprocess_steps_per_s": inproc,
-        "inprocess_vs_bare_mujoco": inproc / bare,
-        "simulation_only_vs_bare_mujoco": sim_only / bare,
+        "inprocess_vs_bare_mujoco": inproc_ratio,
+        "simulation_only_vs_bare_mujoco": sim_only_ratio,
+        "inprocess_rounds": BENCH_ROUNDS,
         "lockstep_graph_steps_per_s": lockstep_steps,
         "bare_mujoco_full_model_steps_per_s": bare_full_mean,
         "lockstep_graph_vs_bare_mujoco": lockstep_steps / bare_full_mean,

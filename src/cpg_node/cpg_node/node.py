@@ -25,7 +25,7 @@ from lab_core.gait import (
     PHASE_LAG_MAX_CYCLES,
     GaitParams,
 )
-from lab_core.lockstep import Batch, CpgGate
+from lab_core.lockstep import TRACKER, Batch, CpgGate
 from lab_core.robot import JOINT_NAMES, TICK_NS
 from lab_core.ros import (
     LATCHED,
@@ -76,8 +76,10 @@ class CpgNode(Node):
     Subscribes:
         /gait (amphibot_msgs/GaitParameters): the radio link; invalid gaits are rejected (logged
             with the reason) and the last good gait is kept.
-        /sim/tick (amphibot_msgs/SimTick): lockstep, the bridge waits at a tick.
-        /lockstep/ack (amphibot_msgs/LockstepAck): lockstep, the participants' acknowledgements.
+        /lockstep/ack (amphibot_msgs/LockstepAck): lockstep, the participants' acknowledgements
+            (the tracker's also say where the bridge waits).
+        /sim/tick (amphibot_msgs/SimTick): lockstep without the tracker as a participant: where
+            the bridge waits.
     Parameters:
         mode (realtime|lockstep), integrator (fixed_point|float64), lockstep_participants (node
         names that acknowledge every frame tick; the tracker first), and the operator's gait:
@@ -141,7 +143,11 @@ class CpgNode(Node):
         self.create_subscription(GaitParameters, "/gait", self._on_gait, RELIABLE)
         if mode == "lockstep":
             self._batch_pub = self.create_publisher(SetpointBatch, "/lockstep/setpoints", RELIABLE)
-            self.create_subscription(SimTick, "/sim/tick", self._on_wait, RELIABLE)
+            # The tracker acknowledges a frame only where the bridge waits, so its acknowledgements
+            # say where the bridge waits; without it as a participant, listen to the bridge.
+            self._tracker_paces = TRACKER in self._gate.participants
+            if not self._tracker_paces:
+                self.create_subscription(SimTick, "/sim/tick", lambda m: self._on_wait(m.tick), RELIABLE)
             self.create_subscription(LockstepAck, "/lockstep/ack", self._on_ack, RELIABLE)
         else:
             # The MCU's own crystal: a 10 ms loop on the monotonic clock, in its own thread with
@@ -241,15 +247,17 @@ class CpgNode(Node):
         super().destroy_node()
 
     # --- lockstep (lab_core.lockstep, step 4) ----------------------------------------
-    def _on_wait(self, msg: SimTick) -> None:
-        for batch in self._gate.on_wait(msg.tick):  # the bridge lost a batch: the same rows again
+    def _on_wait(self, tick: int) -> None:
+        for batch in self._gate.on_wait(tick):  # the bridge lost a batch: the same rows again
             self._batch_pub.publish(batch_to_msg(batch))
         if self._gate.restarted:
-            self.get_logger().warning(f"lockstep: the bridge waits at tick {msg.tick}, after "
+            self.get_logger().warning(f"lockstep: the bridge waits at tick {tick}, after "
                                       f"{self._gate.computed_through + 1} (sim restarted?); resuming there")
         self._release()
 
     def _on_ack(self, msg: LockstepAck) -> None:
+        if self._tracker_paces and msg.participant == TRACKER:
+            self._on_wait(msg.tick)
         self._gate.on_ack(msg.participant, msg.tick, msg.next_tick)
         self._release()
 

@@ -8,7 +8,9 @@ tick k goes through the same five steps, in this order:
    it: it waits and announces the state the lab needs (``/sim/tick``: the tick,
    the LED, every dof). With participants it only ever waits at frame ticks;
 2. **frame** — the tracker takes the frame due at k (if one is) and
-   acknowledges ``(k, next frame tick)`` on ``/lockstep/ack``;
+   acknowledges ``(k, next frame tick)`` on ``/lockstep/ack``; this also tells
+   the gate where the bridge waits (:meth:`CpgGate.on_wait`), so the CPG needs
+   ``/sim/tick`` only when the tracker is not a participant;
 3. **react** — every other participant handles the observation (the optimizer
    stores the record, sends the next gait stamped k + 1 and sees the CPG accept
    it, or repositions the robot) and acknowledges k;
@@ -145,17 +147,19 @@ class SetpointBuffer:
         self._rows: dict[int, np.ndarray] = {}
 
     def receive(self, batch: Batch, current_tick: int) -> None:
-        """Keep the rows of ``batch`` for ticks the sim has not passed (repeats overwrite with equal rows)."""
+        """Keep the rows of ``batch`` for ticks the sim has not passed (repeats overwrite with equal rows).
+
+        Rows of ticks before ``current_tick`` are dropped, received now or before.
+        """
         if batch.rows.ndim != 2 or batch.rows.shape[1] != N_JOINTS:
             raise ValueError(f"setpoint rows have shape {batch.rows.shape}, expected (n, {N_JOINTS})")
-        for tick, row in zip(batch.ticks, batch.rows, strict=True):
-            if tick >= current_tick:
-                self._rows[tick] = row
+        for stale in [t for t in self._rows if t < current_tick]:
+            del self._rows[stale]
+        first = max(batch.first_tick, current_tick)
+        self._rows.update(zip(range(first, batch.ticks.stop), batch.rows[first - batch.first_tick:], strict=True))
 
     def pop(self, tick: int) -> np.ndarray | None:
-        """The setpoints of ``tick``, if here; older ticks are dropped."""
-        for stale in [t for t in self._rows if t < tick]:
-            del self._rows[stale]
+        """The setpoints of ``tick``, if here (the hot path: one dict lookup)."""
         return self._rows.pop(tick, None)
 
     def has(self, tick: int) -> bool:

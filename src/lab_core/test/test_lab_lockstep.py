@@ -101,7 +101,9 @@ def test_buffer_keeps_rows_by_tick_and_drops_what_the_sim_passed():
     assert not buffer.has(5) and buffer.has(6)
     assert buffer.pop(5) is None
     np.testing.assert_array_equal(buffer.pop(6), rows(1, 6)[0])
-    assert buffer.pop(8) is not None and not buffer.has(7), "popping tick 8 drops tick 7"
+    buffer.receive(Batch(9, rows(1, 9)), current_tick=8)
+    assert not buffer.has(7), "receiving at tick 8 drops tick 7"
+    assert buffer.pop(8) is not None and buffer.has(9)
     with pytest.raises(ValueError, match="shape"):
         buffer.receive(Batch(0, np.zeros((2, 3))), 0)
 

@@ -32,7 +32,8 @@ class SimBridgeNode(Node):
 
     Publishes (stamped with the sim time of control tick k = k * 10 ms):
         /robot_description (std_msgs/String, latched): the MJCF of the model this bridge runs
-            (robot and world); renderers and the camera tracker build from it.
+            (robot and world, with the visual-only geoms it does not step); renderers and the
+            camera tracker build from it.
         /clock (rosgraph_msgs/Clock): every tick in realtime mode; in lockstep at every tick
             where the bridge waits (the frame ticks).
         /joint_states (sensor_msgs/JointState: encoders of joint_1..joint_7, position rad,
@@ -73,7 +74,10 @@ class SimBridgeNode(Node):
             raise ValueError(f"mode = {self._mode!r}, allowed: realtime, lockstep")
         if not (math.isfinite(self._factor) and 0.01 <= self._factor <= 100.0):
             raise ValueError(f"realtime_factor = {self._factor!r}, allowed 0.01..100")
-        self.sim = Simulation(world, RobotSpec(mu_parallel=mu_par, mu_perpendicular=mu_perp), physics_dt_s=physics_dt)
+        # Nobody renders the bridge's own model: it steps the model without the visual-only geoms
+        # (the same dynamics to the bit) and publishes the one with them for renderers.
+        self.sim = Simulation(world, RobotSpec(mu_parallel=mu_par, mu_perpendicular=mu_perp), physics_dt_s=physics_dt,
+                              visuals=False)
         model = self.sim.model
         # every joint of the model, in qpos order (all are 1-dof: slides and hinges)
         self._dof_names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]
@@ -85,13 +89,14 @@ class SimBridgeNode(Node):
         self._holding = False
         self._buffer = SetpointBuffer()  # lockstep: setpoints received, by tick
 
-        self.create_publisher(String, "/robot_description", LATCHED).publish(String(data=self.sim.mjcf))
+        self.create_publisher(String, "/robot_description", LATCHED).publish(String(data=self.sim.description_mjcf))
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
         self._joint_pub = self.create_publisher(JointState, "/joint_states", RELIABLE)
         self._state_pub = self.create_publisher(JointState, "/sim/state", RELIABLE)
         self._pose_pub = self.create_publisher(PoseStamped, "/sim/head_pose", RELIABLE)
         self._led_pub = self.create_publisher(PointStamped, "/sim/led", RELIABLE)
         self._tick_pub = self.create_publisher(SimTick, "/sim/tick", RELIABLE)
+        self._count_subscribers()
         self.create_service(Reposition, "/sim/reposition", self._on_reposition)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self._mode == "realtime":
@@ -118,31 +123,39 @@ class SimBridgeNode(Node):
         sim, stamp = self.sim, time_from_ns(self._now_ns())
         if self._mode == "realtime":
             self._clock_pub.publish(ClockMsg(clock=stamp))
-        if self._joint_pub.get_subscription_count():
+            self._count_subscribers()
+        joints, state, pose, led = self._subscribed
+        if joints:
             js = JointState(name=list(JOINT_NAMES), position=sim.joint_positions_rad().tolist(),
                             velocity=sim.joint_velocities_rad_s().tolist(), effort=sim.joint_torques_nm().tolist())
             js.header.stamp = stamp
             self._joint_pub.publish(js)
-        if self._state_pub.get_subscription_count():
+        if state:
             full = JointState(name=self._dof_names, position=sim.data.qpos[self._qpos_adr].tolist(),
                               velocity=sim.data.qvel[self._qvel_adr].tolist())
             full.header.stamp = stamp
             self._state_pub.publish(full)
-        if self._pose_pub.get_subscription_count():
-            pose = PoseStamped()
-            pose.header.stamp, pose.header.frame_id = stamp, "arena"
-            p, q = pose.pose.position, pose.pose.orientation
+        if pose:
+            msg = PoseStamped()
+            msg.header.stamp, msg.header.frame_id = stamp, "arena"
+            p, q = msg.pose.position, msg.pose.orientation
             p.x, p.y, p.z = (float(v) for v in sim.data.xpos[self._head_id])
             q.w, q.x, q.y, q.z = (float(v) for v in sim.data.xquat[self._head_id])
-            self._pose_pub.publish(pose)
-        if self._led_pub.get_subscription_count():
-            led = PointStamped()
-            led.header.stamp, led.header.frame_id = stamp, "arena"
-            led.point.x, led.point.y, led.point.z = sim.led_position()
-            self._led_pub.publish(led)
+            self._pose_pub.publish(msg)
+        if led:
+            point = PointStamped()
+            point.header.stamp, point.header.frame_id = stamp, "arena"
+            point.point.x, point.point.y, point.point.z = sim.led_position()
+            self._led_pub.publish(point)
+
+    def _count_subscribers(self) -> None:
+        """Which state topics have subscribers: asked once per batch and wait in lockstep, per publication in realtime."""
+        self._subscribed = tuple(pub.get_subscription_count() > 0 for pub in
+                                 (self._joint_pub, self._state_pub, self._pose_pub, self._led_pub))
 
     def _wait(self) -> None:
         """Lockstep step 1: no setpoints for this tick; announce it with the state the lab needs."""
+        self._count_subscribers()
         stamp = time_from_ns(self._now_ns())
         self._clock_pub.publish(ClockMsg(clock=stamp))
         msg = SimTick(tick=self.sim.tick, stamp=stamp, qpos=self.sim.data.qpos.tolist())
@@ -173,6 +186,7 @@ class SimBridgeNode(Node):
         except ValueError as exc:
             self.get_logger().warning(f"ignored setpoint batch from tick {msg.first_tick}: {exc}")
             return
+        self._count_subscribers()
         stepped = False
         while (row := self._buffer.pop(self.sim.tick)) is not None:
             self._command = row
@@ -214,6 +228,7 @@ class SimBridgeNode(Node):
             return
         self.get_logger().info(f"lockstep waiting at tick {self.sim.tick} for its setpoints; re-announcing",
                                throttle_duration_sec=10.0)
+        self._count_subscribers()
         self._publish_state()  # for subscribers that joined since (the state of tick 0 goes out before anyone)
         self._wait()
 

@@ -115,7 +115,10 @@ class Simulation:
         self._physics_dt_s = physics_dt_s
         self._control_period_s = control_period_s
         self.mjcf = build_mjcf(self._spec, self._world, physics_dt_s, visuals)
-        """The MJCF this sim runs (the bridge publishes it on /robot_description)."""
+        """The MJCF this sim steps."""
+        self.description_mjcf = self.mjcf if visuals else build_mjcf(self._spec, self._world, physics_dt_s, True)
+        """The MJCF of this sim with its visual-only geoms, for renderers (/robot_description): the same
+        bodies, joints, qpos layout and dynamics as the model stepped."""
         self._model = mujoco.MjModel.from_xml_string(self.mjcf)
         self._data = mujoco.MjData(self._model)
         m = self._model
