@@ -7,9 +7,11 @@ Prints one JSON object (with --json) with:
   physics-only model without the visual geoms, which the in-process runner uses
   (``bare_mujoco_steps_per_s``; goal >= 0.8); the median of the ratios of
   ``inprocess_rounds`` interleaved rounds (bare, in-process, wrapper, bare again);
-- ``lockstep_graph_vs_bare_mujoco``: the same for the four-process lockstep graph
-  (sim bridge, CPG, tracker; DDS round trip every frame), over plain ``mj_step`` on the
-  bridge's model with its visual geoms (``bare_mujoco_full_model_steps_per_s``);
+- ``lockstep_graph_vs_bare_mujoco``: the same for the lockstep graph (sim bridge, CPG,
+  tracker processes; one round of messages per tracker frame), over plain ``mj_step`` on
+  the model the bridge steps, which has no visual-only geoms, bracketing the graph run
+  (``bare_mujoco_bridge_model_steps_per_s``); ``bare_mujoco_full_model_steps_per_s`` is
+  the model with them, the one on ``/robot_description`` that renderers use;
 - ``dds_round_trip_ms`` (and ``_p90``): a ping-pong between two processes spun like the
   graph's nodes (:mod:`amphibot.dds_probe`), the transport's own limit;
   ``lockstep_wall_ms_per_frame``: the lockstep graph's wall time per tracker frame (15 Hz
@@ -143,6 +145,7 @@ def run_bench(args: argparse.Namespace) -> int:
     inproc_ratio = float(np.median([r[1] / r[0] for r in rounds]))
     sim_only_ratio = float(np.median([r[2] / r[0] for r in rounds]))
     bare_full = bare_mujoco_steps_per_s("flat", 10.0)
+    bare_lean = bare_mujoco_steps_per_s("flat", 10.0, visuals=False)
 
     rtt = round_trip_ms()
     wall, sim = _graph_probe("lockstep", min(20.0, seconds), "/clock")
@@ -150,6 +153,7 @@ def run_bench(args: argparse.Namespace) -> int:
     lockstep_steps = lockstep_ticks_per_s * n_substeps
     bare_full_after = bare_mujoco_steps_per_s("flat", 10.0)
     bare_full_mean = 0.5 * (bare_full + bare_full_after)
+    bare_lean = 0.5 * (bare_lean + bare_mujoco_steps_per_s("flat", 10.0, visuals=False))  # bracket the graph run
     ticks_per_frame = 100.0 / TRACKER_RATE_HZ
     frame_ms = 1e3 / (lockstep_ticks_per_s / ticks_per_frame) if lockstep_ticks_per_s > 0 else math.inf
 
@@ -170,10 +174,11 @@ def run_bench(args: argparse.Namespace) -> int:
         "inprocess_rounds": BENCH_ROUNDS,
         "lockstep_graph_steps_per_s": lockstep_steps,
         "bare_mujoco_full_model_steps_per_s": bare_full_mean,
-        "lockstep_graph_vs_bare_mujoco": lockstep_steps / bare_full_mean,
+        "bare_mujoco_bridge_model_steps_per_s": bare_lean,
+        "lockstep_graph_vs_bare_mujoco": lockstep_steps / bare_lean,
         "lockstep_realtime_factor": lockstep_ticks_per_s * 0.01,
         "lockstep_wall_ms_per_frame": frame_ms,
-        "lockstep_physics_ms_per_frame": 1e3 * ticks_per_frame * n_substeps / bare_full_mean,
+        "lockstep_physics_ms_per_frame": 1e3 * ticks_per_frame * n_substeps / bare_lean,
         "dds_round_trip_ms": rtt["p50"],
         "dds_round_trip_p90_ms": rtt["p90"],
         "lockstep_frame_in_round_trips": frame_ms / rtt["p50"],
