@@ -52,12 +52,13 @@ PACKAGES: dict[str, Package] = {
         core=("ask_tell", "driver", "grid", "powell", "cmaes", "protocols", "space", "store", "validate"),
         node=True,
     ),
+    "viewer_node": Package(ros_side=("node",), core=("scene", "foxglove_link"), node=True),
     # The entry script: the graph benchmark and the DDS optimize client are its ROS side.
-    "amphibot": Package(ros_side=("bench", "dds_probe", "optimize"), core=("cli", "graph", "inprocess", "reproduce", "sweep")),
+    "amphibot": Package(ros_side=("bench", "dds_probe", "optimize"), core=("cli", "graph", "inprocess", "reproduce", "sweep", "video")),
     # The ros2 CLI: its DDS verbs are ROS-side; the fast path (argument parsing, run, pkg,
     # interface show, message YAML) must not load rclpy.
     "amphibot_ros2cli": Package(
-        ros_side=("action", "graph", "node", "param", "service", "topic"),
+        ros_side=("action", "bag", "graph", "node", "param", "service", "topic"),
         core=("cli", "interface", "message_yaml", "pkg", "run", "values"),
     ),
 }
@@ -78,7 +79,10 @@ THIRD_PARTY = {
     "cma": "python3-cma-pip",
     "smt": "python3-smt-pip",
     "dask": "python3-dask-pip",
+    "foxglove": "python3-foxglove-sdk-pip",
+    "imageio_ffmpeg": "python3-imageio-ffmpeg-pip",
     "rich": "python3-rich-pip",
+    "rosbags": "python3-rosbags-pip",
 }
 RUNTIME_TAGS = ("depend", "exec_depend")
 TEST_TAGS = (*RUNTIME_TAGS, "test_depend")

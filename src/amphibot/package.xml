@@ -17,10 +17,13 @@
   <exec_depend>sim_bridge</exec_depend>
   <exec_depend>tracker_node</exec_depend>
   <exec_depend>optimizer_node</exec_depend>
+  <exec_depend>viewer_node</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rich-pip</exec_depend>
+  <exec_depend>python3-mujoco-pip</exec_depend>
+  <exec_depend>python3-imageio-ffmpeg-pip</exec_depend>
   <exec_depend>python3-dask-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>

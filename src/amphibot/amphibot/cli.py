@@ -1,13 +1,19 @@
 """The `amphibot` entry script: launch the graph, optimize, sweep, bench.
 
     amphibot launch   [--mode realtime|lockstep] [--world W] [--tracker head|camera] [--no-optimizer]
+                      [--viewer] [--foxglove [PORT]] [--record DIR]
     amphibot optimize --world flat --frequency 1.0 --optimizer powell [--mode lockstep|realtime|inprocess]
                       [--protocol online|reset|swim] [--budget N] [--seed S] [--json] [--attach] [--out DIR]
+                      [--record [DIR]]
     amphibot sweep    --world W --frequency F [--jobs N] [--json] [--overlay RUN_DIR]
     amphibot reproduce [--list] [--conditions C,...] [--runs 5] [--jobs N] [--scheduler ADDR|local]
                        [--mode inprocess|lockstep] [--out DIR] [--json]
     amphibot compare  [--world W] [--frequency F] [--optimizers a,b,...] [--seeds 5] [--budget 40] [--json]
     amphibot bench    [--json]
+    amphibot oscillators [--generations N] [--quick] [--seed S] [--out DIR] [--json]
+    amphibot video    --world W --frequency F --gait A_DEG,PHI,ALPHA1 [--seconds S] [--camera top|side|follow]
+                      [--fps 30] -o FILE.mp4
+    amphibot snapshots --world W --frequency F --gait A_DEG,PHI,ALPHA1 [--seconds S] [--every 0.12] -o FILE.png
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from pathlib import Path
 
 from amphibot.graph import MODES, TRACKERS, Graph, graph_specs, supervise
 from optimizer_node.optimizers import OPTIMIZER_NAMES
@@ -33,7 +40,12 @@ def _start_point(text: str) -> tuple[float, float, float]:
 
 
 def _launch(args: argparse.Namespace) -> int:
-    specs = graph_specs(args.mode, args.world, args.tracker, optimizer=not args.no_optimizer)
+    specs = graph_specs(args.mode, args.world, args.tracker, optimizer=not args.no_optimizer, viewer=args.viewer,
+                        foxglove_port=-1 if args.foxglove is None else args.foxglove)
+    if args.record is not None:
+        from amphibot.record import supervise_recorded
+
+        return supervise_recorded(Graph(specs), Path(args.record))
     return supervise(Graph(specs))
 
 
@@ -67,6 +79,50 @@ def _bench(args: argparse.Namespace) -> int:
     return run_bench(args)
 
 
+def _oscillators(args: argparse.Namespace) -> int:
+    from amphibot.oscillators import run_oscillators
+
+    return run_oscillators(args)
+
+
+def _video(args: argparse.Namespace) -> int:
+    from amphibot.video import run_video
+
+    return run_video(args)
+
+
+def _snapshots(args: argparse.Namespace) -> int:
+    from amphibot.video import run_snapshots
+
+    return run_snapshots(args)
+
+
+def _port(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        port = -1
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"--foxglove {text!r}: expected a TCP port 0..65535 (0: any free port)")
+    return port
+
+
+def _gait(text: str) -> tuple[float, float, float]:
+    try:
+        return _start_point(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"--gait {text!r}: expected A_DEG,PHI,ALPHA1, e.g. 33,0.75,0.88") from None
+
+
+def _add_gait_arguments(p: argparse.ArgumentParser, settle_s: float) -> None:
+    p.add_argument("--world", choices=WORLDS, default="flat")
+    p.add_argument("--frequency", type=float, default=1.0, help="CPG frequency [Hz]")
+    p.add_argument("--gait", type=_gait, required=True, metavar="A_DEG,PHI,ALPHA1",
+                   help="the gait: amplitude A [deg], phase lag Phi [cycles], head amplitude gain alpha_1")
+    p.add_argument("--settle", type=float, default=settle_s, help=f"sim time before the first frame [s] (default {settle_s:g})")
+    p.add_argument("-o", "--output", required=True)
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="amphibot", description="AmphiBot II emulator: graph, optimization, sweeps, benchmark.")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -76,6 +132,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--world", choices=WORLDS, default="flat")
     p.add_argument("--tracker", choices=TRACKERS, default="head")
     p.add_argument("--no-optimizer", action="store_true", help="start only the sim bridge, CPG and tracker")
+    p.add_argument("--viewer", action="store_true", help="start the viewer node too (/tf, /viewer/markers)")
+    p.add_argument("--foxglove", type=_port, nargs="?", const=8765, default=None, metavar="PORT",
+                   help="start the viewer with a Foxglove WebSocket server on 127.0.0.1:PORT (default 8765; "
+                        "0: any free port); the viewer logs the app URL")
+    p.add_argument("--record", metavar="DIR", help="record every topic into the rosbag2 bag DIR (`ros2 bag record -a`)")
     p.set_defaults(func=_launch)
 
     p = sub.add_parser("optimize", help="run one online gait optimization")
@@ -96,6 +157,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--run-id", default="", help="resume this run (or name a new one)")
     p.add_argument("--out", default="runs", help="folder for run folders")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--record", nargs="?", const="", default=None, metavar="DIR",
+                   help="record every topic of the run into the rosbag2 bag DIR (default <run folder>/bag); "
+                        "the goal is sent once the recorder has subscribed to all of the graph's topics")
+    p.add_argument("--no-video", action="store_true",
+                   help="skip the best gait's clip and snapshot strip (best.mp4, best_snapshots.png)")
     p.set_defaults(func=_optimize)
 
     p = sub.add_parser("sweep", help="the seed's systematic grid through the in-process runner")
@@ -124,6 +190,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.add_argument("--seconds", type=float, default=60.0, help="length of the realtime and fixed-point runs [s]")
     p.set_defaults(func=_bench)
+
+    p = sub.add_parser("oscillators", help="seed 001's oscillator models fitted by its GA (table 4.4), crawl, jumps")
+    from amphibot.oscillators import add_arguments as add_oscillator_arguments
+
+    add_oscillator_arguments(p)
+    p.set_defaults(func=_oscillators)
+
+    from amphibot.video import CAMERAS, SNAPSHOT_CAMERAS, SNAPSHOT_EVERY_S
+
+    p = sub.add_parser("video", help="render a gait to an MP4 (headless MuJoCo, libx264)")
+    _add_gait_arguments(p, settle_s=0.0)
+    p.add_argument("--seconds", type=float, default=10.0, help="length of the clip [s of sim time]")
+    p.add_argument("--camera", choices=CAMERAS, default="follow")
+    p.add_argument("--fps", type=float, default=30.0, help="frames per second of sim time")
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
+    p.set_defaults(func=_video)
+
+    p = sub.add_parser("snapshots", help="the body every 0.12 s on one image (seed fig. 7 style), a PNG")
+    _add_gait_arguments(p, settle_s=2.0)
+    p.add_argument("--seconds", type=float, default=None, help="span of the snapshots [s] (default: one gait period)")
+    p.add_argument("--every", type=float, default=SNAPSHOT_EVERY_S, help="time between snapshots [s]")
+    p.add_argument("--camera", choices=SNAPSHOT_CAMERAS, default="top")
+    p.add_argument("--width", type=int, default=1200)
+    p.add_argument("--height", type=int, default=400)
+    p.set_defaults(func=_snapshots)
     return ap
 
 

@@ -77,8 +77,14 @@ def graph_specs(
     optimizer: bool = True,
     optimizer_parameters: dict[str, object] | None = None,
     extra: dict[str, dict[str, object]] | None = None,
+    viewer: bool = False,
+    foxglove_port: int = -1,
 ) -> list[NodeSpec]:
-    """The AmphiBot graph: sim bridge, CPG, tracker and (optionally) optimizer nodes."""
+    """The AmphiBot graph: sim bridge, CPG, tracker and (optionally) optimizer and viewer nodes.
+
+    ``foxglove_port`` >= 0 starts the viewer with its Foxglove WebSocket server on that port
+    (0: any free one), bound to 127.0.0.1.
+    """
     if mode not in MODES:
         raise ValueError(f"mode = {mode!r}, allowed: {', '.join(MODES)}")
     if tracker not in TRACKERS:
@@ -87,14 +93,18 @@ def graph_specs(
     participants = [TRACKER] + ([OPTIMIZER] if optimizer else [])
     specs = [
         NodeSpec("sim_bridge", "sim_bridge", {"world": world, "mode": mode}),
-        NodeSpec("cpg_node", "cpg_node", {"mode": mode, "use_sim_time": True,
+        # In lockstep every stamp comes from the tick counter in the messages: the CPG and the
+        # tracker need no /clock (one message less to handle per frame for each).
+        NodeSpec("cpg_node", "cpg_node", {"mode": mode, "use_sim_time": not lockstep,
                                           **({"lockstep_participants": participants} if lockstep else {})}),
         NodeSpec("tracker_node", "tracker_node", {"mode": tracker, "world": world, "lockstep": lockstep,
-                                                  "use_sim_time": True}),
+                                                  "use_sim_time": not lockstep}),
     ]
     if optimizer:
         specs.append(NodeSpec("optimizer_node", "optimizer_node",
                               {"lockstep": lockstep, "use_sim_time": True, **(optimizer_parameters or {})}))
+    if viewer or foxglove_port >= 0:  # no use_sim_time: it goes by the stamps of the states it shows
+        specs.append(NodeSpec("viewer_node", "viewer_node", {"lockstep": lockstep, "foxglove_port": foxglove_port}))
     for spec in specs:
         spec.parameters.update((extra or {}).get(spec.name, {}))
     return specs

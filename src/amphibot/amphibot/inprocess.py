@@ -23,6 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from cpg_node.mcu import HeadMcu
+from cpg_node.oscillators import OscillatorConfig
 from lab_core.gait import OPERATOR_GAIT, GaitParams
 from lab_core.lockstep import TRACKER, Batch, CpgGate, SetpointBuffer
 from lab_core.robot import NS_PER_S, TICK_NS, TRACKER_RATE_HZ
@@ -41,12 +42,14 @@ class InProcessLab:
 
     def __init__(self, world: str = "flat", gait: GaitParams = OPERATOR_GAIT, *, integrator: str = "fixed_point",
                  noise_std_m: float = 0.0, seed: int = 0, physics_dt_s: float = 0.001,
-                 spec: RobotSpec | None = None, frame_rate_hz: float = TRACKER_RATE_HZ, follow: bool = False) -> None:
-        """``follow``: the tracker follows the robot (no arena edge), as the ``simulation`` protocol needs."""
+                 spec: RobotSpec | None = None, frame_rate_hz: float = TRACKER_RATE_HZ, follow: bool = False,
+                 oscillator: str | OscillatorConfig = "phase") -> None:
+        """``follow``: the tracker follows the robot (no arena edge), as the ``simulation`` protocol needs.
+        ``oscillator``: the MCU's CPG model (``HeadMcu``'s argument; ``phase`` is seed 000's)."""
         w = get_world(world)
         # Nobody renders this sim: the model without visual-only geoms (same dynamics, cheaper steps).
         self.sim = Simulation(w, spec or RobotSpec(), physics_dt_s=physics_dt_s, visuals=False)
-        self.mcu = HeadMcu(gait, integrator)  # type: ignore[arg-type]
+        self.mcu = HeadMcu(gait, integrator, oscillator)  # type: ignore[arg-type]
         bounds = None if follow else ArenaBounds(w.arena_x_m[0], w.arena_x_m[1], w.arena_y_m[0], w.arena_y_m[1])
         self.tracker = HeadTracker(frame_rate_hz, noise_std_m, seed, bounds)
         # In one process the reaction (step 3) is done before step 4 starts: the tracker is the

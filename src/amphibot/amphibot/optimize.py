@@ -27,6 +27,7 @@ def _status(speed, best) -> str:
 
 
 def run_optimize(args: argparse.Namespace) -> int:
+    from amphibot.record import run_bag_dir
     from optimizer_node.campaign import Request
     from optimizer_node.store import RunStore
 
@@ -36,10 +37,13 @@ def run_optimize(args: argparse.Namespace) -> int:
     folder = Path(args.out) / run_id
     folder.mkdir(parents=True, exist_ok=True)
     store_path = folder / "store.sqlite"
+    bag_dir = run_bag_dir(args.record, args.mode, folder)
     console = Console(stderr=True)
     total = args.budget or (36 if args.optimizer == "grid" else 40)
     info = {"run_id": run_id, "world": args.world, "frequency_hz": args.frequency, "optimizer": args.optimizer,
             "protocol": request.protocol_name, "mode": args.mode, "run_dir": str(folder.resolve())}
+    if bag_dir is not None:
+        info["bag"] = str(bag_dir.resolve())
     t0 = time.monotonic()
     with _progress(console, total) as bar:
         task = bar.add_task(f"{args.optimizer} on {args.world}", total=total, status="starting")
@@ -58,7 +62,7 @@ def run_optimize(args: argparse.Namespace) -> int:
             info.update(status=result.status.name, message=result.message, sim_s=outcome.sim_s,
                         store=str(store_path.resolve()))
         else:
-            result_msg = _optimize_graph(args, request, store_path, folder, bar, task)
+            result_msg = _optimize_graph(args, request, store_path, folder, bar, task, bag_dir)
             rows = rows_from_msgs(result_msg.evaluations)
             info.update(status="SUCCEEDED" if result_msg.success else "FAILED", message=result_msg.message)
             if not args.attach:
@@ -66,6 +70,10 @@ def run_optimize(args: argparse.Namespace) -> int:
     info["wall_s"] = time.monotonic() - t0
     out = summary(rows, **info)
     write_run_folder(folder, rows, out)
+    if out["best"] is not None and not args.no_video:
+        from amphibot.video import best_gait_media
+
+        media = best_gait_media(folder, args.world, args.frequency, out["best"], console=console)
     if args.json:
         print(json.dumps(out))
     else:
@@ -77,26 +85,69 @@ def run_optimize(args: argparse.Namespace) -> int:
                   f"alpha_1 = {b['amplitude_gain']:.3f}: {b['speed_mps']:.3f} m/s ({b['speed_blps']:.3f} BL/s)")
         print(f"{out['evaluations']} evaluations ({out['voided']} voided), {out['sim_s']:.0f} s sim, "
               f"{out['wall_s']:.0f} s wall; run folder {folder}")
+        if out["best"] is not None and not args.no_video:
+            print(f"best gait rendered: {', '.join(m.name for m in media)}")
     return 0 if out["best"] is not None else 1
 
 
-def _optimize_graph(args, request, store_path: Path, folder: Path, bar, task):
-    """Drive the Optimize action with a progress bar; launch the graph first unless --attach."""
+def _optimize_graph(args, request, store_path: Path, folder: Path, bar, task, bag_dir: Path | None = None):
+    """Drive the Optimize action with a progress bar; launch the graph first unless --attach; record into bag_dir."""
+    from amphibot.record import recording
 
     def on_status(completed: int, status: str) -> None:
         bar.update(task, status=status, **({"completed": completed} if completed >= 0 else {}))
 
-    return optimize_graph(request, mode=args.mode, tracker=args.tracker, noise_std_m=args.noise, seed=args.seed,
-                          store_path=store_path, log_dir=folder / "logs", attach=args.attach, on_status=on_status)
+    with recording(bag_dir, log_path=folder / "logs" / "rosbag2_recorder.log") as recorder:
+        return optimize_graph(request, mode=args.mode, tracker=args.tracker, noise_std_m=args.noise, seed=args.seed,
+                              store_path=store_path, log_dir=folder / "logs", attach=args.attach, on_status=on_status,
+                              before_goal=None if recorder is None else recorder.wait_until_recording,
+                              wait_for_hold=recorder is not None and args.mode == "lockstep" and not args.attach)
+
+
+class _HoldWatch:
+    """Lockstep: sees the sim bridge hold, i.e. announce the same frame twice on /sim/tick.
+
+    The bridge re-announces a frame nobody answered after its lockstep_resend_s (1 s); after a
+    run the optimizer node (hold_when_idle) leaves the frame after the last observation
+    unanswered, so the graph stops there.
+    """
+
+    def __init__(self, node) -> None:
+        from amphibot_msgs.msg import SimTick
+
+        from lab_core.ros import RELIABLE
+
+        self.node = node
+        self.last: int | None = None
+        self.repeated = False
+        node.create_subscription(SimTick, "/sim/tick", self._on_tick, RELIABLE)
+
+    def _on_tick(self, msg) -> None:
+        self.repeated = msg.tick == self.last
+        self.last = msg.tick
+
+    def wait(self, check, timeout_s: float = 10.0) -> None:
+        import rclpy
+
+        self.repeated = False
+        deadline = time.monotonic() + timeout_s
+        while not self.repeated and time.monotonic() < deadline:
+            rclpy.spin_once(self.node, timeout_sec=0.1)
+            check()
 
 
 def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed: int, store_path: Path,
-                   log_dir: Path, attach: bool = False, on_status=lambda completed, status: None):
+                   log_dir: Path, attach: bool = False, on_status=lambda completed, status: None,
+                   before_goal=None, wait_for_hold: bool = False):
     """Run ``request`` through the Optimize action of a graph and return the action's result.
 
     Launches the four nodes in ``mode`` first (their logs in ``log_dir``) unless ``attach``; the
     optimizer node stores the run in ``store_path``. ``on_status(completed, status)`` gets the
-    valid evaluations so far (-1: unchanged) and a one-line status.
+    valid evaluations so far (-1: unchanged) and a one-line status. ``before_goal(node, nodes=...,
+    check=...)``, if given, runs once before the first goal with this client's node, the names of
+    the launched nodes and a check that raises when one died (the bag recorder waits there).
+    With ``wait_for_hold`` (lockstep), the graph is stopped only once the bridge holds at the
+    frame after the run, so that a recording of the run ends at the same frame every time.
     """
     import rclpy
     from action_msgs.msg import GoalStatus
@@ -120,6 +171,7 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
     goal = Optimize.Goal(world=request.world, frequency_hz=request.frequency_hz, optimizer=request.optimizer,
                          protocol=request.protocol_name, budget=request.budget, run_id=request.run_id)
     goal.start = gait_to_msg(gait_of(request.start or SEED_START, request.frequency_hz))
+    hold = _HoldWatch(node) if wait_for_hold else None
 
     def check_graph() -> None:
         if graph is not None and (dead := graph.dead()) is not None:
@@ -135,6 +187,10 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
             on_status(-1, "waiting for the optimizer node")
             while not client.wait_for_server(timeout_sec=0.5):
                 check_graph()
+            if before_goal is not None:
+                on_status(-1, "waiting for the bag recorder")
+                before_goal(node, nodes=[spec.name for spec in graph.specs] if graph else [], check=check_graph)
+                before_goal = None
             send = client.send_goal_async(goal, feedback_callback=feedback)
             while not send.done():
                 rclpy.spin_once(node, timeout_sec=0.1)
@@ -156,6 +212,8 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
                         if response.status == GoalStatus.STATUS_UNKNOWN:
                             lost = True
                         else:
+                            if hold is not None:
+                                hold.wait(check_graph)
                             return response.result
                 if time.monotonic() - last_probe > 3.0:
                     probes = [p for p in probes if not p.done()] + [handle.get_result_async()]

@@ -6,7 +6,9 @@ and per Powell run), ``evaluations.csv`` (every Powell evaluation), ``grid.csv``
 grid cell), ``summary.json`` (what ``--json`` prints), and one figure per experiment in
 the style of the seed's figures 8, 10, 11, 13, 14 (``fig08_crawl.png``, ...): the grid
 landscape as a heatmap with the runs' evaluations overlaid, and speed per evaluation,
-one row per frequency.
+one row per frequency; ``snapshots/<condition>.png``: each condition's optimum rendered
+as a snapshot strip like the seed's figures 7, 9, 12 (:func:`amphibot.video.write_snapshots`,
+rendered whenever the report is written, ``--rebuild`` included).
 
 A condition's optimum is the best measured gait of its runs (what an operator keeps);
 "median" is the median over the runs of each run's best speed.
@@ -197,8 +199,10 @@ def write_report(folder: Path, conditions: list[Condition], results: list[dict],
                                              [r for r in runs if r["condition"] == c.name]) for c in conditions}
     found = findings(summaries, grid)
     figures = _figures(folder, conditions, grid, runs)
+    strips = _snapshot_strips(folder, summaries)
     for s in summaries.values():
         s["figure"] = figures.get(CONDITIONS[s["name"]].medium)
+        s["snapshots"] = strips.get(s["name"])
     out = {**meta, "conditions": list(summaries.values()), "findings": found, "report": str((folder / "report.md").resolve())}
     _write_csvs(folder, summaries, grid, runs)
     (folder / "summary.json").write_text(json.dumps(out, indent=1) + "\n")
@@ -281,6 +285,25 @@ def _figures(folder: Path, conditions: list[Condition], grid: list[dict], runs: 
     return names
 
 
+def _snapshot_strips(folder: Path, summaries: dict[str, dict]) -> dict[str, str]:
+    """Each condition's optimum as a snapshot strip (seed figs. 7, 9, 12): condition -> ``snapshots/<name>.png``."""
+    from rich.console import Console
+
+    from amphibot.video import gait_of, write_snapshots
+
+    names: dict[str, str] = {}
+    quiet = Console(stderr=True, quiet=True)
+    for name, s in summaries.items():
+        b = s["best"]
+        if b is None:
+            continue
+        gait = gait_of(math.radians(b["amplitude_deg"]), b["phase_lag"], b["amplitude_gain"], s["frequency_hz"])
+        rel = f"snapshots/{name}.png"
+        write_snapshots(folder / rel, s["world"], gait, width=720, height=240, console=quiet)
+        names[name] = rel
+    return names
+
+
 def _num(v: Any, fmt: str = ".3f") -> str:
     return "–" if v is None else format(v, fmt)
 
@@ -327,6 +350,9 @@ def _markdown(out: dict) -> str:
             lines += ["", "Uncertain seed readings: " + "; ".join(seed["uncertain"])]
         if c.get("figure"):
             lines += ["", f"![{c['name']}]({c['figure']})"]
+        if c.get("snapshots"):
+            lines += ["", "The best gait, the body every 0.12 s over one period (seed figs. 7, 9, 12; the oldest "
+                      "snapshot yellow, the newest purple):", "", f"![{c['name']}: best gait]({c['snapshots']})"]
         lines.append("")
     lines += ["## Findings of seed sec. VIII on these results", ""]
     for f in out["findings"]:

@@ -16,6 +16,7 @@ from amphibot_ros2cli import DISCOVERY_HELP, CliError
 
 COMMANDS: dict[str, str] = {
     "action": "Various action related sub-commands",
+    "bag": "Various rosbag related sub-commands",
     "interface": "Show information about ROS interfaces",
     "node": "Various node related sub-commands",
     "param": "Various param related sub-commands",

@@ -21,6 +21,7 @@ import numpy as np
 
 from cpg_node.fixed_point import FixedPointCpg
 from cpg_node.model import FloatCpg
+from cpg_node.oscillators import OscillatorConfig, OscillatorCpg, validate_oscillator
 from lab_core.gait import GaitParams
 from lab_core.robot import N_JOINTS, TICK_NS
 
@@ -34,11 +35,24 @@ _NEVER = float("inf")
 class HeadMcu:
     """One CPG integrator plus the inbox of pending gaits (times in integer ns of sim time)."""
 
-    def __init__(self, gait: GaitParams, integrator: Integrator = "fixed_point") -> None:
+    def __init__(self, gait: GaitParams, integrator: Integrator = "fixed_point",
+                 oscillator: str | OscillatorConfig = "phase") -> None:
+        """``oscillator``: ``phase`` (seed 000's model, either integrator) or one of seed 001's models
+        (:mod:`cpg_node.oscillators`; a name runs its defaults, an ``OscillatorConfig`` fitted values).
+        The integer arithmetic exists for ``phase`` only: the seed 001 models run float64 Euler
+        whatever ``integrator`` says, and ``integrator_name`` is then ``float64``."""
         if integrator not in INTEGRATORS:
             raise ValueError(f"integrator = {integrator!r}, allowed: {', '.join(INTEGRATORS)}")
+        if not isinstance(oscillator, OscillatorConfig):
+            validate_oscillator(oscillator)
+        self.oscillator_name = oscillator.model if isinstance(oscillator, OscillatorConfig) else oscillator
+        self._cpg: FixedPointCpg | FloatCpg | OscillatorCpg
+        if self.oscillator_name != "phase":
+            integrator = "float64"
+            self._cpg = OscillatorCpg(gait, oscillator)
+        else:
+            self._cpg = FixedPointCpg(gait) if integrator == "fixed_point" else FloatCpg(gait)
         self.integrator_name = integrator
-        self._cpg: FixedPointCpg | FloatCpg = FixedPointCpg(gait) if integrator == "fixed_point" else FloatCpg(gait)
         self._inbox: list[tuple[int, GaitParams]] = []
         self._next_due: float = _NEVER  # the earliest not_before_ns in the inbox
         cpg = self._cpg
@@ -47,7 +61,7 @@ class HeadMcu:
         self._step_rows: Callable[[np.ndarray], None] | None = cpg.step_rows if fixed_point else None
 
     @property
-    def cpg(self) -> FixedPointCpg | FloatCpg:
+    def cpg(self) -> FixedPointCpg | FloatCpg | OscillatorCpg:
         """The integrator (fixed for the MCU's life)."""
         return self._cpg
 

@@ -17,6 +17,7 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
 from cpg_node.mcu import INTEGRATORS, HeadMcu
+from cpg_node.oscillators import OSCILLATOR_NAMES, validate_oscillator
 from lab_core.gait import (
     AMPLITUDE_GAIN_MAX,
     AMPLITUDE_SIDE_MAX_RAD,
@@ -81,7 +82,9 @@ class CpgNode(Node):
         /sim/tick (amphibot_msgs/SimTick): lockstep without the tracker as a participant: where
             the bridge waits.
     Parameters:
-        mode (realtime|lockstep), integrator (fixed_point|float64), lockstep_participants (node
+        mode (realtime|lockstep), integrator (fixed_point|float64), oscillator (phase|van_der_pol|
+        rayleigh|duffing|matsuoka: the CPG model, seed 001's with their defaults; they run float64
+        Euler whatever the integrator), lockstep_participants (node
         names that acknowledge every frame tick; the tracker first), and the operator's gait:
         frequency_hz, amplitude_deg (A, tail peak angle), turn ((A_L-A_R)/(A_L+A_R)),
         phase_lag_cycles (Φ), amplitude_gain (α_1). Set them at any time
@@ -102,6 +105,12 @@ class CpgNode(Node):
             "integrator",
             "fixed_point",
             ParameterDescriptor(description="fixed_point (the MCU) or float64 (reference)", read_only=True),
+        ).value
+        oscillator = d(
+            "oscillator",
+            "phase",
+            ParameterDescriptor(description=f"CPG model: {', '.join(OSCILLATOR_NAMES)} (phase: seed 000's; "
+                                "the others seed 001's, float64 Euler)", read_only=True),
         ).value
         participants = d(
             "lockstep_participants", [""],
@@ -127,7 +136,9 @@ class CpgNode(Node):
             raise ValueError(f"mode = {mode!r}, allowed: realtime, lockstep")
         if integrator not in INTEGRATORS:
             raise ValueError(f"integrator = {integrator!r}, allowed: {', '.join(INTEGRATORS)}")
-        self._mcu = HeadMcu(gait_from_values({n: self.get_parameter(n).value for n in GAIT_PARAMS}), integrator)
+        oscillator = validate_oscillator(oscillator)
+        self._mcu = HeadMcu(gait_from_values({n: self.get_parameter(n).value for n in GAIT_PARAMS}), integrator,
+                            oscillator)
         self._mirroring = False
         self._lock = threading.Lock()  # the inbox is shared with the realtime thread
         self._stop = threading.Event()
@@ -156,7 +167,8 @@ class CpgNode(Node):
             sys.setswitchinterval(0.0002)
             self._thread = threading.Thread(target=self._realtime_loop, name="cpg_10ms", daemon=True)
             self._thread.start()
-        self.get_logger().info(f"CPG ready: mode={mode}, integrator={integrator}, gait={self._mcu.gait}"
+        self.get_logger().info(f"CPG ready: mode={mode}, oscillator={oscillator}, "
+                               f"integrator={self._mcu.integrator_name}, gait={self._mcu.gait}"
                                + (f", lockstep participants={sorted(self._gate.participants) or 'none'}"
                                   if mode == "lockstep" else ""))
 
@@ -234,16 +246,27 @@ class CpgNode(Node):
                 window = list(self._wake_error_ns)[-REPORT_TICKS:]
                 self.get_logger().info(timing_report(window, self._missed - self._reported_missed, "last 10 s"))
                 self._reported_missed = self._missed
+            if not self.context.ok():  # SIGINT/SIGTERM shut the context down: the loop ends with it
+                return
             now_ns = self.get_clock().now().nanoseconds
             with self._lock:
                 setpoints = self._mcu.step(now_ns)
-            self._publish(now_ns, setpoints)
+            try:
+                self._publish(now_ns, setpoints)
+            except Exception:
+                if self.context.ok():
+                    raise
+                return  # the context went away between the check and the publication
 
     def destroy_node(self) -> None:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=1.0)
-            self.get_logger().info(timing_report(self._wake_error_ns, self._missed, "since start"))
+            report = timing_report(self._wake_error_ns, self._missed, "since start")
+            if self.context.ok():
+                self.get_logger().info(report)
+            else:  # stopped by a signal: /rosout is gone with the context, the console is not
+                print(f"[cpg_node] {report}", file=sys.stderr, flush=True)
         super().destroy_node()
 
     # --- lockstep (lab_core.lockstep, step 4) ----------------------------------------

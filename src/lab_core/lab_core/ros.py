@@ -9,6 +9,7 @@ time. Only the nodes' ``node.py`` files (and the entry script) import it.
 from __future__ import annotations
 
 import os
+import signal
 from collections.abc import Callable
 
 import numpy as np
@@ -18,6 +19,7 @@ from builtin_interfaces.msg import Time
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from lab_core.gait import GaitParams
@@ -103,14 +105,21 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> N
     timeout: an EventsExecutor spun without one ignores SIGINT and busy-waits;
     with it, a signal ends the loop within 0.1 s.
     """
-    rclpy.init(args=args)
+    stop: list[int] = []
+
+    def request_stop(signum: int, _frame) -> None:
+        stop.append(signum)  # no exception: it would land inside whatever callback runs now
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, request_stop)
     node = None
     executor = None
     try:
         node = make_node()
         executor = EventsExecutor() if executor_kind() == "events" else SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok():
+        while rclpy.ok() and not stop:
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

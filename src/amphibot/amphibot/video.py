@@ -1,0 +1,305 @@
+"""`amphibot video` and `amphibot snapshots`: a gait as an MP4 clip, or as a snapshot strip like seed fig. 7.
+
+Both run the gait through the in-process lab (:class:`amphibot.inprocess.InProcessLab`:
+the head MCU's fixed-point CPG, the PD servos, the world), record the model's qpos
+at the sample times, and render them headless with ``mujoco.Renderer`` (OSMesa where
+``MUJOCO_GL=osmesa``) on the model *with* its visual geoms (the lab runs the model
+without them; the trajectory is the same to the bit, see ``sim_bridge.robot.build_mjcf``).
+
+Cameras (MuJoCo free cameras, framed from the recorded trajectory):
+
+- ``top``: straight down, +x to the right and +y up as the lab's overhead camera,
+  fixed, framing every element centre of the whole clip;
+- ``side``: from the robot's right (-y), 20 deg above the surface, fixed, framing the
+  clip's extent along x;
+- ``follow``: 2.4 m away, 35 deg above the surface, ahead of the robot on its right,
+  looking at the mean of the element centres of each frame.
+
+All with a 25 deg vertical field of view (a long lens: little perspective).
+
+Snapshots: the body every ``every_s`` (seed figs. 7, 9, 12: 0.12 s) over one image, as a
+photograph with several exposures: each snapshot is rendered from one fixed camera,
+the robot's pixels are those that differ from a render of the same view without
+the robot, and they are laid over that background from the oldest to the newest,
+the older ones more transparent (the newest opaque), each exposure shaded as rendered
+but in a colour of its own (yellow, the oldest, to purple, the newest), so bodies that
+overlap (the robot advances about half an element per 0.12 s) stay apart.
+
+Video: encoded with the ffmpeg that ``imageio-ffmpeg`` bundles (libx264, yuv420p),
+one frame per ``1/fps`` s of sim time (the nearest 10 ms control tick).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from amphibot.inprocess import InProcessLab
+from lab_core.gait import GaitParams
+from lab_core.robot import CONTROL_PERIOD_S
+from sim_bridge.sim import Simulation
+
+CAMERAS = ("top", "side", "follow")
+SNAPSHOT_CAMERAS = ("top", "side")
+SNAPSHOT_EVERY_S = 0.12
+"""Time between the seed's snapshots (figs. 7, 9, 12) [s]."""
+OLDEST_ALPHA = 0.5
+"""Opacity of the oldest snapshot; it rises linearly to 1 for the newest."""
+
+_ROBOT_GROUP = 2  # the robot's geoms are drawn in this geom group, so one render can leave them out
+_FRAME_PAD_M = 0.12  # around the element centres: half an element plus a margin
+_MASK_THRESHOLD = 6  # grey levels: a pixel the robot changes (renders are deterministic)
+_FOVY_DEG = 25.0  # a long lens from further away: less perspective, the casings seen nearly from above
+_FOLLOW = (2.4, 125.0, -35.0)  # follow camera: distance [m], azimuth [deg], elevation [deg]
+
+
+@dataclass(frozen=True)
+class Recording:
+    """A gait's trajectory at sample times: ``times_s`` [s of sim time], ``qpos`` (n, nq) of ``mjcf``'s model."""
+
+    mjcf: str
+    times_s: NDArray[np.float64]
+    qpos: NDArray[np.float64]
+
+
+def gait_of(amplitude_rad: float, phase_lag_cycles: float, amplitude_gain: float, frequency_hz: float) -> GaitParams:
+    """The straight gait (A, Φ, α₁) at ``frequency_hz``; raises ValueError naming the field out of range."""
+    return GaitParams.straight(frequency_hz, amplitude_rad, phase_lag_cycles, amplitude_gain)
+
+
+def record(world: str, gait: GaitParams, times_s: Sequence[float], progress: Progress | None = None) -> Recording:
+    """Run ``gait`` from the world's start pose and keep qpos at each of ``times_s`` (nearest control tick)."""
+    ticks = [round(t / CONTROL_PERIOD_S) for t in times_s]
+    if any(k < 0 for k in ticks) or ticks != sorted(ticks):
+        raise ValueError(f"sample times must be >= 0 s and increasing, got {list(times_s)[:5]}...")
+    lab = InProcessLab(world, gait)
+    task = progress.add_task("simulating", total=ticks[-1] if ticks else 0) if progress else None
+    rows = []
+    for k in ticks:
+        while lab.tick < k:
+            lab.step()
+        rows.append(lab.sim.data.qpos.copy())
+        if progress is not None:
+            progress.update(task, completed=k)
+    mjcf = Simulation(world).mjcf  # the same model with the geoms a renderer needs
+    return Recording(mjcf, np.asarray([k * CONTROL_PERIOD_S for k in ticks]), np.asarray(rows))
+
+
+class Stage:
+    """A renderer of a model posed from qpos (``width`` x ``height`` pixels); ``close()`` frees the GL context."""
+
+    def __init__(self, mjcf: str, width: int, height: int) -> None:
+        if width < 16 or height < 16 or width % 2 or height % 2:
+            raise ValueError(f"image size {width} x {height}: both must be even and >= 16 pixels")
+        self.model = mujoco.MjModel.from_xml_string(mjcf)
+        m = self.model
+        # An offscreen buffer of exactly the image: OSMesa reads back the whole buffer's worth of work.
+        m.vis.global_.offwidth, m.vis.global_.offheight = width, height
+        m.vis.global_.fovy = _FOVY_DEG
+        m.geom_group[m.geom_bodyid != 0] = _ROBOT_GROUP
+        self.data = mujoco.MjData(m)
+        self.width, self.height = width, height
+        self.renderer = mujoco.Renderer(m, height, width)
+        self._body_ids = np.arange(1, m.nbody)
+        self._hidden = mujoco.MjvOption()
+        self._hidden.geomgroup[_ROBOT_GROUP] = 0
+
+    def pose(self, qpos: NDArray[np.float64]) -> None:
+        self.data.qpos[:] = qpos
+        mujoco.mj_forward(self.model, self.data)
+
+    def centres(self) -> NDArray[np.float64]:
+        """The robot's body positions in the current pose, (n, 3) [m]."""
+        return self.data.xpos[self._body_ids].copy()
+
+    def render(self, camera: mujoco.MjvCamera, robot: bool = True) -> NDArray[np.uint8]:
+        """RGB image (height, width, 3) of the current pose; ``robot=False`` leaves the robot out."""
+        if robot:
+            self.renderer.update_scene(self.data, camera)
+        else:
+            self.renderer.update_scene(self.data, camera, scene_option=self._hidden)
+        return self.renderer.render()
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+def _camera(lookat, distance: float, azimuth_deg: float, elevation_deg: float) -> mujoco.MjvCamera:
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = lookat
+    cam.distance, cam.azimuth, cam.elevation = distance, azimuth_deg, elevation_deg
+    return cam
+
+
+def framing(kind: str, centres: NDArray[np.float64], aspect: float, fovy_deg: float) -> mujoco.MjvCamera:
+    """A fixed camera (``top`` or ``side``) that sees every point of ``centres`` (n, 3) [m] at image aspect w/h."""
+    lo, hi = centres[:, :2].min(axis=0) - _FRAME_PAD_M, centres[:, :2].max(axis=0) + _FRAME_PAD_M
+    mid = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, float(centres[:, 2].mean())])  # the robot's plane
+    half_x, half_y = (hi - lo) / 2
+    tan_v = math.tan(math.radians(fovy_deg) / 2)
+    tan_h = tan_v * aspect
+    if kind == "top":
+        return _camera(mid, 1.05 * max(half_x / tan_h, half_y / tan_v), 90.0, -90.0)
+    if kind == "side":
+        return _camera(mid, 1.1 * max(half_x / tan_h, (half_y + 0.3) / tan_v, 0.6), 90.0, -20.0)
+    raise ValueError(f"camera = {kind!r}, allowed: {', '.join(SNAPSHOT_CAMERAS)} (fixed cameras)")
+
+
+def _progress(console: Console | None) -> Progress:
+    return Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                    console=console or Console(stderr=True), transient=False)
+
+
+def _trajectory_centres(stage: Stage, qpos: NDArray[np.float64]) -> NDArray[np.float64]:
+    points = []
+    for q in qpos:
+        stage.pose(q)
+        points.append(stage.centres())
+    return np.concatenate(points)
+
+
+def write_video(path: Path, world: str, gait: GaitParams, *, seconds: float = 10.0, fps: float = 30.0,
+                settle_s: float = 0.0, camera: str = "follow", width: int = 640, height: int = 480,
+                console: Console | None = None) -> int:
+    """Render ``seconds`` of ``gait`` in ``world`` (after ``settle_s``) to an MP4 at ``path``; returns the frame count."""
+    import imageio_ffmpeg
+
+    if camera not in CAMERAS:
+        raise ValueError(f"camera = {camera!r}, allowed: {', '.join(CAMERAS)}")
+    if not (0.0 < seconds <= 3600.0 and 1.0 <= fps <= 120.0 and 0.0 <= settle_s <= 3600.0):
+        raise ValueError(f"seconds = {seconds!r} (0..3600 s), fps = {fps!r} (1..120), settle = {settle_s!r} (0..3600 s)")
+    n = max(1, round(seconds * fps))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with _progress(console) as progress:
+        rec = record(world, gait, [settle_s + i / fps for i in range(n)], progress)
+        stage = Stage(rec.mjcf, width, height)
+        try:
+            fovy = float(stage.model.vis.global_.fovy)
+            fixed = None if camera == "follow" else framing(camera, _trajectory_centres(stage, rec.qpos),
+                                                           width / height, fovy)
+            writer = imageio_ffmpeg.write_frames(str(path), (width, height), fps=fps, codec="libx264",
+                                                 pix_fmt_out="yuv420p", macro_block_size=2, quality=7)
+            writer.send(None)
+            task = progress.add_task(f"rendering {path.name}", total=n)
+            try:
+                for q in rec.qpos:
+                    stage.pose(q)
+                    cam = fixed if fixed is not None else _camera(stage.centres().mean(axis=0), *_FOLLOW)
+                    writer.send(np.ascontiguousarray(stage.render(cam)))
+                    progress.advance(task)
+            finally:
+                writer.close()
+        finally:
+            stage.close()
+    return n
+
+
+def composite(background: NDArray[np.uint8], frames: Sequence[NDArray[np.uint8]],
+              oldest_alpha: float = OLDEST_ALPHA) -> NDArray[np.uint8]:
+    """Lay the pixels in which each frame differs from ``background`` over it, oldest first.
+
+    Each exposure keeps its shading but takes a colour of its own (matplotlib's viridis, from
+    yellow for the oldest to purple for the newest), and its opacity rises from ``oldest_alpha``
+    to 1, so overlapping bodies stay apart.
+    """
+    import matplotlib
+
+    cmap = matplotlib.colormaps["viridis"]
+    out = background.astype(np.float64)
+    base = background.astype(np.int16)
+    n = len(frames)
+    for i, frame in enumerate(frames):
+        age = 0.0 if n == 1 else 1.0 - i / (n - 1)  # 1 for the oldest, 0 for the newest
+        alpha = 1.0 - (1.0 - oldest_alpha) * age
+        mask = np.abs(frame.astype(np.int16) - base).max(axis=2) > _MASK_THRESHOLD
+        if not mask.any():
+            continue
+        luminance = frame[mask].astype(np.float64).mean(axis=1, keepdims=True)
+        shade = np.clip(luminance / max(1.0, float(np.percentile(luminance, 90))), 0.0, 1.4)
+        tint = 255.0 * np.asarray(cmap(0.1 + 0.8 * age)[:3])
+        out[mask] = (1.0 - alpha) * out[mask] + alpha * np.clip(shade * tint, 0.0, 255.0)
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+
+
+def write_snapshots(path: Path, world: str, gait: GaitParams, *, seconds: float | None = None,
+                    every_s: float = SNAPSHOT_EVERY_S, settle_s: float = 2.0, camera: str = "top",
+                    width: int = 1200, height: int = 400, console: Console | None = None) -> int:
+    """The body every ``every_s`` over ``seconds`` (after ``settle_s``) on one PNG at ``path``; returns the count.
+
+    ``seconds`` None: one period of the gait, rounded up to whole snapshot steps (10 snapshots at 1 Hz).
+    """
+    import matplotlib.image
+
+    if seconds is None:
+        seconds = math.ceil(1.0 / gait.frequency_hz / every_s - 1e-9) * every_s if gait.frequency_hz > 0 else 1.2
+    if camera not in SNAPSHOT_CAMERAS:
+        raise ValueError(f"camera = {camera!r}, allowed: {', '.join(SNAPSHOT_CAMERAS)}")
+    if not (0.0 <= seconds <= 600.0 and 0.01 <= every_s <= 60.0 and 0.0 <= settle_s <= 3600.0):
+        raise ValueError(f"seconds = {seconds!r} (0..600 s), every = {every_s!r} (0.01..60 s), "
+                         f"settle = {settle_s!r} (0..3600 s)")
+    n = math.floor(seconds / every_s + 1e-9) + 1
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with _progress(console) as progress:
+        rec = record(world, gait, [settle_s + i * every_s for i in range(n)], progress)
+        stage = Stage(rec.mjcf, width, height)
+        try:
+            cam = framing(camera, _trajectory_centres(stage, rec.qpos), width / height,
+                          float(stage.model.vis.global_.fovy))
+            background = stage.render(cam, robot=False).copy()
+            task = progress.add_task(f"rendering {path.name}", total=n)
+            frames = []
+            for q in rec.qpos:
+                stage.pose(q)
+                frames.append(stage.render(cam).copy())
+                progress.advance(task)
+        finally:
+            stage.close()
+    matplotlib.image.imsave(path, composite(background, frames))
+    return n
+
+
+def best_gait_media(folder: Path, world: str, frequency_hz: float, best: dict, *, seconds: float = 6.0,
+                    console: Console | None = None) -> list[Path]:
+    """A short follow-camera clip (``best.mp4``) and a snapshot strip (``best_snapshots.png``) of a run's best gait.
+
+    ``best`` is a summary's best evaluation (``amplitude_deg``, ``phase_lag``, ``amplitude_gain``). Small
+    sizes: a run folder's preview, not a figure.
+    """
+    gait = gait_of(math.radians(best["amplitude_deg"]), best["phase_lag"], best["amplitude_gain"], frequency_hz)
+    video, strip = folder / "best.mp4", folder / "best_snapshots.png"
+    write_video(video, world, gait, seconds=seconds, fps=10.0, camera="follow", width=240, height=180,
+                console=console)
+    write_snapshots(strip, world, gait, width=600, height=200, console=console)
+    return [video, strip]
+
+
+# --- the commands ----------------------------------------------------------------------------------------
+def _gait(args: argparse.Namespace) -> GaitParams:
+    a_rad, phi, gain = args.gait
+    return gait_of(a_rad, phi, gain, args.frequency)
+
+
+def run_video(args: argparse.Namespace) -> int:
+    out = Path(args.output)
+    n = write_video(out, args.world, _gait(args), seconds=args.seconds, fps=args.fps, settle_s=args.settle,
+                    camera=args.camera, width=args.width, height=args.height)
+    print(f"{out}: {n} frames at {args.fps:g} fps ({args.width} x {args.height}, camera {args.camera})")
+    return 0
+
+
+def run_snapshots(args: argparse.Namespace) -> int:
+    out = Path(args.output)
+    n = write_snapshots(out, args.world, _gait(args), seconds=args.seconds, every_s=args.every,
+                        settle_s=args.settle, camera=args.camera, width=args.width, height=args.height)
+    print(f"{out}: {n} snapshots every {args.every:g} s ({args.width} x {args.height}, camera {args.camera})")
+    return 0
