@@ -80,14 +80,14 @@ def locked_phase_lag(config, phase_lag: float) -> float:
 def euler_error(config, frequency_hz: float) -> float:
     """Max |Euler − RK45| setpoint error over two cycles from the same state on the cycle, / the largest setpoint."""
     from cpg_node.fitting import BEST_FLAT_GAIT
-    from cpg_node.oscillators import euler_setpoints, initial_batch, reference_setpoints
+    from cpg_node.oscillators import euler_setpoints, initial_batch, reference_trajectory
 
     model, gait = config.spec, BEST_FLAT_GAIT.with_changes(frequency_hz=frequency_hz)
     par = model.prepare(np.array([config.values]))
     state = initial_batch(model, par, gait, converged=True)
     euler_setpoints(model, state, par, gait, 300)
     ticks = round(200 / frequency_hz)
-    reference = reference_setpoints(config, gait, state, ticks)
+    reference = reference_trajectory(config, gait, state, ticks, rtol=1e-8, atol=1e-10).setpoints  # errors are ~1 %
     return float(np.abs(euler_setpoints(model, state, par, gait, ticks)[0] - reference).max() / np.abs(reference).max())
 
 
@@ -95,7 +95,7 @@ def jumps(cpg, duration_s: float) -> tuple[dict, np.ndarray]:
     """The per-tick setpoint changes under JUMP_SCHEDULE from a state converged on its first gait:
     (summary [deg], setpoints (ticks + 1, N) [rad])."""
     from cpg_node.compare import JUMP_INTERVAL_S, JUMP_SCHEDULE
-    from cpg_node.oscillators import schedule_setpoints, switch_excess
+    from cpg_node.oscillators import schedule_setpoints, segment_amplitude_ratios, switch_excess
 
     cpg.set_params(JUMP_SCHEDULE[0])
     for _ in range(round(JUMP_INTERVAL_S * 100)):  # boot (ρ grows from 0) and converge on the first gait
@@ -104,10 +104,14 @@ def jumps(cpg, duration_s: float) -> tuple[dict, np.ndarray]:
     steps = np.abs(np.diff(rows, axis=0))
     excess = switch_excess(steps, round(JUMP_INTERVAL_S * 100))
     worst = int(np.argmax(excess))
+    ratios = segment_amplitude_ratios(rows[1:], JUMP_SCHEDULE, round(JUMP_INTERVAL_S * 100))
+    weakest = int(np.argmin(ratios))
     return {"max_step_deg": math.degrees(float(steps.max())),
             "max_switch_excess_deg": math.degrees(float(excess[worst])),
             "worst_switch": f"gait {worst % len(JUMP_SCHEDULE)} -> {(worst + 1) % len(JUMP_SCHEDULE)}",
-            "switch_excess_deg": [round(math.degrees(float(e)), 3) for e in excess]}, rows
+            "switch_excess_deg": [round(math.degrees(float(e)), 3) for e in excess],
+            "min_amplitude_ratio": float(ratios[weakest]), "weakest_segment": f"gait {weakest % len(JUMP_SCHEDULE)}",
+            "amplitude_ratios": [round(float(r), 3) for r in ratios]}, rows
 
 
 def best_sine_fitness(reference: np.ndarray) -> float:
@@ -216,10 +220,12 @@ def tables(out: dict) -> str:
     sine = out["references"]["best_sine_fitness"]
     lines.append(f"| phase (seed 000), amplitude fitted | 1 | {sine['phase']:.2f} | {sine['square']:.2f} | — | — | — | "
                  f"{out['phase_crawl_mps']:.3f} | — | 0.75 / −1.00 (exact) | 0 (its Euler is exact on the cycle) |")
-    lines += ["", "| generator | largest setpoint change per tick [deg] | largest rise at a switch [deg] | at the switch |",
-              "|---|---|---|---|"]
+    lines += ["", "| generator | largest setpoint change per tick [deg] | largest rise at a switch [deg] | at the switch | "
+              "tail amplitude at the segments' ends / A: lowest | in |",
+              "|---|---|---|---|---|---|"]
     for name, j in out["jumps"].items():
-        lines.append(f"| {LABELS[name]} | {j['max_step_deg']:.1f} | {j['max_switch_excess_deg']:.1f} | {j['worst_switch']} |")
+        lines.append(f"| {LABELS[name]} | {j['max_step_deg']:.1f} | {j['max_switch_excess_deg']:.1f} | {j['worst_switch']} | "
+                     f"{j['min_amplitude_ratio']:.2f} | {j['weakest_segment']} |")
     return "\n".join(lines)
 
 
@@ -248,7 +254,9 @@ def report(out: dict) -> str:
         f"Jumps: `cpg_node.compare.JUMP_SCHEDULE` ({s['jump_seconds']:g} s, a new gait every 5 s: ν, A_L/A_R, Φ, α_1), "
         "with the phase-reference fits. The rise at a switch is the largest per-tick change in the 1 s after it "
         "minus the larger of the two gaits' steady maxima (`cpg_node.oscillators.switch_excess`): ≤ 0 means the switch "
-        "moves the joints no faster than either gait by itself.",
+        "moves the joints no faster than either gait by itself. The amplitude column: the tail joint's half-range "
+        "over the last cycle of each 5 s segment / that gait's A (1: the wave is back at its amplitude before the "
+        "next switch).",
         "",
         "Figures: `<model>.png` (fitted signals over both references, normalized), `switches.png` (the tail joint "
         "under the jump schedule, seed fig. 6 style).",
@@ -264,6 +272,7 @@ def report(out: dict) -> str:
 
 
 def plot_fits(name: str, references: dict, fits: dict, path: Path) -> None:
+    """The fitted model's joints over each reference (normalized, joint 1 on top)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -271,24 +280,22 @@ def plot_fits(name: str, references: dict, fits: dict, path: Path) -> None:
 
     from cpg_node.fitting import normalize
 
-    fig, axes = plt.subplots(7, len(references), figsize=(11, 10), sharex=True, sharey=True)
-    for col, (ref_name, reference) in enumerate(references.items()):
+    fig, axes = plt.subplots(1, len(references), figsize=(11, 7), sharey=True)
+    for ax, (ref_name, reference) in zip(axes, references.items(), strict=True):
         target, scale = normalize(reference)
         result = fits[name, ref_name]
         t = 0.01 * np.arange(target.shape[0])
-        for j in range(7):
-            ax = axes[j, col]
-            ax.plot(t, target[:, j], "k--", lw=1.2, label="reference")
-            ax.plot(t, result.output[:, j] / scale[j], color="C1", lw=1.2, label=f"{LABELS[name]} (fitted)")
-            ax.set_ylim(-1.4, 1.4)
-            if col == 0:
-                ax.set_ylabel(f"joint {j + 1}")
-        axes[0, col].set_title(f"{REFERENCE_LABELS[ref_name]}: fitness {result.fitness:.2f}")
-        axes[-1, col].set_xlabel("t [s] (window after 2 s)")
-    axes[0, 0].legend(loc="upper right", fontsize=7)
-    fig.suptitle(f"{LABELS[name]} fitted by seed 001's GA (setpoints / reference peak)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
+        for j in range(target.shape[1]):
+            offset = -2.6 * j
+            ax.plot(t, target[:, j] + offset, "k--", lw=1.0, label="reference" if j == 0 else None)
+            ax.plot(t, result.output[:, j] / scale[j] + offset, color="C1", lw=1.2,
+                    label=f"{LABELS[name]} (fitted)" if j == 0 else None)
+        ax.set_yticks([-2.6 * j for j in range(target.shape[1])], [f"joint {j + 1}" for j in range(target.shape[1])])
+        ax.set_title(f"{REFERENCE_LABELS[ref_name]}: fitness {result.fitness:.2f}")
+        ax.set_xlabel("t [s] (the window after 2 s)")
+    axes[0].legend(loc="upper right", fontsize=8)
+    fig.suptitle(f"{LABELS[name]} fitted by seed 001's GA (setpoints / each reference joint's peak)")
+    fig.savefig(path, dpi=80)
     plt.close(fig)
 
 
@@ -307,6 +314,5 @@ def plot_switches(rows: dict, path: Path) -> None:
         ax.set_ylabel(f"{LABELS[name]}\n[deg]", fontsize=8)
     axes[-1].set_xlabel("t [s]; a new gait of JUMP_SCHEDULE at every grey line")
     fig.suptitle("tail joint setpoint under parameter jumps (seed 000 fig. 6)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    fig.savefig(path, dpi=80)
     plt.close(fig)

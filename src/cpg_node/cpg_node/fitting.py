@@ -27,8 +27,11 @@ Here (see :mod:`cpg_node.oscillators` for the models and how the gait drives the
   settings: real genes in [0, 1] per parameter (log scale for rates and gains),
   the initial population uniform in the model's box plus the model's defaults as
   one individual ("generated around areas in which the optimal solution is most
-  likely", sec. 3.1.2); roulette weights ``worst − f + 0.1 (worst − best)`` (a
-  minimization; a diverged individual weighs 0); the best individual kept
+  likely", sec. 3.1.2); roulette weights 1/f, the selection probability of a
+  minimized error (a diverged individual weighs 0; the project's GA maximizes a
+  signed speed and shifts it by the population's worst instead; here one huge but
+  finite error, likely, then made the wheel nearly uniform: 50 generations left Van
+  der Pol's phase-reference fit at 0.95 that way, at 0.19 with 1/f); the best individual kept
   (elitism); pairs recombined with probability 0.65 by blend crossover BLX-0.5,
   else copied; each gene redrawn uniformly with probability 0.05. One
   ``numpy`` ``Generator(PCG64(seed))`` draws everything in a fixed order: a fit is a

@@ -46,7 +46,7 @@ How the gait interface (ν, A_L/A_R, Φ, α_1) maps onto each model:
 - A_L, A_R and α_1, *amplitude by output gain*: R_i = α_i A_L, R_{N+i} = α_i A_R
   as in seed 000, smoothed by seed eq. 3's critically damped amplitude equation
   (ρ̈ = a_ρ (a_ρ/4 (R − ρ) − ρ̇), a_ρ = 100 /s, Euler at 10 ms like the phase model),
-  so a jump in A or α_1 moves the setpoints by at most |ΔR|/4 per tick. The models'
+  so a jump in A or α_1 moves ρ by at most |ΔR|/4 per tick. The models'
   own amplitude parameters (p, s, ...) are shape parameters fitted once; for
   Matsuoka the equations are positively homogeneous in (x, f, s), so its s and g
   are interchangeable and the thesis' s = 5 can stay. All four honour A_L, A_R, α_1.
@@ -63,11 +63,17 @@ How the gait interface (ν, A_L/A_R, Φ, α_1) maps onto each model:
   the chain links and k_contra across. For Matsuoka the pair of a joint is one
   oscillator already, so only the chain links couple, through the joint's membrane
   difference m_k = x_k − x_{N+k} and its rate ṁ_k (the uncoupled right-hand side):
-  G_k = ±(κ/2) Σ_j (m̃_j − m_k) with m̃_j = m_j cos φ_jk − (ṁ_j/Ω0) sin φ_jk, + on
+  G_k = ±(κ/2) Σ_j (m̃_j − m_k) with m̃_j = m_j cos φ_kj − (ṁ_j/Ω0) sin φ_kj, + on
   the left neuron and − on the right one. Where the limit cycle is far from a
   sine (a relaxation Van der Pol, Matsuoka) the rotation is only approximately a
-  time shift and the locked lag departs from Φ a little (measured in the tests and
-  by ``amphibot oscillators``). All four honour Φ, including its sign.
+  time shift and the locked lag departs from Φ (the thesis' Matsuoka example locks
+  at about 0.87, 0.83-0.93 per link, for Φ = 0.75; fitted to a sine, at 0.76).
+  All four honour Φ and its sign at steady state. In a large jump of Φ the mismatched dissipative coupling
+  damps every oscillator (≈ (k/2)(1 − cos δ) per link for a lag error δ) while the
+  phases re-lock: the forced Duffing and the strongly self-exciting Matsuoka keep
+  their amplitude, but a sine-like Van der Pol or Rayleigh (small a p², whose
+  amplitude regrows at only a p²/2 per unit τ) loses its wave for seconds
+  (``segment_amplitude_ratios``; the phase model keeps amplitude and phase apart).
   The Duffing forcing carries the wave too: ψ0_i is the phase model's start pattern
   (−(i−1)Δφ on the left, +π on the right), so a jump of Φ jumps the forcing's phase
   offsets; x is a second-order state, so the setpoints stay continuous.
@@ -99,9 +105,13 @@ What the OCR of seed 001 left to reasoning (and what was concluded):
   is in seconds; its period is ``MATSUOKA_EXAMPLE_PERIOD_S``, so the default
   here is that example time-scaled to 1 Hz: Tr = 1/T, Ta = 12/T, the rest as printed.
 - Table 4.4's parameter counts (28, 28, 44, 76) belong to the thesis' humanoid hip
-  network (4 oscillators, a 4 × 4 coupling matrix for the first three, 8 Matsuoka
-  neurons). Our joints all carry one waveform (α_i scales it, Φ shifts it), so the
-  shape parameters are shared along the chain and counted per model.
+  network of Appendix B (4 oscillators): 28 = 4 × (a, p, w) + a 4 × 4 coupling matrix k
+  for Van der Pol and Rayleigh. Duffing's 44 would need 7 parameters per oscillator
+  beside k (the code shows 6: p, q, b, r, s, w) and Matsuoka's 76 fits neither 8 neurons
+  × (Tr, Ta, b, s) + an 8 × 8 matrix (96) nor any other split of the code's arrays: we
+  do not reconcile them. Our 7 joints all carry one waveform (α_i scales it, Φ shifts
+  it), so the shape parameters are shared along the chain and counted per model
+  (6, 6, 8, 7).
 
 Integration on the MCU: explicit Euler of dz/dt = c F(z) with ``Model.substeps`` equal
 steps per 10 ms tick (float64; the integer arithmetic of :mod:`cpg_node.fixed_point`
@@ -755,3 +765,19 @@ class TimeIndexedSine:
         dphi = 2.0 * math.pi * p.phase_lag_cycles / N_JOINTS
         theta = 2.0 * math.pi * p.frequency_hz * self._tick * self._dt_s - dphi * np.arange(N_JOINTS)
         return alphas * (p.amplitude_left_rad - p.amplitude_right_rad) + alphas * p.amplitude_rad * np.cos(theta)
+
+
+def segment_amplitude_ratios(rows: np.ndarray, schedule: Sequence[GaitParams], ticks_per_gait: int) -> np.ndarray:
+    """The tail joint's half-range at the end of each schedule segment / that gait's A, one value per segment.
+
+    ``rows`` (ticks, N) of setpoints, segment k under gait k of ``schedule`` (cycling); the
+    half-range is taken over the segment's last cycle (at least its last second). 1 where the
+    wave has reached its amplitude again before the next switch.
+    """
+    ratios = []
+    for k in range(rows.shape[0] // ticks_per_gait):
+        gait = schedule[k % len(schedule)]
+        span = min(ticks_per_gait, max(100, round(1.0 / (gait.frequency_hz * CONTROL_PERIOD_S))))
+        tail = rows[(k + 1) * ticks_per_gait - span: (k + 1) * ticks_per_gait, -1]
+        ratios.append((tail.max() - tail.min()) / 2.0 / gait.amplitude_rad if gait.amplitude_rad > 0 else 1.0)
+    return np.array(ratios)

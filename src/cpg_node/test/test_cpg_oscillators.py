@@ -42,6 +42,7 @@ from cpg_node.oscillators import (
     measured_phase_lag,
     reference_setpoints,
     reference_trajectory,
+    segment_amplitude_ratios,
     setpoint_steps,
     switch_excess,
     validate_oscillator,
@@ -232,11 +233,11 @@ def test_phase_stays_the_default_and_bit_identical() -> None:
 
 
 SWITCH_EXCESS_BOUND_RAD = math.radians(12.0)
-"""Largest rise of the per-tick setpoint change at a gait switch of ``JUMP_SCHEDULE`` (see
-``switch_excess``). The phase model (seed 000) measures 9.9° (the tail amplitude jumping by
-30°: seed eq. 3 moves r by ΔR/4 in the first tick); measured 6.9° (Van der Pol), 7.0°
-(Rayleigh), 9.2° (Duffing), 10.8° (Matsuoka). A time-indexed sine switched at once jumps by
-tens of degrees."""
+"""Largest rise of the per-tick setpoint change at a gait switch of 40 s of ``JUMP_SCHEDULE`` (see
+``switch_excess``). Measured with the defaults: phase model (seed 000) 7.7° (9.8° at the switch
+from the last gait back to the first: the tail's A_L drops by 20° and A_R rises by 20°, and seed
+eq. 3 moves r by ΔR/4 in the first tick), Van der Pol 5.6°, Rayleigh 5.8°, Duffing 5.9°, Matsuoka 10.1°. A
+time-indexed sine switched at once rises by 20-62°."""
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -254,6 +255,14 @@ def test_head_mcu_runs_each_model_within_the_joint_limits_and_switches_smoothly(
     assert mcu.gait == JUMP_SCHEDULE[-1]
     excess = switch_excess(np.abs(np.diff(rows, axis=0, prepend=0.0)), ticks_per_gait)
     assert excess.size == len(JUMP_SCHEDULE) - 1 and excess.max() <= SWITCH_EXCESS_BOUND_RAD
+    # Smooth, but the limit-cycle models without a forcing lose their wave in the big Φ jump (gait 4:
+    # Φ = −1 → −2): the mismatched dissipative coupling damps faster (≈ (k/2)(1 − cos 51°) per link)
+    # than Van der Pol/Rayleigh grow back (a p²/2 = 0.5 /s), so the tail ends gaits 4 and 5 near 0.1 A.
+    ratios = segment_amplitude_ratios(rows, JUMP_SCHEDULE, ticks_per_gait)
+    if name in ("van_der_pol", "rayleigh"):
+        assert ratios[4] < 0.3 and ratios[:4].min() > 0.9
+    else:
+        assert ratios.min() > 0.85
 
 
 def test_switch_excess_sees_the_jumps_of_a_switched_sine_and_not_the_phase_models() -> None:
