@@ -56,18 +56,32 @@ def inprocess_steps_per_s(world: str = "flat", sim_seconds: float = 10.0) -> flo
     return lab.tick * lab.sim.n_substeps / (time.perf_counter() - start)
 
 
+SWIM_SETTLE_S = 1.5
+"""In water the speed is measured as the swim protocol does: after 1.5 s, until the end line."""
+
+
 def reference_speeds(sim_seconds: float = 20.0, settle_s: float = 5.0) -> dict:
-    """Net head speed of the reference gait per world, after a settle time (sim ground truth)."""
+    """Net head speed of the reference gait per world, after a settle time (sim ground truth).
+
+    In the aquarium (a world with an end line) the window starts after ``SWIM_SETTLE_S``
+    and ends where the head crosses the end line, before the glass at the far end.
+    """
     from amphibot.inprocess import InProcessLab
+    from lab_core.robot import TICK_NS
 
     out = {}
     for world in ("flat", "slope_up", "water"):
         lab = InProcessLab(world)
-        lab.run(settle_s)
+        end_line = lab.sim.world.end_line_x_m
+        lab.run(SWIM_SETTLE_S if end_line is not None else settle_s)
         x0, y0, _ = lab.sim.head_pose()
-        lab.run(sim_seconds - settle_s)
+        t0 = lab.time_s
+        for _ in range(round((sim_seconds - settle_s) * 1e9 / TICK_NS)):
+            lab.step()
+            if end_line is not None and lab.sim.head_pose()[0] >= end_line:
+                break
         x1, y1, _ = lab.sim.head_pose()
-        duration = sim_seconds - settle_s
+        duration = lab.time_s - t0
         forward = (x1 - x0) / duration
         out[world] = {"forward_speed_mps": forward, "forward_speed_blps": forward / BODY_LENGTH_M,
                       "lateral_drift_m": y1 - y0, "window_s": duration}
