@@ -186,7 +186,38 @@ def setpoints(state: CpgState) -> np.ndarray:
     return x[:n_joints] - x[n_joints:]
 
 
-class FloatCpg:
+class CpgContract:
+    """The one CPG contract the head MCU drives (seed 000's phase oscillators and seed 001's models).
+
+    A subclass keeps ``_dt_s`` (its tick period), ``_params`` (the gait of the next
+    step) and ``_tick``, and provides ``step()``, ``setpoints_rad`` and ``reset()``.
+    """
+
+    _dt_s: float
+    _params: GaitParams
+    _tick: int
+
+    @property
+    def dt_s(self) -> float:
+        """Tick (integration) period [s]."""
+        return self._dt_s
+
+    @property
+    def params(self) -> GaitParams:
+        """The gait that the next step uses."""
+        return self._params
+
+    def set_params(self, params: GaitParams) -> None:
+        """Use ``params`` from the next step on (the state is kept)."""
+        self._params = params
+
+    @property
+    def tick(self) -> int:
+        """Number of steps since construction or :meth:`reset`."""
+        return self._tick
+
+
+class FloatCpg(CpgContract):
     """float64 reference integrator: explicit Euler of eq. 3 at a fixed period.
 
     Same API as :class:`cpg_node.fixed_point.FixedPointCpg`: ``set_params(p)``
@@ -208,25 +239,6 @@ class FloatCpg:
         self._topology = topology
         self._params = params
         self.reset()
-
-    @property
-    def dt_s(self) -> float:
-        """Integration period [s]."""
-        return self._dt_s
-
-    @property
-    def params(self) -> GaitParams:
-        """The gait that the next step uses."""
-        return self._params
-
-    def set_params(self, params: GaitParams) -> None:
-        """Use ``params`` from the next step on (the state is kept)."""
-        self._params = params
-
-    @property
-    def tick(self) -> int:
-        """Number of steps since construction or :meth:`reset`."""
-        return self._tick
 
     @property
     def state(self) -> CpgState:

@@ -138,7 +138,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from cpg_node.model import AMPLITUDE_RATE, TOPOLOGY, target_amplitudes
+from cpg_node.model import AMPLITUDE_RATE, TOPOLOGY, CpgContract, target_amplitudes
 from lab_core.gait import GaitParams
 from lab_core.robot import CONTROL_PERIOD_S, N_JOINTS
 
@@ -618,7 +618,7 @@ def reference_setpoints(config: OscillatorConfig, gait: GaitParams, state: Batch
     return reference_trajectory(config, gait, state, n_ticks, dt_s).setpoints
 
 
-class OscillatorCpg:
+class OscillatorCpg(CpgContract):
     """One of seed 001's models as the head MCU's CPG: the contract of :class:`cpg_node.model.FloatCpg`.
 
     ``set_params(p)`` stores a gait that the next ``step()`` uses; ``step()`` advances
@@ -647,25 +647,6 @@ class OscillatorCpg:
     def config(self) -> OscillatorConfig:
         """The model and its parameters."""
         return self._config
-
-    @property
-    def dt_s(self) -> float:
-        """Tick period [s]."""
-        return self._dt_s
-
-    @property
-    def params(self) -> GaitParams:
-        """The gait that the next step uses."""
-        return self._params
-
-    def set_params(self, params: GaitParams) -> None:
-        """Use ``params`` from the next step on (the state is kept)."""
-        self._params = params
-
-    @property
-    def tick(self) -> int:
-        """Number of steps since construction or :meth:`reset`."""
-        return self._tick
 
     @property
     def state(self) -> BatchState:
