@@ -14,7 +14,7 @@ setup(
     zip_safe=True,
     maintainer="AmphiBot emulator team",
     maintainer_email="amphibot-dev@example.com",
-    description="A small ros2 command-line tool compatible with ros2cli (run, topic, node, param, service, interface), for machines without ros2cli.",
+    description="A small ros2 command-line tool compatible with ros2cli (run, topic, node, param, service, action, interface, bag), for machines without ros2cli.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -1,6 +1,6 @@
 """A ros2cli-compatible `ros2` command for machines where ros2cli is not installed.
 
-One module per command (run, pkg, interface, topic, node, param, service, action),
+One module per command (run, pkg, interface, topic, node, param, service, action, bag),
 dispatched by `cli.py`; the graph verbs share `graph.py` (the command's own node and
 the wait for discovery to settle), the message verbs share `message_yaml.py`.
 """
