@@ -134,6 +134,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -260,7 +261,7 @@ def gait_terms(params: GaitParams) -> GaitTerms:
 Params = Mapping[str, np.ndarray]
 
 
-class Model:
+class Model(ABC):
     """A model's equations, vectorized over a leading batch axis (a GA population, or 1 on the MCU).
 
     ``values`` arrays have shape (B, n_parameters) in the order of ``parameters``;
@@ -282,14 +283,14 @@ class Model:
         values = np.atleast_2d(np.asarray(values, dtype=float))
         return {p.name: values[:, k, None] for k, p in enumerate(self.parameters)}
 
+    @abstractmethod
     def derivative(self, x: np.ndarray, v: np.ndarray, psi: np.ndarray, par: Params,
                    terms: GaitTerms) -> tuple[np.ndarray, np.ndarray]:
         """(dx/dτ, dv/dτ) in fit time, each (B, 2N)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def initial(self, par: Params, terms: GaitTerms) -> tuple[np.ndarray, np.ndarray]:
         """A start state near the limit cycle with the wave's phase pattern, each (B, 2N)."""
-        raise NotImplementedError
 
     def output(self, x: np.ndarray, v: np.ndarray, par: Params, rho: np.ndarray) -> np.ndarray:
         """Joint setpoints [rad] (B, N) from the state and the smoothed side amplitudes ρ (B, 2N)."""

@@ -38,13 +38,3 @@ CAMERA_NAME: str = "overhead"
 """MuJoCo camera of the lab's overhead tracking camera."""
 START_KEY: str = "start"
 """MuJoCo keyframe of the world's start pose."""
-
-
-def tick_of_ns(stamp_ns: int) -> int | None:
-    """The control tick a sim-time stamp names, or None if it is not on a tick."""
-    return stamp_ns // TICK_NS if stamp_ns >= 0 and stamp_ns % TICK_NS == 0 else None
-
-
-def seconds_of_tick(tick: int) -> float:
-    """Sim time of control tick ``tick`` [s]."""
-    return tick * TICK_NS / NS_PER_S
