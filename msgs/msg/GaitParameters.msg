@@ -9,3 +9,5 @@ float64 amplitude_left_rad       # A_L, left-side amplitude [rad]; straight gait
 float64 amplitude_right_rad      # A_R, right-side amplitude [rad]; A_L != A_R gives a turning offset
 float64 phase_lag_cycles         # Phi = N * dphi, total head-to-tail phase lag [cycles]; > 0: head-to-tail wave
 float64 amplitude_gain           # alpha_1, amplitude gain of the head joint [1]; alpha rises linearly to 1.0 at the tail
+bool restart                     # true: at the apply time the oscillators also restart from their power-on
+                                 # state (a reset of the MCU), as the simulation protocol's reset needs

@@ -53,7 +53,7 @@ class HeadMcu:
         else:
             self._cpg = FixedPointCpg(gait) if integrator == "fixed_point" else FloatCpg(gait)
         self.integrator_name = integrator
-        self._inbox: list[tuple[int, GaitParams]] = []
+        self._inbox: list[tuple[int, GaitParams, bool]] = []
         self._next_due: float = _NEVER  # the earliest not_before_ns in the inbox
         cpg = self._cpg
         fixed_point = isinstance(cpg, FixedPointCpg)
@@ -74,10 +74,16 @@ class HeadMcu:
     def pending(self) -> int:
         return len(self._inbox)
 
-    def receive(self, gait: GaitParams, not_before_ns: int = 0) -> None:
-        """Queue a validated gait; it is applied at the first tick at or after ``not_before_ns``."""
+    def receive(self, gait: GaitParams, not_before_ns: int = 0, restart: bool = False) -> None:
+        """Queue a validated gait; it is applied at the first tick at or after ``not_before_ns``.
+
+        ``restart``: the oscillators also go back to their power-on state (the travelling
+        wave of ``gait``, zero amplitudes) at that tick, as after a reset of the MCU. The
+        ``simulation`` protocol's reset uses it, so that an evaluation after a reset does
+        not depend on what ran before.
+        """
         not_before_ns = int(not_before_ns)
-        self._inbox.append((not_before_ns, gait))
+        self._inbox.append((not_before_ns, gait, bool(restart)))
         if not_before_ns < self._next_due:
             self._next_due = not_before_ns
 
@@ -119,11 +125,13 @@ class HeadMcu:
 
     def _apply_due(self, now_ns: int) -> None:
         """Apply the last-received of the gaits due at ``now_ns`` and drop them all from the inbox."""
-        due = [g for t, g in self._inbox if t <= now_ns]
+        due = [(g, r) for t, g, r in self._inbox if t <= now_ns]
         if due:
-            self._inbox = [(t, g) for t, g in self._inbox if t > now_ns]
-            self._next_due = min((t for t, _ in self._inbox), default=_NEVER)
-            self._cpg.set_params(due[-1])
+            self._inbox = [e for e in self._inbox if e[0] > now_ns]
+            self._next_due = min((e[0] for e in self._inbox), default=_NEVER)
+            self._cpg.set_params(due[-1][0])
+            if any(r for _, r in due):
+                self._cpg.reset()
 
     def _float_step(self) -> np.ndarray:
         self._cpg.step()

@@ -173,10 +173,10 @@ class CpgNode(Node):
                                   if mode == "lockstep" else ""))
 
     # --- gait updates -------------------------------------------------------------
-    def _accept(self, gait: GaitParams, not_before_ns: int) -> None:
+    def _accept(self, gait: GaitParams, not_before_ns: int, restart: bool = False) -> None:
         with self._lock:
-            self._mcu.receive(gait, not_before_ns)
-        self._gait_pub.publish(gait_to_msg(gait, not_before_ns))
+            self._mcu.receive(gait, not_before_ns, restart)
+        self._gait_pub.publish(gait_to_msg(gait, not_before_ns, restart))
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
         if self._mirroring:
@@ -202,7 +202,7 @@ class CpgNode(Node):
         except ValueError as exc:
             self.get_logger().warning(f"rejected gait on /gait, keeping the last good one: {exc}")
             return
-        self._accept(gait, ns_from_time(msg.header.stamp))
+        self._accept(gait, ns_from_time(msg.header.stamp), msg.restart)
         a = gait.amplitude_rad
         turn = (gait.amplitude_left_rad - gait.amplitude_right_rad) / a if a > 0 else 0.0
         self._mirroring = True

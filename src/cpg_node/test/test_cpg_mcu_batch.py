@@ -122,3 +122,21 @@ def test_step_rows_rejects_arrays_of_another_shape_type_or_layout(rows: np.ndarr
     with pytest.raises(ValueError, match="rows"):
         cpg.step_rows(rows)
     assert cpg.tick == 0
+
+
+@pytest.mark.parametrize("integrator", ["fixed_point", "float64"])
+def test_restart_makes_the_output_independent_of_the_past(integrator: str) -> None:
+    """A gait received with restart=True runs from the power-on state: the rows after it equal a fresh MCU's."""
+    old = GaitParams(1.0, 0.3, 0.2, 0.6, 0.8)
+    new = GaitParams(0.8, 0.25, 0.25, 1.0, 0.5)
+    mcu = HeadMcu(old, integrator)
+    mcu.step_ticks(0, 137)
+    mcu.receive(new, 137 * TICK_NS, restart=True)
+    after = mcu.step_ticks(137, 300)
+    fresh = HeadMcu(new, integrator).step_ticks(0, 300)
+    assert np.array_equal(after, fresh)
+    # without restart the state is kept: the outputs differ
+    kept = HeadMcu(old, integrator)
+    kept.step_ticks(0, 137)
+    kept.receive(new, 137 * TICK_NS)
+    assert not np.array_equal(kept.step_ticks(137, 300), fresh)

@@ -56,8 +56,10 @@ def gait_from_msg(msg: GaitParameters) -> GaitParams:
     )
 
 
-def gait_to_msg(gait: GaitParams, stamp_ns: int = 0) -> GaitParameters:
+def gait_to_msg(gait: GaitParams, stamp_ns: int = 0, restart: bool = False) -> GaitParameters:
+    """The message of ``gait``, applied from sim time ``stamp_ns``; ``restart``: with an MCU reset."""
     msg = GaitParameters(
+        restart=restart,
         frequency_hz=gait.frequency_hz,
         amplitude_left_rad=gait.amplitude_left_rad,
         amplitude_right_rad=gait.amplitude_right_rad,
