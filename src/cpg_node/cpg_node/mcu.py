@@ -55,6 +55,11 @@ class HeadMcu:
         self.integrator_name = integrator
         self._inbox: list[tuple[int, GaitParams, bool]] = []
         self._next_due: float = _NEVER  # the earliest not_before_ns in the inbox
+        self._booted = False
+        self.on_apply: Callable[[int, GaitParams, bool], None] | None = None
+        """Called as ``on_apply(tick_ns, gait, restart)`` when a gait starts running: at the first tick
+        (the power-on gait, ``restart`` True) and at each tick where a received gait is applied. The
+        node reports it on /cpg/gait: what runs, from when (a queued gait is not running yet)."""
         cpg = self._cpg
         fixed_point = isinstance(cpg, FixedPointCpg)
         self._advance: Callable[[], np.ndarray] = cpg.step_setpoints if fixed_point else self._float_step
@@ -89,6 +94,8 @@ class HeadMcu:
 
     def step(self, now_ns: int) -> np.ndarray:
         """Apply the gaits that are due at sim time ``now_ns``, integrate 10 ms, return setpoints [rad]."""
+        if not self._booted:
+            self._boot(now_ns)
         if now_ns >= self._next_due:
             self._apply_due(now_ns)
         return self._advance()
@@ -102,6 +109,8 @@ class HeadMcu:
         pending gait becomes due.
         """
         out = np.empty((n_ticks, N_JOINTS))
+        if not self._booted and n_ticks > 0:
+            self._boot(first_tick * TICK_NS)
         step_rows = self._step_rows
         if step_rows is not None and n_ticks > 0 and (first_tick + n_ticks - 1) * TICK_NS < self._next_due:
             step_rows(out)  # the common case: no gait becomes due in the run
@@ -129,9 +138,17 @@ class HeadMcu:
         if due:
             self._inbox = [e for e in self._inbox if e[0] > now_ns]
             self._next_due = min((e[0] for e in self._inbox), default=_NEVER)
-            self._cpg.set_params(due[-1][0])
-            if any(r for _, r in due):
+            gait, restart = due[-1][0], any(r for _, r in due)
+            self._cpg.set_params(gait)
+            if restart:
                 self._cpg.reset()
+            if self.on_apply is not None:
+                self.on_apply(now_ns, gait, restart)
+
+    def _boot(self, now_ns: int) -> None:
+        self._booted = True
+        if self.on_apply is not None:
+            self.on_apply(now_ns, self._cpg.params, True)
 
     def _float_step(self) -> np.ndarray:
         self._cpg.step()

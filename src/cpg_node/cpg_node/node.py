@@ -72,8 +72,11 @@ class CpgNode(Node):
             Lockstep: for each tick only while someone subscribes (a viewer).
         /lockstep/setpoints (amphibot_msgs/SetpointBatch): lockstep, the setpoints of each run of
             ticks the lockstep gate releases (lab_core.lockstep.CpgGate).
-        /cpg/gait (amphibot_msgs/GaitParameters, latched): every gait accepted, stamped with the
-            time it applies from (the radio acknowledgement).
+        /cpg/gait (amphibot_msgs/GaitParameters, latched): the gait that runs, published when it
+            starts running, stamped with the sim time of its first tick; restart = true for the
+            power-on gait (a started or restarted MCU) and for gaits sent with restart.
+        /cpg/gait_ack (amphibot_msgs/GaitParameters): the radio acknowledgement, an echo of every
+            gait accepted from /gait (stamp: the time it was asked to apply from); it may be queued.
     Subscribes:
         /gait (amphibot_msgs/GaitParameters): the radio link; invalid gaits are rejected (logged
             with the reason) and the last good gait is kept.
@@ -149,7 +152,8 @@ class CpgNode(Node):
         self._gate = CpgGate(participants)
         self._pub = self.create_publisher(JointState, "/cpg/setpoints", RELIABLE)
         self._gait_pub = self.create_publisher(GaitParameters, "/cpg/gait", LATCHED)
-        self._gait_pub.publish(gait_to_msg(self._mcu.gait))
+        self._ack_pub = self.create_publisher(GaitParameters, "/cpg/gait_ack", RELIABLE)
+        self._mcu.on_apply = self._on_apply
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_subscription(GaitParameters, "/gait", self._on_gait, RELIABLE)
         if mode == "lockstep":
@@ -176,7 +180,10 @@ class CpgNode(Node):
     def _accept(self, gait: GaitParams, not_before_ns: int, restart: bool = False) -> None:
         with self._lock:
             self._mcu.receive(gait, not_before_ns, restart)
-        self._gait_pub.publish(gait_to_msg(gait, not_before_ns, restart))
+
+    def _on_apply(self, tick_ns: int, gait: GaitParams, restart: bool) -> None:
+        """The MCU started running ``gait`` at sim time ``tick_ns`` (called inside a step)."""
+        self._gait_pub.publish(gait_to_msg(gait, tick_ns, restart))
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
         if self._mirroring:
@@ -203,6 +210,7 @@ class CpgNode(Node):
             self.get_logger().warning(f"rejected gait on /gait, keeping the last good one: {exc}")
             return
         self._accept(gait, ns_from_time(msg.header.stamp), msg.restart)
+        self._ack_pub.publish(msg)
         a = gait.amplitude_rad
         turn = (gait.amplitude_left_rad - gait.amplitude_right_rad) / a if a > 0 else 0.0
         self._mirroring = True

@@ -25,7 +25,7 @@ from rclpy.task import Future
 
 from lab_core.lockstep import OPTIMIZER
 from lab_core.robot import BODY_LENGTH_M, NS_PER_S, TICK_NS
-from lab_core.ros import LATCHED, RELIABLE, gait_to_msg, ns_from_time, spin_node, time_from_ns
+from lab_core.ros import RELIABLE, gait_to_msg, ns_from_time, spin_node, time_from_ns
 from optimizer_node.campaign import Request, gait_of, in_arena, open_driver
 from optimizer_node.driver import EvaluationDriver, Finished, Report, Reposition, SendGait
 from optimizer_node.store import EvaluationRecord, RunStore
@@ -58,7 +58,7 @@ class OptimizerNode(Node):
             evaluation, voided ones included, after it is in the store;
         /lockstep/ack (amphibot_msgs/LockstepAck): lockstep only, after each observation is handled.
     Subscribes:
-        /tracker/observation (amphibot_msgs/TrackerObservation), /cpg/gait (the CPG's acknowledgement).
+        /tracker/observation (amphibot_msgs/TrackerObservation), /cpg/gait_ack (the CPG's radio acknowledgement).
     Clients:
         /sim/reposition (amphibot_msgs/srv/Reposition).
     Parameters:
@@ -95,7 +95,7 @@ class OptimizerNode(Node):
         self._eval_pub = self.create_publisher(EvaluationMsg, "/optimizer/evaluations", RELIABLE)
         self._ack_pub = self.create_publisher(LockstepAck, "/lockstep/ack", RELIABLE)
         self.create_subscription(TrackerObservation, "/tracker/observation", self._on_observation, RELIABLE)
-        self.create_subscription(GaitParameters, "/cpg/gait", self._on_cpg_gait, LATCHED)
+        self.create_subscription(GaitParameters, "/cpg/gait_ack", self._on_cpg_gait_ack, RELIABLE)
         self._reposition = self.create_client(RepositionSrv, "/sim/reposition")
         # Radio retries: a gait the CPG has not acknowledged goes out again (it may have been sent
         # before discovery matched the CPG's subscription).
@@ -226,7 +226,7 @@ class OptimizerNode(Node):
         if self._blocked == "gait" and self._awaited_gait is not None:
             self._gait_pub.publish(self._awaited_gait)
 
-    def _on_cpg_gait(self, msg: GaitParameters) -> None:
+    def _on_cpg_gait_ack(self, msg: GaitParameters) -> None:
         if self._blocked == "gait" and msg == self._awaited_gait:
             self._blocked, self._awaited_gait = None, None
             self._pump()

@@ -1,0 +1,201 @@
+"""The gait library: the best known gait per environment and CPG frequency, in one SQLite file.
+
+Seed 000 sec. VIII ends with what the optimization is for: "a database of optimal gaits
+for each environment", from which interface functions pick the gait for a wanted speed
+and direction. Each row of ``gaits`` is one optimum found once (by a run folder, a
+reproduce report, ``amphibot library build`` or the operator node's re-optimization),
+with where it came from; the library never forgets a row, and the gait it *uses* for
+(environment, frequency) is the fastest row there (the view ``best``).
+
+Schema (``PRAGMA user_version`` = :data:`SCHEMA_VERSION`)::
+
+    gaits(id INTEGER PRIMARY KEY,
+          environment TEXT      -- library key: a world name (flat, water, ...) or a label such
+                                --   as 'flat+blocked_joint_4'
+          frequency_hz REAL     -- nu [Hz], 0 < nu <= 3
+          amplitude_rad REAL    -- A = A_L + A_R, tail peak angle [rad], 0..1.4
+          phase_lag_cycles REAL -- Phi [cycles], -2..2
+          amplitude_gain REAL   -- alpha_1 [1], 0..1.5
+          speed_mps REAL        -- the speed the run measured for this gait [m/s]
+          world TEXT            -- the world the run ran in
+          optimizer TEXT, protocol TEXT, preset TEXT (e.g. a reproduce condition, 'build', 'operator'),
+          run_id TEXT, source TEXT (run folder / report / store path), evaluations INTEGER,
+          code_version TEXT (git commit of the code that ran it),
+          created_utc TEXT      -- ISO 8601, UTC)
+    best: per (environment, frequency_hz) the row with the highest speed_mps (ties: the newest).
+
+A frequency is matched to 1e-6 Hz (the key is the rounded value). Writes are one
+transaction each; WAL, so a reader (the operator node) never blocks a writer (a build).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sqlite3
+from dataclasses import asdict, dataclass, field
+from datetime import datetime, timezone
+
+from lab_core.gait import AMPLITUDE_GAIN_MAX, AMPLITUDE_SIDE_MAX_RAD, PHASE_LAG_MAX_CYCLES, GaitParams
+
+SCHEMA_VERSION = 1
+FREQUENCY_DIGITS = 6
+"""Frequencies are keys rounded to this many decimals [Hz]."""
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS gaits (
+    id INTEGER PRIMARY KEY,
+    environment TEXT NOT NULL,
+    frequency_hz REAL NOT NULL,
+    amplitude_rad REAL NOT NULL,
+    phase_lag_cycles REAL NOT NULL,
+    amplitude_gain REAL NOT NULL,
+    speed_mps REAL NOT NULL,
+    world TEXT NOT NULL,
+    optimizer TEXT NOT NULL DEFAULT '',
+    protocol TEXT NOT NULL DEFAULT '',
+    preset TEXT NOT NULL DEFAULT '',
+    run_id TEXT NOT NULL DEFAULT '',
+    source TEXT NOT NULL DEFAULT '',
+    evaluations INTEGER,
+    code_version TEXT NOT NULL DEFAULT '',
+    created_utc TEXT NOT NULL
+);
+CREATE INDEX IF NOT EXISTS gaits_key ON gaits (environment, frequency_hz);
+CREATE VIEW IF NOT EXISTS best AS
+    SELECT * FROM gaits g WHERE g.id = (
+        SELECT h.id FROM gaits h WHERE h.environment = g.environment AND h.frequency_hz = g.frequency_hz
+        ORDER BY h.speed_mps DESC, h.id DESC LIMIT 1);
+"""
+
+
+def _finite(name: str, value: object, low: float, high: float, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{name} = {value!r} must be a finite number, allowed {low} <= {name} <= {high}{unit}")
+    if not low <= value <= high:
+        raise ValueError(f"{name} = {value!r} is out of range, allowed {low} <= {name} <= {high}{unit}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class LibraryGait:
+    """One library row (see the module docstring for the fields and units)."""
+
+    environment: str
+    frequency_hz: float
+    amplitude_rad: float
+    phase_lag_cycles: float
+    amplitude_gain: float
+    speed_mps: float
+    world: str
+    optimizer: str = ""
+    protocol: str = ""
+    preset: str = ""
+    run_id: str = ""
+    source: str = ""
+    evaluations: int | None = None
+    code_version: str = ""
+    created_utc: str = field(default_factory=lambda: datetime.now(timezone.utc).isoformat(timespec="seconds"))
+    id: int | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.environment, str) or not self.environment.strip():
+            raise ValueError(f"environment = {self.environment!r} must be a non-empty name")
+        if not isinstance(self.world, str) or not self.world:
+            raise ValueError(f"world = {self.world!r} must be a non-empty world name")
+        if isinstance(self.frequency_hz, bool) or not isinstance(self.frequency_hz, (int, float)) or not (
+                math.isfinite(self.frequency_hz) and 0.0 < self.frequency_hz <= 3.0):
+            raise ValueError(f"frequency_hz = {self.frequency_hz!r}, allowed 0 < frequency_hz <= 3 Hz")
+        object.__setattr__(self, "frequency_hz", round(float(self.frequency_hz), FREQUENCY_DIGITS))
+        _finite("amplitude_rad", self.amplitude_rad, 0.0, 2 * AMPLITUDE_SIDE_MAX_RAD, " rad")
+        _finite("phase_lag_cycles", self.phase_lag_cycles, -PHASE_LAG_MAX_CYCLES, PHASE_LAG_MAX_CYCLES, " cycles")
+        _finite("amplitude_gain", self.amplitude_gain, 0.0, AMPLITUDE_GAIN_MAX, "")
+        _finite("speed_mps", self.speed_mps, -1e3, 1e3, " m/s")
+        if self.evaluations is not None and not (isinstance(self.evaluations, int) and self.evaluations >= 0):
+            raise ValueError(f"evaluations = {self.evaluations!r} must be a count >= 0 or None")
+
+    @property
+    def amplitude_deg(self) -> float:
+        return math.degrees(self.amplitude_rad)
+
+    def gait(self) -> GaitParams:
+        """The straight gait of this row (A_L = A_R = A/2) at its frequency."""
+        return GaitParams.straight(self.frequency_hz, self.amplitude_rad, self.phase_lag_cycles, self.amplitude_gain)
+
+    def to_dict(self) -> dict:
+        out = asdict(self)
+        out["amplitude_deg"] = self.amplitude_deg
+        return out
+
+
+_COLUMNS = ("environment", "frequency_hz", "amplitude_rad", "phase_lag_cycles", "amplitude_gain", "speed_mps",
+            "world", "optimizer", "protocol", "preset", "run_id", "source", "evaluations", "code_version",
+            "created_utc")
+
+
+class GaitLibrary:
+    """The library file at ``path`` (created with its schema if missing). Use as a context manager."""
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = os.fspath(path)
+        self._db = sqlite3.connect(self.path, isolation_level=None)
+        self._db.row_factory = sqlite3.Row
+        self._db.execute("PRAGMA busy_timeout = 5000")
+        self._db.execute("PRAGMA journal_mode = WAL")
+        version = self._db.execute("PRAGMA user_version").fetchone()[0]
+        if version not in (0, SCHEMA_VERSION):
+            raise RuntimeError(f"{self.path}: gait library schema version {version}, expected {SCHEMA_VERSION}")
+        self._db.executescript(_SCHEMA)
+        self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+
+    def close(self) -> None:
+        self._db.close()
+
+    def __enter__(self) -> GaitLibrary:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def add(self, gait: LibraryGait) -> LibraryGait:
+        """Insert ``gait`` (one transaction); returns it with its row id."""
+        values = [getattr(gait, c) for c in _COLUMNS]
+        with self._db:
+            cur = self._db.execute(
+                f"INSERT INTO gaits ({', '.join(_COLUMNS)}) VALUES ({', '.join('?' * len(_COLUMNS))})", values)
+        return LibraryGait(**{**asdict(gait), "id": cur.lastrowid})
+
+    @staticmethod
+    def _row(r: sqlite3.Row) -> LibraryGait:
+        return LibraryGait(**{k: r[k] for k in r.keys()})  # noqa: SIM118 (sqlite3.Row has no __iter__ of keys)
+
+    def entries(self, environment: str | None = None) -> list[LibraryGait]:
+        """Every row (the history), by environment, frequency, id."""
+        sql, args = "SELECT * FROM gaits", ()
+        if environment is not None:
+            sql, args = sql + " WHERE environment = ?", (environment,)
+        return [self._row(r) for r in self._db.execute(sql + " ORDER BY environment, frequency_hz, id", args)]
+
+    def best(self, environment: str | None = None) -> list[LibraryGait]:
+        """The gait in use per (environment, frequency): the fastest row, by environment and frequency."""
+        sql, args = "SELECT * FROM best", ()
+        if environment is not None:
+            sql, args = sql + " WHERE environment = ?", (environment,)
+        return [self._row(r) for r in self._db.execute(sql + " ORDER BY environment, frequency_hz", args)]
+
+    def lookup(self, environment: str, frequency_hz: float) -> LibraryGait | None:
+        """The gait in use at exactly this (environment, frequency), or None."""
+        r = self._db.execute("SELECT * FROM best WHERE environment = ? AND frequency_hz = ?",
+                             (environment, round(float(frequency_hz), FREQUENCY_DIGITS))).fetchone()
+        return None if r is None else self._row(r)
+
+    def environments(self) -> list[str]:
+        return [r[0] for r in self._db.execute("SELECT DISTINCT environment FROM gaits ORDER BY environment")]
+
+    def require(self, environment: str) -> list[LibraryGait]:
+        """``best(environment)``; raises ValueError naming the known environments if it has none."""
+        rows = self.best(environment)
+        if not rows:
+            known = ", ".join(self.environments()) or "none"
+            raise ValueError(f"environment = {environment!r} has no gait in the library {self.path} (known: {known})")
+        return rows
