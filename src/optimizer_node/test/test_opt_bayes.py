@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from box_problems import BEYOND_UPPER_0, INTERIOR, SCALED, run
 from scipy.integrate import quad
 from scipy.stats import norm
 
@@ -15,47 +16,13 @@ from optimizer_node.bayes import BayesOptimizer, BayesSettings, expected_improve
 from optimizer_node.kriging import KrigingOptimizer, KrigingSettings, fit_dace
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
 
-# The box and quadratics of test_opt_powell / test_opt_kriging (each test module stands alone).
-LOWER = np.array([-1.0, 0.0, 10.0])
-UPPER = np.array([3.0, 0.5, 20.0])
-SPAN = UPPER - LOWER
-HESSIAN = np.array([[2.0, 0.6, 0.2], [0.6, 1.5, 0.3], [0.2, 0.3, 1.0]])
-INTERIOR = np.array([0.7, 0.3, 0.6])
-BEYOND_UPPER_0 = np.array([1.3, 0.2, 0.5])
-
-
-def quadratic(centre_u: np.ndarray):
-    """A concave quadratic in normalized coordinates, maximal (value 1) at ``centre_u``."""
-
-    def value(x: np.ndarray) -> float:
-        d = (np.asarray(x) - LOWER) / SPAN - centre_u
-        return float(1.0 - d @ HESSIAN @ d)
-
-    return value
-
-
-def face_optimum(centre_u: np.ndarray) -> np.ndarray:
-    """KKT oracle for ``centre_u[0] > 1``: u_0 = 1 is active, the rest minimize on that face."""
-    rest = centre_u[1:] - np.linalg.solve(HESSIAN[1:, 1:], HESSIAN[1:, 0] * (1.0 - centre_u[0]))
-    return np.concatenate(([1.0], rest))
-
-
-def run(optimizer, objective):
-    while not optimizer.done:
-        x = optimizer.ask()
-        optimizer.tell(x, objective(x))
-    return optimizer.result()
-
-
-def normalized(x) -> np.ndarray:
-    return (np.asarray(x) - LOWER) / SPAN
-
-
-def evaluations_within(result, optimum_u: np.ndarray, optimum: float) -> tuple[int, int]:
-    """First evaluation (1-based) with a value within 5 % of ``optimum``, and within 0.05 of its point."""
-    values = [e.value for e in result.history]
-    close = [np.max(np.abs(normalized(e.x) - optimum_u)) <= 0.05 for e in result.history]
-    return values.index(next(v for v in values if v >= optimum - 0.05 * abs(optimum))) + 1, close.index(True) + 1
+LOWER, UPPER, SPAN = SCALED.lower, SCALED.upper, SCALED.span
+quadratic, normalized, face_optimum, evaluations_within = (
+    SCALED.quadratic,
+    SCALED.normalized,
+    SCALED.face_point,
+    SCALED.evaluations_within,
+)
 
 
 def dace_data(n: int = 25, seed: int = 3):
@@ -87,8 +54,11 @@ def test_expected_improvement_gradient_matches_finite_differences():
     for u in np.random.default_rng(9).random((5, 3)):
         gradient = expected_improvement(model, u, best, 0.01)[1]
         numeric = [
-            (expected_improvement(model, u + 1e-5 * e, best, 0.01)[0]
-             - expected_improvement(model, u - 1e-5 * e, best, 0.01)[0]) / 2e-5
+            (
+                expected_improvement(model, u + 1e-5 * e, best, 0.01)[0]
+                - expected_improvement(model, u - 1e-5 * e, best, 0.01)[0]
+            )
+            / 2e-5
             for e in np.eye(3)
         ]
         assert gradient == pytest.approx(numeric, rel=1e-5, abs=1e-9)

@@ -6,43 +6,17 @@ import math
 
 import numpy as np
 import pytest
+from box_problems import BEYOND_UPPER_0, GAIT, INTERIOR, run
 
 from optimizer_node.ask_tell import Status
 from optimizer_node.cmaes import CmaesOptimizer, CmaesSettings
-from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
+from optimizer_node.space import SEED_START
 
-LOWER = np.array(DEFAULT_LOWER)
-UPPER = np.array(DEFAULT_UPPER)
-SPAN = UPPER - LOWER
-# Positive definite, not diagonal: the parameters are coupled, as A and Phi of a gait.
-HESSIAN = np.array([[2.0, 0.6, 0.2], [0.6, 1.5, 0.3], [0.2, 0.3, 1.0]])
-INTERIOR = np.array([0.7, 0.3, 0.6])
-BEYOND_UPPER_A = np.array([1.3, 0.2, 0.5])  # maximum of the box on the face u0 = 1
+LOWER, UPPER, SPAN = GAIT.lower, GAIT.upper, GAIT.span
+quadratic, face_optimum = GAIT.quadratic, GAIT.face_value
+
+# The Hessian (box_problems) is positive definite, not diagonal: the parameters are coupled, as A and Phi of a gait.
 SEEDS = range(5)
-
-
-def quadratic(centre_u: np.ndarray):
-    """A concave quadratic in normalized coordinates, maximal (1) at ``centre_u``."""
-
-    def value(x: np.ndarray) -> float:
-        d = (np.asarray(x) - LOWER) / SPAN - centre_u
-        return float(1.0 - d @ HESSIAN @ d)
-
-    return value
-
-
-def face_optimum(centre_u: np.ndarray) -> float:
-    """Maximum of ``quadratic(centre_u)`` on the box, for a centre beyond the face u0 = 1 (KKT)."""
-    rest = centre_u[1:] - np.linalg.solve(HESSIAN[1:, 1:], HESSIAN[1:, 0] * (1.0 - centre_u[0]))
-    assert np.all((rest > 0.0) & (rest < 1.0))
-    return quadratic(centre_u)(LOWER + np.concatenate(([1.0], rest)) * SPAN)
-
-
-def run(optimizer, objective):
-    while not optimizer.done:
-        x = optimizer.ask()
-        optimizer.tell(x, objective(x))
-    return optimizer.result()
 
 
 def test_default_run_uses_the_budget_of_40_in_ten_generations_of_4_around_the_seed_start():
@@ -70,8 +44,8 @@ def test_interior_maximum_is_found_within_the_budget():
 
 
 def test_maximum_on_a_bound_is_approached_within_the_budget():
-    optimum = face_optimum(BEYOND_UPPER_A)
-    results = [run(CmaesOptimizer(CmaesSettings(seed=seed)), quadratic(BEYOND_UPPER_A)) for seed in SEEDS]
+    optimum = face_optimum(BEYOND_UPPER_0)
+    results = [run(CmaesOptimizer(CmaesSettings(seed=seed)), quadratic(BEYOND_UPPER_0)) for seed in SEEDS]
     # The bound transform slows the last step onto the face: every seed within 5 %,
     # the median within 2.5 %, and A within 2 % of its range from the bound.
     bests = [r.best_value for r in results]

@@ -7,43 +7,17 @@ import math
 
 import numpy as np
 import pytest
+from box_problems import BEYOND_UPPER_0, GAIT, INTERIOR, run
 
 from optimizer_node.ask_tell import Status
 from optimizer_node.genetic import GeneticOptimizer, GeneticSettings
-from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
+from optimizer_node.space import SEED_START
 
-LOWER = np.array(DEFAULT_LOWER)
-UPPER = np.array(DEFAULT_UPPER)
-SPAN = UPPER - LOWER
-# Positive definite, not diagonal: the parameters are coupled, as A and Phi of a gait.
-HESSIAN = np.array([[2.0, 0.6, 0.2], [0.6, 1.5, 0.3], [0.2, 0.3, 1.0]])
-INTERIOR = np.array([0.7, 0.3, 0.6])
-BEYOND_UPPER_A = np.array([1.3, 0.2, 0.5])  # maximum of the box on the face u0 = 1
+LOWER, UPPER = GAIT.lower, GAIT.upper
+quadratic, face_optimum = GAIT.quadratic, GAIT.face_value
+
+# The Hessian (box_problems) is positive definite, not diagonal: the parameters are coupled, as A and Phi of a gait.
 SEEDS = range(5)
-
-
-def quadratic(centre_u: np.ndarray, offset: float = 0.0):
-    """A concave quadratic in normalized coordinates, maximal (1 + offset) at ``centre_u``."""
-
-    def value(x: np.ndarray) -> float:
-        d = (np.asarray(x) - LOWER) / SPAN - centre_u
-        return float(1.0 + offset - d @ HESSIAN @ d)
-
-    return value
-
-
-def face_optimum(centre_u: np.ndarray) -> float:
-    """Maximum of ``quadratic(centre_u)`` on the box, for a centre beyond the face u0 = 1 (KKT)."""
-    rest = centre_u[1:] - np.linalg.solve(HESSIAN[1:, 1:], HESSIAN[1:, 0] * (1.0 - centre_u[0]))
-    assert np.all((rest > 0.0) & (rest < 1.0))
-    return quadratic(centre_u)(LOWER + np.concatenate(([1.0], rest)) * SPAN)
-
-
-def run(optimizer, objective):
-    while not optimizer.done:
-        x = optimizer.ask()
-        optimizer.tell(x, objective(x))
-    return optimizer.result()
 
 
 def test_default_run_completes_five_generations_in_36_evaluations_starting_at_the_seed_start():
@@ -66,8 +40,8 @@ def test_interior_maximum_is_approached_within_the_budget():
 
 
 def test_maximum_on_a_bound_is_approached_and_genes_reach_the_bound_exactly():
-    optimum = face_optimum(BEYOND_UPPER_A)
-    results = [run(GeneticOptimizer(GeneticSettings(seed=seed)), quadratic(BEYOND_UPPER_A)) for seed in SEEDS]
+    optimum = face_optimum(BEYOND_UPPER_0)
+    results = [run(GeneticOptimizer(GeneticSettings(seed=seed)), quadratic(BEYOND_UPPER_0)) for seed in SEEDS]
     # A GA is slow on the last percent: every seed within 10 % of the face's maximum.
     assert min(r.best_value for r in results) >= 0.90 * optimum
     assert all(r.best_value <= optimum + 1e-12 for r in results)

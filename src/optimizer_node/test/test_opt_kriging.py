@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from box_problems import BEYOND_UPPER_0, INTERIOR, SCALED, run
 
 from optimizer_node.ask_tell import Status
 from optimizer_node.kriging import (
@@ -19,46 +20,17 @@ from optimizer_node.kriging import (
 )
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
 
-# The box and quadratics of test_opt_powell: very different scales per axis, a Hessian
-# that is not diagonal, value 1 at the maximum.
-LOWER = np.array([-1.0, 0.0, 10.0])
-UPPER = np.array([3.0, 0.5, 20.0])
-SPAN = UPPER - LOWER
-HESSIAN = np.array([[2.0, 0.6, 0.2], [0.6, 1.5, 0.3], [0.2, 0.3, 1.0]])
-INTERIOR = np.array([0.7, 0.3, 0.6])
-BEYOND_UPPER_0 = np.array([1.3, 0.2, 0.5])
-
-
-def quadratic(centre_u: np.ndarray):
-    """A concave quadratic in normalized coordinates, maximal at ``centre_u``."""
-
-    def value(x: np.ndarray) -> float:
-        d = (np.asarray(x) - LOWER) / SPAN - centre_u
-        return float(1.0 - d @ HESSIAN @ d)
-
-    return value
-
-
-def face_optimum(centre_u: np.ndarray) -> np.ndarray:
-    """KKT oracle for ``centre_u[0] > 1``: u_0 = 1 is active, the rest minimize on that face."""
-    rest = centre_u[1:] - np.linalg.solve(HESSIAN[1:, 1:], HESSIAN[1:, 0] * (1.0 - centre_u[0]))
-    assert np.all((rest > 0.0) & (rest < 1.0))
-    return np.concatenate(([1.0], rest))
-
-
-def run(optimizer, objective):
-    while not optimizer.done:
-        x = optimizer.ask()
-        optimizer.tell(x, objective(x))
-    return optimizer.result()
+LOWER, UPPER, SPAN = SCALED.lower, SCALED.upper, SCALED.span
+quadratic, normalized, face_optimum, evaluations_within = (
+    SCALED.quadratic,
+    SCALED.normalized,
+    SCALED.face_point,
+    SCALED.evaluations_within,
+)
 
 
 def box_settings(**overrides) -> KrigingSettings:
     return KrigingSettings(lower=tuple(LOWER), upper=tuple(UPPER), x0=tuple(LOWER + 0.5 * SPAN), **overrides)
-
-
-def normalized(x) -> np.ndarray:
-    return (np.asarray(x) - LOWER) / SPAN
 
 
 def test_initial_design_is_x0_then_x0_plus_minus_ten_percent_of_each_range():
@@ -104,13 +76,19 @@ def dace_data(n: int = 25, seed: int = 3):
 
 def test_dace_model_matches_smt_krg_at_the_same_theta_and_fits_a_likelihood_at_least_as_high():
     import smt.surrogate_models as smt  # pinned in ros_ws/requirements.txt as this test's oracle
+
     points, values = dace_data()
     model = fit_dace(points, values, 1e-4)
     # smt standardizes the inputs (std with ddof=1): its theta is ours times the std squared.
     scale2 = points.std(axis=0, ddof=1) ** 2
     reference = smt.KRG(
-        poly="constant", corr="squar_exp", nugget=1e-4, hyper_opt="NoOp", theta0=list(model.theta * scale2),
-        theta_bounds=[1e-8, 1e8], print_global=False,
+        poly="constant",
+        corr="squar_exp",
+        nugget=1e-4,
+        hyper_opt="NoOp",
+        theta0=list(model.theta * scale2),
+        theta_bounds=[1e-8, 1e8],
+        print_global=False,
     )
     reference.set_training_values(points, values)
     reference.train()
@@ -229,13 +207,6 @@ def test_kriging_step_switches_on_epsilon():
     distance = float(np.min(np.linalg.norm(points - u, axis=1)))
     assert step == "predictor" and distance > 0.0
     assert kriging_step(model, points, starts, seeded, distance)[1] == "mse"
-
-
-def evaluations_within(result, optimum_u: np.ndarray, optimum: float) -> tuple[int, int]:
-    """First evaluation (1-based) with a value within 5 % of ``optimum``, and within 0.05 of its point."""
-    values = [e.value for e in result.history]
-    close = [np.max(np.abs(normalized(e.x) - optimum_u)) <= 0.05 for e in result.history]
-    return values.index(next(v for v in values if v >= optimum - 0.05 * abs(optimum))) + 1, close.index(True) + 1
 
 
 def test_quadratic_with_interior_maximum_is_found_within_tolerance_in_the_budget():

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from box_problems import HESSIAN, SCALED, run
 
 from optimizer_node.ask_tell import Status
 from optimizer_node.grid import GridOptimizer
@@ -13,29 +14,10 @@ from optimizer_node.optimizers import make_optimizer
 from optimizer_node.powell import PowellOptimizer, PowellSettings
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
 
-# A box with very different scales per axis: the optimizer must be unit-free.
-LOWER = np.array([-1.0, 0.0, 10.0])
-UPPER = np.array([3.0, 0.5, 20.0])
-SPAN = UPPER - LOWER
-# Positive definite, not diagonal: the directions have to be updated (conjugacy).
-HESSIAN = np.array([[2.0, 0.6, 0.2], [0.6, 1.5, 0.3], [0.2, 0.3, 1.0]])
-
-
-def quadratic(centre_u: np.ndarray):
-    """A concave quadratic in normalized coordinates, maximal at ``centre_u``."""
-
-    def value(x: np.ndarray) -> float:
-        d = (np.asarray(x) - LOWER) / SPAN - centre_u
-        return float(1.0 - d @ HESSIAN @ d)
-
-    return value
-
-
-def run(optimizer, objective):
-    while not optimizer.done:
-        x = optimizer.ask()
-        optimizer.tell(x, objective(x))
-    return optimizer.result()
+# A box with very different scales per axis: the optimizer must be unit-free. The Hessian is
+# positive definite, not diagonal: the directions have to be updated (conjugacy).
+LOWER, UPPER, SPAN = SCALED.lower, SCALED.upper, SCALED.span
+quadratic = SCALED.quadratic
 
 
 def box_settings(**overrides) -> PowellSettings:
