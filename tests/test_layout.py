@@ -48,13 +48,13 @@ PACKAGES: dict[str, Package] = {
         ros_side=("node",), core=("homography", "spot", "camera", "head", "tcp_server", "frame_clock"), node=True
     ),
     "optimizer_node": Package(
-        ros_side=("node",),
+        ros_side=("node", "operator_node"),
         core=("ask_tell", "driver", "grid", "powell", "cmaes", "protocols", "space", "store", "validate"),
         node=True,
     ),
     "viewer_node": Package(ros_side=("node",), core=("scene", "foxglove_link"), node=True),
     # The entry script: the graph benchmark and the DDS optimize client are its ROS side.
-    "amphibot": Package(ros_side=("bench", "dds_probe", "optimize"), core=("cli", "graph", "inprocess", "reproduce", "sweep", "video")),
+    "amphibot": Package(ros_side=("bench", "dds_probe", "drive", "optimize"), core=("cli", "graph", "inprocess", "reproduce", "sweep", "video")),
     # The ros2 CLI: its DDS verbs are ROS-side; the fast path (argument parsing, run, pkg,
     # interface show, message YAML) must not load rclpy.
     "amphibot_ros2cli": Package(
@@ -268,7 +268,8 @@ def test_package_xml_declares_what_the_modules_import(package: str) -> None:
     xml = SRC / package / "package.xml"
     runtime, test = declared(xml, RUNTIME_TAGS), declared(xml, TEST_TAGS)
     # Imports that check c forbids are reported there: declaring them would only hide them.
-    skip = {package} | forbidden_packages(package)
+    # ... and the package's own test helpers (its test/ folder is on pytest's path) need no declaration.
+    skip = {package} | forbidden_packages(package) | {p.stem for p in (SRC / package / "test").glob("*.py")}
     problems: dict[tuple[str, str], str] = {}  # (file, import) -> the first line's complaint
     files = [(p, runtime, "exec_depend") for p in package_modules(package)]
     files += [(p, test, "test_depend") for p in package_tests(package)]

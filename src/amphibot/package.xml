@@ -11,6 +11,10 @@
   <exec_depend>action_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>amphibot_msgs</exec_depend>
   <exec_depend>lab_core</exec_depend>
   <exec_depend>cpg_node</exec_depend>

@@ -19,6 +19,7 @@ setup(
     entry_points={
         "console_scripts": [
             "optimizer_node = optimizer_node.node:main",
+            "operator = optimizer_node.operator_node:main",
         ],
     },
 )

@@ -14,6 +14,8 @@
     amphibot video    --world W --frequency F --gait A_DEG,PHI,ALPHA1 [--seconds S] [--camera top|side|follow]
                       [--fps 30] -o FILE.mp4
     amphibot snapshots --world W --frequency F --gait A_DEG,PHI,ALPHA1 [--seconds S] [--every 0.12] -o FILE.png
+    amphibot library  add|list|show|export|build|plot [--library FILE] ...
+    amphibot drive    [--world W] [--environment E] [--mode realtime|lockstep] [--blocked-joint J] [--headless]
 """
 
 from __future__ import annotations
@@ -23,11 +25,11 @@ import math
 import sys
 from pathlib import Path
 
-from amphibot.graph import MODES, TRACKERS, Graph, graph_specs, supervise
+from amphibot.graph import MODES, TRACKERS, Graph, graph_specs, radio_link, supervise
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
 
-WORLDS = ("flat", "slope_up", "slope_down", "water", "ground_to_water")
+WORLDS = ("flat", "slope_up", "slope_down", "water", "ground_to_water", "friction_change")
 
 
 def _start_point(text: str) -> tuple[float, float, float]:
@@ -39,9 +41,44 @@ def _start_point(text: str) -> tuple[float, float, float]:
     return (math.radians(a_deg), phi, gain)
 
 
+def _bounded(flag: str, lo: float, hi: float, unit: str = ""):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not lo <= value <= hi:  # NaN fails too
+            raise argparse.ArgumentTypeError(f"{flag} {text!r}: expected a number {lo:g}..{hi:g}{unit}")
+        return value
+
+    return parse
+
+
+def _add_link_arguments(p: argparse.ArgumentParser) -> None:
+    """The emulated PC <-> robot radio link of the CPG node (lab_core.link.RadioLink)."""
+    from lab_core.link import LATENCY_MAX_S
+
+    ms = LATENCY_MAX_S * 1e3
+    p.add_argument("--link-loss", type=_bounded("--link-loss", 0.0, 1.0), default=0.0, metavar="P",
+                   help="radio link: probability that one copy of a gait or of its acknowledgement is lost (0..1)")
+    p.add_argument("--link-latency-ms", type=_bounded("--link-latency-ms", 0.0, ms, " ms"), default=0.0, metavar="L",
+                   help="radio link: one-way latency [ms]; in lockstep the gait applies that much sim time later")
+    p.add_argument("--link-jitter-ms", type=_bounded("--link-jitter-ms", 0.0, ms, " ms"), default=0.0, metavar="J",
+                   help="radio link: extra one-way delay, uniform in [0, J) [ms]")
+    p.add_argument("--link-seed", type=int, default=0, help="radio link: seed of the drop and jitter draws")
+
+
+def _link_parameters(args: argparse.Namespace) -> dict[str, object]:
+    """The CPG node's link parameters from the flags; empty for a perfect link (the command lines stay as they were)."""
+    if not (args.link_loss or args.link_latency_ms or args.link_jitter_ms):
+        return {}
+    return {"link_loss": args.link_loss, "link_latency_ms": args.link_latency_ms,
+            "link_jitter_ms": args.link_jitter_ms, "link_seed": args.link_seed}
+
+
 def _launch(args: argparse.Namespace) -> int:
     specs = graph_specs(args.mode, args.world, args.tracker, optimizer=not args.no_optimizer, viewer=args.viewer,
-                        foxglove_port=-1 if args.foxglove is None else args.foxglove)
+                        foxglove_port=-1 if args.foxglove is None else args.foxglove, link=_link_parameters(args))
     if args.record is not None:
         from amphibot.record import supervise_recorded
 
@@ -52,7 +89,14 @@ def _launch(args: argparse.Namespace) -> int:
 def _optimize(args: argparse.Namespace) -> int:
     from amphibot.optimize import run_optimize
 
-    return run_optimize(args)
+    link = _link_parameters(args)
+    if link and (args.mode == "inprocess" or args.attach):
+        where = "--mode inprocess has no radio" if args.mode == "inprocess" else "--attach: the running graph's CPG has its own"
+        print(f"amphibot optimize: error: --link-* needs a graph this command starts ({where}; "
+              "give them to `amphibot launch` instead)", file=sys.stderr)
+        return 2
+    with radio_link(link):
+        return run_optimize(args)
 
 
 def _sweep(args: argparse.Namespace) -> int:
@@ -83,6 +127,16 @@ def _oscillators(args: argparse.Namespace) -> int:
     from amphibot.oscillators import run_oscillators
 
     return run_oscillators(args)
+
+
+def _library(args: argparse.Namespace) -> int:
+    return args.library_func(args)
+
+
+def _drive(args: argparse.Namespace) -> int:
+    from amphibot.drive import run_drive
+
+    return run_drive(args)
 
 
 def _video(args: argparse.Namespace) -> int:
@@ -137,6 +191,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="start the viewer with a Foxglove WebSocket server on 127.0.0.1:PORT (default 8765; "
                         "0: any free port); the viewer logs the app URL")
     p.add_argument("--record", metavar="DIR", help="record every topic into the rosbag2 bag DIR (`ros2 bag record -a`)")
+    _add_link_arguments(p)
     p.set_defaults(func=_launch)
 
     p = sub.add_parser("optimize", help="run one online gait optimization")
@@ -150,6 +205,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--budget", type=int, default=0, help="max valid evaluations (0: the optimizer's default)")
     p.add_argument("--start", type=_start_point, default=None, metavar="A_DEG,PHI,ALPHA1",
                    help="Powell's start point (default: the seed's centre point 30,0.75,0.5)")
+    p.add_argument("--protocol-settings", default="", metavar="NAME=NUMBER,...",
+                   help="protocol settings over the world's defaults for a new run, e.g. settle_s=2,measure_s=4 "
+                        "(a resumed run keeps its stored ones)")
     p.add_argument("--seed", type=int, default=0, help="tracker noise seed")
     p.add_argument("--noise", type=float, default=0.0, help="tracker noise per axis [m]")
     p.add_argument("--tracker", choices=TRACKERS, default="head")
@@ -162,6 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "the goal is sent once the recorder has subscribed to all of the graph's topics")
     p.add_argument("--no-video", action="store_true",
                    help="skip the best gait's clip and snapshot strip (best.mp4, best_snapshots.png)")
+    _add_link_arguments(p)
     p.set_defaults(func=_optimize)
 
     p = sub.add_parser("sweep", help="the seed's systematic grid through the in-process runner")
@@ -196,6 +255,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_oscillator_arguments(p)
     p.set_defaults(func=_oscillators)
+
+    p = sub.add_parser("library", help="the gait library per environment and frequency, its interface functions")
+    from amphibot.library import add_arguments as add_library_arguments
+
+    add_library_arguments(p)
+    p.set_defaults(func=_library)
+
+    p = sub.add_parser("drive", help="terminal teleop: steer the robot by speed and direction (operator node)")
+    from amphibot.drive import add_arguments as add_drive_arguments
+
+    add_drive_arguments(p)
+    p.set_defaults(func=_drive)
 
     from amphibot.video import CAMERAS, SNAPSHOT_CAMERAS, SNAPSHOT_EVERY_S
 

@@ -17,7 +17,9 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
@@ -26,6 +28,22 @@ from lab_core.lockstep import OPTIMIZER, TRACKER
 
 MODES = ("realtime", "lockstep")
 TRACKERS = ("head", "camera")
+
+_RADIO_LINK: ContextVar[dict[str, object] | None] = ContextVar("radio_link", default=None)
+
+
+@contextmanager
+def radio_link(parameters: dict[str, object]) -> Iterator[None]:
+    """Every graph built inside gives its CPG these radio link parameters (link_loss, link_latency_ms, ...).
+
+    For commands whose graph is built further down (``amphibot optimize``): the CLI sets the
+    link once around the command instead of threading it through every layer.
+    """
+    token = _RADIO_LINK.set(dict(parameters))
+    try:
+        yield
+    finally:
+        _RADIO_LINK.reset(token)
 
 
 @dataclass(frozen=True)
@@ -79,11 +97,14 @@ def graph_specs(
     extra: dict[str, dict[str, object]] | None = None,
     viewer: bool = False,
     foxglove_port: int = -1,
+    link: dict[str, object] | None = None,
 ) -> list[NodeSpec]:
     """The AmphiBot graph: sim bridge, CPG, tracker and (optionally) optimizer and viewer nodes.
 
     ``foxglove_port`` >= 0 starts the viewer with its Foxglove WebSocket server on that port
-    (0: any free one), bound to 127.0.0.1.
+    (0: any free one), bound to 127.0.0.1. ``link``: the CPG's radio link parameters
+    (``link_loss``, ``link_latency_ms``, ``link_jitter_ms``, ``link_seed``); default: those of
+    the enclosing :func:`radio_link`, else a perfect link.
     """
     if mode not in MODES:
         raise ValueError(f"mode = {mode!r}, allowed: {', '.join(MODES)}")
@@ -96,7 +117,8 @@ def graph_specs(
         # In lockstep every stamp comes from the tick counter in the messages: the CPG and the
         # tracker need no /clock (one message less to handle per frame for each).
         NodeSpec("cpg_node", "cpg_node", {"mode": mode, "use_sim_time": not lockstep,
-                                          **({"lockstep_participants": participants} if lockstep else {})}),
+                                          **({"lockstep_participants": participants} if lockstep else {}),
+                                          **((_RADIO_LINK.get() or {}) if link is None else link)}),
         NodeSpec("tracker_node", "tracker_node", {"mode": tracker, "world": world, "lockstep": lockstep,
                                                   "use_sim_time": not lockstep}),
     ]
@@ -140,7 +162,11 @@ class Graph:
             proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                     start_new_session=True, preexec_fn=_die_with_parent)
             self.procs[name] = proc
-            log = open(self._log_dir / f"{name}.log", "w") if self._log_dir is not None else None  # noqa: SIM115
+            # Appended, never overwritten: a resumed run keeps the logs of its earlier attempts.
+            log = open(self._log_dir / f"{name}.log", "a") if self._log_dir is not None else None  # noqa: SIM115
+            if log is not None:
+                log.write(f"--- {time.strftime('%Y-%m-%d %H:%M:%S')} started: {' '.join(cmd)}\n")
+                log.flush()
             t = threading.Thread(target=self._pump, args=(name, proc.stdout, log), daemon=True)
             t.start()
             self._threads.append(t)

@@ -28,7 +28,7 @@ from lab_core.gait import OPERATOR_GAIT, GaitParams
 from lab_core.lockstep import TRACKER, Batch, CpgGate, SetpointBuffer
 from lab_core.robot import NS_PER_S, TICK_NS, TRACKER_RATE_HZ
 from lab_core.worlds import get_world
-from optimizer_node.campaign import Request, gait_of, in_arena, open_driver
+from optimizer_node.campaign import Request, gait_of, in_arena, open_driver, point_of
 from optimizer_node.driver import EvaluationDriver, Finished, Progress, Report, Reposition, SendGait
 from optimizer_node.store import RunStore
 from sim_bridge.robot import RobotSpec
@@ -65,10 +65,12 @@ class InProcessLab:
     def time_s(self) -> float:
         return self.sim.tick * TICK_NS / NS_PER_S
 
-    def send_gait(self, gait: GaitParams, not_before_tick: int | None = None) -> None:
-        """Step 3: the radio link; by default the gait applies from the next tick."""
+    def send_gait(self, gait: GaitParams, not_before_tick: int | None = None, restart: bool = False) -> None:
+        """Step 3: the radio link; by default the gait applies from the next tick. ``restart``: the
+        oscillators restart from their power-on state at that tick (``not_before_tick`` = the current
+        tick: the tick of a reposition in this step, which step 4 has not computed yet)."""
         tick = self.sim.tick + 1 if not_before_tick is None else not_before_tick
-        self.mcu.receive(gait, tick * TICK_NS)
+        self.mcu.receive(gait, tick * TICK_NS, restart)
 
     def reposition(self) -> float:
         """Step 3: the robot to the world's start pose; returns the sim time [s]."""
@@ -125,10 +127,14 @@ def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float 
                        max_sim_s: float = 3600.0) -> InProcessOutcome:
     """One whole optimization run in process: the optimizer node's logic on the lab loop.
 
-    Starts at tick 0 like a lockstep graph whose optimizer holds the sim while idle.
+    Starts at tick 0 like a lockstep graph whose optimizer holds the sim while idle. The
+    MCU's reports of the gait that runs (``HeadMcu.on_apply``, the graph's /cpg/gait) reach
+    the driver at the next frame, before its observation, as they do in the graph.
     """
     driver = open_driver(store, request)
     lab = InProcessLab(request.world, noise_std_m=noise_std_m, seed=seed, follow=not driver.protocol.voids)
+    reports: list[tuple[int, object, bool]] = []
+    lab.mcu.on_apply = lambda tick_ns, gait, restart: reports.append((tick_ns, gait, restart))
 
     def carry_out(commands: list) -> Finished | None:
         queue = list(commands)
@@ -137,7 +143,8 @@ def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float 
             if isinstance(command, Reposition):
                 queue = driver.on_repositioned(lab.reposition()) + queue
             elif isinstance(command, SendGait):
-                lab.send_gait(gait_of(command.x, request.frequency_hz))
+                tick = None if command.apply_at_s is None else round(command.apply_at_s * NS_PER_S) // TICK_NS
+                lab.send_gait(gait_of(command.x, request.frequency_hz), tick, command.restart)
             elif isinstance(command, Report):
                 if on_progress is not None:
                     on_progress(command.progress)
@@ -154,6 +161,12 @@ def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float 
             started = True
             finished = carry_out(driver.start(obs.stamp_s))
         elif finished is None:
+            while reports and finished is None:
+                tick_ns, gait, restart = reports.pop(0)
+                finished = carry_out(driver.on_cpg_gait(tick_ns / NS_PER_S, point_of(gait, request.frequency_hz),
+                                                        restart))
+            if finished is not None:
+                return
             visible = obs.visible
             finished = carry_out(driver.on_observation(obs.stamp_s, obs.x_m, obs.y_m, visible,
                                                        in_arena(request.world, visible, obs.x_m, obs.y_m)))

@@ -26,17 +26,55 @@ def _status(speed, best) -> str:
     return f"last {now} | best {best or 0.0:.3f} m/s"
 
 
+SERVER_TIMEOUT_S = 60.0
+"""Wall time [s] the client waits for the optimizer node's action server (to appear, answer, come back)."""
+
+
+class GraphFailure(RuntimeError):
+    """A node of the launched graph died (or the goal was refused); the message is one line for the user."""
+
+
+def check_resume(folder: Path, store_path: Path, run_id: str) -> bool:
+    """Whether ``run_id`` resumes from ``folder`` (it exists with content); raises ``StoreError`` if its store
+    cannot be resumed from (missing, empty, damaged, without the run): never a fresh start under an old id."""
+    from optimizer_node.store import RunStore, StoreError
+
+    if not store_path.exists() and not (folder.is_dir() and any(folder.iterdir())):
+        return False  # a new run
+    hint = f"cannot resume run {run_id!r} (move {folder} away to start a new run under this id)"
+    try:
+        with RunStore(store_path, create=False) as store:
+            ids = {run.run_id for run in store.runs()}
+    except StoreError as exc:
+        raise StoreError(f"{exc}; {hint}") from None
+    if run_id not in ids:
+        raise StoreError(f"{store_path}: the run store has no run {run_id!r}; {hint}")
+    return True
+
+
 def run_optimize(args: argparse.Namespace) -> int:
+    try:
+        return _run_optimize(args)
+    except GraphFailure as exc:
+        print(f"amphibot: error: {exc}", file=sys.stderr)
+        return 1
+
+
+def _run_optimize(args: argparse.Namespace) -> int:
     from amphibot.record import run_bag_dir
-    from optimizer_node.campaign import Request
+    from optimizer_node.campaign import Request, parse_protocol_overrides
     from optimizer_node.store import RunStore
 
     run_id = args.run_id or datetime.now(timezone.utc).strftime(f"%Y%m%d-%H%M%S-{args.world}-{args.optimizer}")
+    overrides = parse_protocol_overrides(getattr(args, "protocol_settings", "") or "")
     request = Request(world=args.world, frequency_hz=args.frequency, optimizer=args.optimizer,
-                      protocol=args.protocol, budget=args.budget, start=args.start, run_id=run_id)
+                      protocol=args.protocol, budget=args.budget, start=args.start, run_id=run_id,
+                      protocol_overrides=overrides)
     folder = Path(args.out) / run_id
-    folder.mkdir(parents=True, exist_ok=True)
     store_path = folder / "store.sqlite"
+    if not args.attach:
+        check_resume(folder, store_path, run_id)
+    folder.mkdir(parents=True, exist_ok=True)
     bag_dir = run_bag_dir(args.record, args.mode, folder)
     console = Console(stderr=True)
     total = args.budget or (36 if args.optimizer == "grid" else 40)
@@ -104,6 +142,15 @@ def _optimize_graph(args, request, store_path: Path, folder: Path, bar, task, ba
                               wait_for_hold=recorder is not None and args.mode == "lockstep" and not args.attach)
 
 
+def _last_line(path: Path) -> str:
+    """The last non-empty line of a node's log (its error message), shortened; '' if none."""
+    try:
+        lines = [line.strip() for line in path.read_text(errors="replace").splitlines() if line.strip()]
+    except OSError:
+        return ""
+    return lines[-1][-200:] if lines else ""
+
+
 class _HoldWatch:
     """Lockstep: sees the sim bridge hold, i.e. announce the same frame twice on /sim/tick.
 
@@ -161,8 +208,10 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
 
     graph = None
     if not attach:
+        protocol_settings = ",".join(f"{k}={v!r}" for k, v in request.protocol_overrides)
         specs = graph_specs(mode, request.world, tracker, optimizer=True, optimizer_parameters={
-            "store_path": str(store_path.resolve()), "hold_when_idle": mode == "lockstep"},
+            "store_path": str(store_path.resolve()), "hold_when_idle": mode == "lockstep",
+            **({"protocol_settings": protocol_settings} if protocol_settings else {})},
             extra={"tracker_node": {"noise_std_m": noise_std_m, "seed": seed, "follow": request.tracker_follows}})
         graph = Graph(specs, sink=lambda _line: None, log_dir=log_dir).start()
     rclpy.init()
@@ -175,7 +224,10 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
 
     def check_graph() -> None:
         if graph is not None and (dead := graph.dead()) is not None:
-            raise RuntimeError(f"node {dead[0]} exited with code {dead[1]} (logs in {log_dir})")
+            name, code = dead
+            last = _last_line(log_dir / f"{name}.log")
+            raise GraphFailure(f"node {name} exited with code {code}" + (f" ({last})" if last else "")
+                               + f"; its log: {log_dir / (name + '.log')}")
 
     def feedback(fb) -> None:
         f = fb.feedback
@@ -185,27 +237,41 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
     try:
         while True:  # (re)send the goal until a result arrives; a restarted optimizer resumes the run
             on_status(-1, "waiting for the optimizer node")
+            waited = time.monotonic()
             while not client.wait_for_server(timeout_sec=0.5):
                 check_graph()
+                if time.monotonic() - waited > SERVER_TIMEOUT_S:
+                    raise GraphFailure(f"no optimizer node answers the /optimize action after {SERVER_TIMEOUT_S:g} s"
+                                       + (" (start the graph with `amphibot launch`)" if attach else
+                                          f"; its log: {log_dir / 'optimizer_node.log'}"))
             if before_goal is not None:
                 on_status(-1, "waiting for the bag recorder")
                 before_goal(node, nodes=[spec.name for spec in graph.specs] if graph else [], check=check_graph)
                 before_goal = None
             send = client.send_goal_async(goal, feedback_callback=feedback)
+            waited = time.monotonic()
             while not send.done():
                 rclpy.spin_once(node, timeout_sec=0.1)
                 check_graph()
+                if time.monotonic() - waited > SERVER_TIMEOUT_S:
+                    raise GraphFailure(f"the optimizer node did not answer the goal within {SERVER_TIMEOUT_S:g} s")
             handle = send.result()
             if not handle.accepted:
-                raise RuntimeError("the optimizer node rejected the goal (see its log)")
+                raise GraphFailure(f"the optimizer node rejected the goal; its log: {log_dir / 'optimizer_node.log'}")
             # Ask for the result again every few seconds: a restarted optimizer node answers
             # STATUS_UNKNOWN for the lost goal at once, and the goal is sent again (resume).
             probes = [handle.get_result_async()]
             last_probe = time.monotonic()
             lost = False
+            seen = time.monotonic()
             while not lost:
                 rclpy.spin_once(node, timeout_sec=0.1)
                 check_graph()
+                if client.server_is_ready():
+                    seen = time.monotonic()
+                elif time.monotonic() - seen > SERVER_TIMEOUT_S:
+                    raise GraphFailure(f"the optimizer node's /optimize action server has been gone for "
+                                       f"{SERVER_TIMEOUT_S:g} s (the run stays resumable: same --run-id)")
                 for probe in probes:
                     if probe.done():
                         response = probe.result()

@@ -23,13 +23,30 @@ from cpg_node.fixed_point import FixedPointCpg
 from cpg_node.model import FloatCpg
 from cpg_node.oscillators import OscillatorConfig, OscillatorCpg, validate_oscillator
 from lab_core.gait import GaitParams
-from lab_core.robot import N_JOINTS, TICK_NS
+from lab_core.robot import N_JOINTS, NS_PER_S, TICK_NS
 
 Integrator = Literal["fixed_point", "float64"]
 INTEGRATORS: tuple[str, ...] = ("fixed_point", "float64")
 
 _NEVER = float("inf")
 """The due time of an empty inbox: later than every ``now_ns``."""
+
+
+def check_apply_time(stamp_ns: int, nanosec: int, clock_ns: int, max_lead_ns: int) -> None:
+    """A gait's header stamp against the MCU's clock; raises ValueError naming the field and the bound.
+
+    ``stamp_ns``: the stamp [ns of sim time]; ``nanosec``: its nanosec field (< 1e9 in a valid
+    stamp); ``clock_ns``: the MCU's sim time now [ns]; ``max_lead_ns``: how far ahead it may be [ns].
+    A stamp in the past is valid: the gait applies at the next tick.
+    """
+    if not 0 <= nanosec < NS_PER_S:
+        raise ValueError(f"header.stamp.nanosec = {nanosec}, allowed 0..{NS_PER_S - 1}")
+    if stamp_ns < 0:
+        raise ValueError(f"header.stamp = {stamp_ns / NS_PER_S:.3f} s, allowed >= 0 (sim time)")
+    if stamp_ns > clock_ns + max_lead_ns:
+        raise ValueError(f"header.stamp = {stamp_ns / NS_PER_S:.3f} s is {(stamp_ns - clock_ns) / NS_PER_S:.3f} s ahead "
+                         f"of the MCU's clock ({clock_ns / NS_PER_S:.3f} s), allowed at most "
+                         f"{max_lead_ns / NS_PER_S:g} s ahead (max_gait_lead_s)")
 
 
 class HeadMcu:

@@ -2,21 +2,24 @@
 
 from __future__ import annotations
 
+import heapq
 import math
 import os
+import random
 import sys
 import threading
 import time
-from collections import deque
+from collections import OrderedDict, deque
 
 import numpy as np
 from amphibot_msgs.msg import GaitParameters, LockstepAck, SetpointBatch, SimTick
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-from cpg_node.mcu import INTEGRATORS, HeadMcu
+from cpg_node.mcu import INTEGRATORS, HeadMcu, check_apply_time
 from cpg_node.oscillators import OSCILLATOR_NAMES, validate_oscillator
 from lab_core.gait import (
     AMPLITUDE_GAIN_MAX,
@@ -26,8 +29,9 @@ from lab_core.gait import (
     PHASE_LAG_MAX_CYCLES,
     GaitParams,
 )
+from lab_core.link import DOWNLINK, LATENCY_MAX_S, UPLINK, RadioLink
 from lab_core.lockstep import TRACKER, Batch, CpgGate
-from lab_core.robot import JOINT_NAMES, TICK_NS
+from lab_core.robot import JOINT_NAMES, NS_PER_S, TICK_NS
 from lab_core.ros import (
     LATCHED,
     RELIABLE,
@@ -41,6 +45,14 @@ from lab_core.ros import (
 
 REPORT_TICKS = 1000
 GAIT_PARAMS = ("frequency_hz", "amplitude_deg", "turn", "phase_lag_cycles", "amplitude_gain")
+MODES = ("realtime", "lockstep")
+MAX_GAIT_LEAD_S = 60.0
+"""Default bound on how far ahead of the MCU's clock a /gait may ask to apply [s of sim time]."""
+STALL_REPORT_S = 5.0
+"""Lockstep: say who is silent after this much wall time without a released tick [s]."""
+_REMEMBERED = 256  # gaits whose copies the radio link counts (the copy number of its hashed draws)
+LINK_TIMER_S = 0.005
+"""Realtime link: the granularity of the wall-clock delays [s]."""
 
 
 def gait_from_values(v: dict[str, float]) -> GaitParams:
@@ -52,6 +64,12 @@ def gait_from_values(v: dict[str, float]) -> GaitParams:
     return GaitParams(
         v["frequency_hz"], a / 2 * (1 + turn), a / 2 * (1 - turn), v["phase_lag_cycles"], v["amplitude_gain"]
     )
+
+
+def gait_key(msg: GaitParameters) -> bytes:
+    """The identity of a /gait message on the radio: its stamp, fields and restart flag (bytes)."""
+    return repr((msg.header.stamp.sec, msg.header.stamp.nanosec, msg.frequency_hz, msg.amplitude_left_rad,
+                 msg.amplitude_right_rad, msg.phase_lag_cycles, msg.amplitude_gain, msg.restart)).encode()
 
 
 def timing_report(wake_error_ns, missed: int, span: str) -> str:
@@ -92,6 +110,13 @@ class CpgNode(Node):
         frequency_hz, amplitude_deg (A, tail peak angle), turn ((A_L-A_R)/(A_L+A_R)),
         phase_lag_cycles (Φ), amplitude_gain (α_1). Set them at any time
         (`ros2 param set /cpg_node amplitude_deg 40`); they apply at the next tick.
+        max_gait_lead_s (60): a /gait stamped further ahead of the MCU's clock is rejected.
+        The radio link (lab_core.link.RadioLink) on /gait and /cpg/gait_ack: link_loss (0..1, per
+        copy and direction), link_latency_ms, link_jitter_ms (one way, 0..10000 ms), link_seed.
+        Lockstep: drops decided by hashing (seed, stamp, copy, direction), the latency a later
+        apply time in sim time; realtime: seeded random drops, the latency a wall-clock delay.
+        A copy of the gait accepted last (a resend after a lost acknowledgement) is acknowledged
+        again, never queued again.
     """
 
     def __init__(self) -> None:
@@ -120,6 +145,30 @@ class CpgNode(Node):
             ParameterDescriptor(description="lockstep: nodes that acknowledge every frame tick "
                                 "(the tracker, which announces the frame ticks, and the optimizer)", read_only=True),
         ).value
+
+        def number(name: str, default: float, text: str, lo: float, hi: float) -> float:
+            # dynamic typing: `-p link_latency_ms:=50` is an integer; the range is checked here, for both
+            value = d(name, default, ParameterDescriptor(description=f"{text}, {lo:g}..{hi:g}", read_only=True,
+                                                         dynamic_typing=True)).value
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
+                raise ValueError(f"{name} = {value!r}, allowed a number {lo:g}..{hi:g}")
+            return float(value)
+
+        max_lead_s = number("max_gait_lead_s", MAX_GAIT_LEAD_S,
+                            "reject a /gait stamped more than this far ahead of the MCU's clock [s]", 0.0, 3600.0)
+        ms_max = LATENCY_MAX_S * 1e3
+        seed = d("link_seed", 0, ParameterDescriptor(description="radio link: seed of the drop and jitter draws",
+                                                     read_only=True)).value
+        if isinstance(seed, bool) or not isinstance(seed, int):
+            raise ValueError(f"link_seed = {seed!r}, allowed an integer")
+        link = RadioLink(
+            loss=number("link_loss", 0.0, "radio link: probability that one copy of a /gait or /cpg/gait_ack is "
+                        "lost [1]", 0.0, 1.0),
+            latency_s=number("link_latency_ms", 0.0, "radio link: one-way latency [ms]", 0.0, ms_max) / 1e3,
+            jitter_s=number("link_jitter_ms", 0.0, "radio link: extra one-way delay, uniform in [0, jitter) [ms]",
+                            0.0, ms_max) / 1e3,
+            seed=seed,
+        )
         g = OPERATOR_GAIT
         ranges = {
             "frequency_hz": (g.frequency_hz, "oscillation frequency ν [Hz]", 0.0, FREQUENCY_MAX_HZ),
@@ -135,8 +184,8 @@ class CpgNode(Node):
             d(name, default, ParameterDescriptor(
                 description=f"{text}, {lo:g}..{hi:g}", dynamic_typing=True,
                 floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi)]))
-        if mode not in ("realtime", "lockstep"):
-            raise ValueError(f"mode = {mode!r}, allowed: realtime, lockstep")
+        if mode not in MODES:
+            raise ValueError(f"mode = {mode!r}, allowed: {', '.join(MODES)}")
         if integrator not in INTEGRATORS:
             raise ValueError(f"integrator = {integrator!r}, allowed: {', '.join(INTEGRATORS)}")
         oscillator = validate_oscillator(oscillator)
@@ -150,6 +199,17 @@ class CpgNode(Node):
         self._reported_missed = 0
         self._wake_error_ns: deque[int] = deque(maxlen=360_000)  # an hour of ticks
         self._gate = CpgGate(participants)
+        self._lockstep = mode == "lockstep"
+        self._max_lead_ns = round(max_lead_s * NS_PER_S)
+        self._link = link
+        self._link_rng = random.Random(link.seed)
+        self._copies: OrderedDict[bytes, int] = OrderedDict()  # copies of each gait seen on the radio
+        self._last_accepted: bytes | None = None  # the gait accepted last, if no other gait came since
+        self._in_flight: list = []  # realtime: (due monotonic ns, sequence, delivery) of copies on their way
+        self._in_flight_seq = 0
+        if mode == "realtime" and not link.perfect:
+            self.create_timer(LINK_TIMER_S, self._on_link_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._link_stats = {"uplink_lost": 0, "downlink_lost": 0, "duplicates": 0}
         self._pub = self.create_publisher(JointState, "/cpg/setpoints", RELIABLE)
         self._gait_pub = self.create_publisher(GaitParameters, "/cpg/gait", LATCHED)
         self._ack_pub = self.create_publisher(GaitParameters, "/cpg/gait_ack", RELIABLE)
@@ -164,6 +224,8 @@ class CpgNode(Node):
             if not self._tracker_paces:
                 self.create_subscription(SimTick, "/sim/tick", lambda m: self._on_wait(m.tick), RELIABLE)
             self.create_subscription(LockstepAck, "/lockstep/ack", self._on_ack, RELIABLE)
+            self._progress_at = time.monotonic()
+            self.create_timer(1.0, self._on_stall_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         else:
             # The MCU's own crystal: a 10 ms loop on the monotonic clock, in its own thread with
             # absolute deadlines (no drift, and no executor latency in the period).
@@ -174,7 +236,8 @@ class CpgNode(Node):
         self.get_logger().info(f"CPG ready: mode={mode}, oscillator={oscillator}, "
                                f"integrator={self._mcu.integrator_name}, gait={self._mcu.gait}"
                                + (f", lockstep participants={sorted(self._gate.participants) or 'none'}"
-                                  if mode == "lockstep" else ""))
+                                  if mode == "lockstep" else "")
+                               + ("" if link.perfect else f", radio link: {link.describe()}"))
 
     # --- gait updates -------------------------------------------------------------
     def _accept(self, gait: GaitParams, not_before_ns: int, restart: bool = False) -> None:
@@ -201,16 +264,69 @@ class CpgNode(Node):
         except ValueError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self._accept(gait, 0)
+        self._last_accepted = None  # the operator changed the gait: the same /gait again is a new command
         return SetParametersResult(successful=True)
 
+    def _clock_ns(self) -> int:
+        """The MCU's sim time now [ns]: lockstep, the next tick it computes; realtime, the node's clock."""
+        if self._lockstep:
+            return (self._gate.computed_through + 1) * TICK_NS
+        return self.get_clock().now().nanoseconds
+
+    def _remember(self, table: OrderedDict, key: bytes, value) -> None:
+        table[key] = value
+        table.move_to_end(key)
+        while len(table) > _REMEMBERED:
+            table.popitem(last=False)
+
     def _on_gait(self, msg: GaitParameters) -> None:
+        """The radio's uplink: one copy of a gait from the PC (the sender resends until acknowledged)."""
+        key = gait_key(msg)
+        copy = self._copies.get(key, 0)
+        self._remember(self._copies, key, copy + 1)
+        if self._link.perfect:
+            self._deliver(msg, key, copy, 0)
+            return
+        stamp_ns = ns_from_time(msg.header.stamp)
+        fate = self._link.decide(UPLINK, stamp_ns, copy, key) if self._lockstep else self._link.draw(self._link_rng)
+        if fate.lost:
+            self._link_stats["uplink_lost"] += 1
+            self.get_logger().info(f"radio: copy {copy} of the gait stamped {stamp_ns / NS_PER_S:.3f} s lost on the "
+                                   f"uplink ({self._link_stats['uplink_lost']} lost so far)", throttle_duration_sec=5.0)
+        elif self._lockstep or fate.delay_ns == 0:
+            self._deliver(msg, key, copy, fate.delay_ns if self._lockstep else 0)
+        else:
+            self._after(fate.delay_ns, lambda: self._deliver(msg, key, copy, 0))
+
+    def _after(self, delay_ns: int, action) -> None:
+        """Realtime link: run ``action`` once, ``delay_ns`` of wall time from now (to LINK_TIMER_S)."""
+        self._in_flight_seq += 1
+        heapq.heappush(self._in_flight, (time.monotonic_ns() + delay_ns, self._in_flight_seq, action))
+
+    def _on_link_timer(self) -> None:
+        # one periodic timer rather than a timer per copy: timers created and destroyed in their
+        # own callbacks are not safe with rclpy's EventsExecutor
+        now = time.monotonic_ns()
+        while self._in_flight and self._in_flight[0][0] <= now:
+            heapq.heappop(self._in_flight)[2]()
+
+    def _deliver(self, msg: GaitParameters, key: bytes, copy: int, delay_ns: int) -> None:
+        """A copy reached the MCU: validate, queue (lockstep: ``delay_ns`` later in sim time), acknowledge."""
+        stamp_ns = ns_from_time(msg.header.stamp)
+        if key == self._last_accepted:  # a resend after a lost acknowledgement: the MCU has it already
+            self._link_stats["duplicates"] += 1
+            self._acknowledge(msg, key, copy)
+            return
         try:
             gait = gait_from_msg(msg)
+            check_apply_time(stamp_ns, msg.header.stamp.nanosec, self._clock_ns(), self._max_lead_ns)
         except ValueError as exc:
-            self.get_logger().warning(f"rejected gait on /gait, keeping the last good one: {exc}")
+            self.get_logger().warning(f"rejected gait on /gait, not acknowledged, keeping the last good one: {exc}")
             return
-        self._accept(gait, ns_from_time(msg.header.stamp), msg.restart)
-        self._ack_pub.publish(msg)
+        apply_ns = max(stamp_ns, self._clock_ns()) + delay_ns if delay_ns else stamp_ns
+        self._accept(gait, apply_ns, msg.restart)
+        self._last_accepted = key
+        self._acknowledge(msg, key, copy)
         a = gait.amplitude_rad
         turn = (gait.amplitude_left_rad - gait.amplitude_right_rad) / a if a > 0 else 0.0
         self._mirroring = True
@@ -226,6 +342,23 @@ class CpgNode(Node):
             )
         finally:
             self._mirroring = False
+
+    def _acknowledge(self, msg: GaitParameters, key: bytes, copy: int) -> None:
+        """The radio's downlink: the echo of an accepted gait on /cpg/gait_ack, through the link."""
+        if self._link.perfect:
+            self._ack_pub.publish(msg)
+            return
+        stamp_ns = ns_from_time(msg.header.stamp)
+        fate = self._link.decide(DOWNLINK, stamp_ns, copy, key) if self._lockstep else self._link.draw(self._link_rng)
+        if fate.lost:
+            self._link_stats["downlink_lost"] += 1
+            self.get_logger().info(f"radio: the acknowledgement of copy {copy} of the gait stamped "
+                                   f"{stamp_ns / NS_PER_S:.3f} s lost on the downlink "
+                                   f"({self._link_stats['downlink_lost']} lost so far)", throttle_duration_sec=5.0)
+        elif self._lockstep or fate.delay_ns == 0:  # lockstep: sim time stands still until the sender has it
+            self._ack_pub.publish(msg)
+        else:
+            self._after(fate.delay_ns, lambda: self._ack_pub.publish(msg))
 
     # --- control ticks ------------------------------------------------------------
     def _publish(self, stamp_ns: int, positions) -> None:
@@ -279,18 +412,39 @@ class CpgNode(Node):
 
     # --- lockstep (lab_core.lockstep, step 4) ----------------------------------------
     def _on_wait(self, tick: int) -> None:
+        expected = self._gate.computed_through + 1
         for batch in self._gate.on_wait(tick):  # the bridge lost a batch: the same rows again
             self._batch_pub.publish(batch_to_msg(batch))
         if self._gate.restarted:
-            self.get_logger().warning(f"lockstep: the bridge waits at tick {tick}, after "
-                                      f"{self._gate.computed_through + 1} (sim restarted?); resuming there")
+            self.get_logger().warning(f"lockstep: the bridge waits at tick {tick}, the MCU expected tick "
+                                      f"{expected} (sim restarted?); resuming there")
         self._release()
 
     def _on_ack(self, msg: LockstepAck) -> None:
+        try:
+            self._gate.check_ack(msg.participant, msg.tick, msg.next_tick)
+        except ValueError as exc:
+            self.get_logger().warning(f"rejected /lockstep/ack: {exc}", throttle_duration_sec=5.0)
+            return
         if self._tracker_paces and msg.participant == TRACKER:
             self._on_wait(msg.tick)
         self._gate.on_ack(msg.participant, msg.tick, msg.next_tick)
         self._release()
+
+    def _on_stall_timer(self) -> None:
+        """Lockstep: say, every STALL_REPORT_S of wall time without progress, who the MCU waits for."""
+        silent_s = time.monotonic() - self._progress_at
+        if silent_s < STALL_REPORT_S or not self._gate.participants:
+            return
+        waiting = self._gate.waiting_for()
+        if waiting:
+            who = f"/lockstep/ack from {', '.join(waiting)}"
+            if TRACKER in waiting:
+                who += f" (is {TRACKER} running? it frames where the sim bridge waits, on /sim/tick)"
+        else:
+            who = f"/lockstep/ack from {TRACKER} naming the next frame tick"
+        self.get_logger().warning(f"lockstep: no tick released for {silent_s:.0f} s; at frame tick {self._gate.frame_tick} "
+                                  f"waiting for {who}", throttle_duration_sec=STALL_REPORT_S)
 
     def _release(self) -> None:
         """Compute and send every tick the gate releases, in one batch."""
@@ -301,6 +455,7 @@ class CpgNode(Node):
             rows = self._mcu.step_ticks(ticks.start, len(ticks))
         batch = Batch(ticks.start, rows)
         self._gate.sent(batch)
+        self._progress_at = time.monotonic()
         self._batch_pub.publish(batch_to_msg(batch))
         if self._pub.get_subscription_count():  # someone watches /cpg/setpoints: one message per tick
             for tick, row in zip(ticks, rows, strict=True):

@@ -47,6 +47,11 @@ OPTIMIZER = "optimizer_node"
 LOOKAHEAD_TICKS = 10
 """Without participants nobody sends gaits: how many ticks the CPG computes per announcement."""
 
+MAX_FRAME_GAP_TICKS = 6000
+"""Largest step from a frame tick to the next one an acknowledgement may name (60 s of sim time:
+a tracker at 1/60 Hz); more would have the CPG compute (and the bridge buffer) a run of ticks
+nobody asked for."""
+
 
 @dataclass(frozen=True)
 class Batch:
@@ -86,6 +91,22 @@ class CpgGate:
         """The last :meth:`on_wait` found the sim somewhere the gate did not expect it (restart, jump)."""
 
     # --- inputs ----------------------------------------------------------------------
+    def check_ack(self, participant: str, tick: int, next_tick: int = 0) -> None:
+        """Raise ValueError (naming the field and its bound) for an acknowledgement no participant sends.
+
+        ``next_tick`` is 0 or within ``tick + 1 .. tick + MAX_FRAME_GAP_TICKS``; a participant other
+        than the tracker acknowledges frames the bridge reached, at most ``MAX_FRAME_GAP_TICKS``
+        past the frame the gate waits at (once the gate knows where the bridge is: a restarted
+        CPG may hear the optimizer before the tracker).
+        """
+        if next_tick and not tick < next_tick <= tick + MAX_FRAME_GAP_TICKS:
+            raise ValueError(f"next_tick = {next_tick} from {participant!r} at tick {tick}, allowed 0 or "
+                             f"{tick + 1}..{tick + MAX_FRAME_GAP_TICKS}")
+        if (participant in self.participants and participant != TRACKER and self._bridge_tick is not None
+                and tick > self.frame_tick + MAX_FRAME_GAP_TICKS):
+            raise ValueError(f"tick = {tick} from {participant!r}, allowed at most {self.frame_tick + MAX_FRAME_GAP_TICKS} "
+                             f"(the gate waits at frame tick {self.frame_tick})")
+
     def on_ack(self, participant: str, tick: int, next_tick: int = 0) -> None:
         """A participant finished frame ``tick``; the tracker says its next frame is at ``next_tick``."""
         if participant not in self.participants:
@@ -149,10 +170,15 @@ class SetpointBuffer:
     def receive(self, batch: Batch, current_tick: int) -> None:
         """Keep the rows of ``batch`` for ticks the sim has not passed (repeats overwrite with equal rows).
 
-        Rows of ticks before ``current_tick`` are dropped, received now or before.
+        Rows of ticks before ``current_tick`` are dropped, received now or before. A batch that
+        starts more than MAX_FRAME_GAP_TICKS past ``current_tick`` is refused (ValueError): the
+        CPG computes from where the sim waits, and such rows would pile up unused.
         """
         if batch.rows.ndim != 2 or batch.rows.shape[1] != N_JOINTS:
             raise ValueError(f"setpoint rows have shape {batch.rows.shape}, expected (n, {N_JOINTS})")
+        if batch.first_tick > current_tick + MAX_FRAME_GAP_TICKS:
+            raise ValueError(f"first_tick = {batch.first_tick}, allowed at most {current_tick + MAX_FRAME_GAP_TICKS} "
+                             f"(the sim is at tick {current_tick})")
         for stale in [t for t in self._rows if t < current_tick]:
             del self._rows[stale]
         first = max(batch.first_tick, current_tick)

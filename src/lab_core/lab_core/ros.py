@@ -10,12 +10,18 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 from collections.abc import Callable
 
 import numpy as np
 import rclpy
 from amphibot_msgs.msg import GaitParameters, SetpointBatch
 from builtin_interfaces.msg import Time
+from rclpy.exceptions import (
+    InvalidParameterTypeException,
+    InvalidParameterValueException,
+    ParameterUninitializedException,
+)
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -70,6 +76,12 @@ def gait_to_msg(gait: GaitParams, stamp_ns: int = 0, restart: bool = False) -> G
     return msg
 
 
+SETPOINT_LIMIT_RAD = float(np.pi)
+"""Largest |setpoint| a node accepts from another [rad]: a yaw joint means nothing beyond a half turn.
+Between the joint's mechanical stop (the bridge's joint_limit_rad, at most pi) and this, the servo
+clamps the setpoint to the stop, as the MCU's largest gaits (up to 2.1 rad) need."""
+
+
 def batch_to_msg(batch: Batch) -> SetpointBatch:
     return SetpointBatch(first_tick=batch.first_tick, name=list(JOINT_NAMES),
                          positions=np.ascontiguousarray(batch.rows, dtype=np.float64).reshape(-1).tolist())
@@ -85,6 +97,8 @@ def batch_from_msg(msg: SetpointBatch) -> Batch:
     rows = rows.reshape(-1, N_JOINTS)
     if not np.all(np.isfinite(rows)):
         raise ValueError("positions holds non-finite values")
+    if rows.size and np.abs(rows).max() > SETPOINT_LIMIT_RAD:
+        raise ValueError(f"positions holds {np.abs(rows).max():.4g} rad, allowed within +/-{SETPOINT_LIMIT_RAD:.4g} rad")
     return Batch(int(msg.first_tick), rows)
 
 
@@ -99,6 +113,21 @@ def executor_kind() -> str:
     return kind
 
 
+CONFIGURATION_ERRORS = (ValueError, KeyError, OSError, InvalidParameterTypeException, InvalidParameterValueException,
+                        ParameterUninitializedException)
+"""What a node's constructor raises for a bad parameter or environment (OSError: e.g. a TCP port in use):
+the node stops with one line."""
+
+EXIT_CONFIGURATION = 2
+"""Exit status of a node that refused its configuration (a parameter's value); 0 after SIGINT/SIGTERM."""
+
+
+def configuration_message(program: str, exc: BaseException) -> str:
+    """The one line a node prints when its configuration is refused: the program, the parameter, the rule."""
+    text = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+    return f"[{program}] error: {text} -- not started"
+
+
 def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> None:
     """A node's ``main``: init, build, spin until SIGINT/SIGTERM or shutdown, clean up.
 
@@ -106,6 +135,11 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> N
     default executor) unless ``AMPHIBOT_EXECUTOR=single``. It is spun with a
     timeout: an EventsExecutor spun without one ignores SIGINT and busy-waits;
     with it, a signal ends the loop within 0.1 s.
+
+    A parameter the node refuses while it is built (an unknown ``mode``, a value out of its
+    range, a wrong type: :data:`CONFIGURATION_ERRORS`) stops it with one line on stderr that
+    names the parameter and what is allowed, and exit status :data:`EXIT_CONFIGURATION`; no
+    traceback. Errors while spinning are bugs and keep their traceback.
     """
     stop: list[int] = []
 
@@ -117,8 +151,13 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> N
         signal.signal(sig, request_stop)
     node = None
     executor = None
+    refused: BaseException | None = None
     try:
-        node = make_node()
+        try:
+            node = make_node()
+        except CONFIGURATION_ERRORS as exc:
+            refused = exc
+            return
         executor = EventsExecutor() if executor_kind() == "events" else SingleThreadedExecutor()
         executor.add_node(node)
         while rclpy.ok() and not stop:
@@ -131,3 +170,6 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> N
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        if refused is not None:
+            print(configuration_message(os.path.basename(sys.argv[0]) or "node", refused), file=sys.stderr, flush=True)
+            raise SystemExit(EXIT_CONFIGURATION)

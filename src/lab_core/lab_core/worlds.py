@@ -39,6 +39,30 @@ class FluidModel:
 
 
 @dataclass(frozen=True)
+class FrictionChange:
+    """The floor's wheel friction changes at sim time ``at_s`` [s] (e.g. linoleum to carpet).
+
+    From then on seed eq. 6's coefficients are mu_par x ``mu_parallel_scale`` and
+    mu_perp x ``mu_perpendicular_scale`` everywhere on the floor. It goes by the sim clock,
+    not by place, so that a robot repositioned to the start pose stays on the changed floor
+    (an online re-optimization after the change evaluates on it); ``Simulation.reset(time=True)``
+    brings the old floor back.
+    """
+
+    at_s: float
+    mu_parallel_scale: float = 1.0
+    mu_perpendicular_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.at_s) and self.at_s >= 0.0):
+            raise ValueError(f"FrictionChange.at_s must be a finite time >= 0 s, got {self.at_s!r}")
+        for name in ("mu_parallel_scale", "mu_perpendicular_scale"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0.0 <= value <= 10.0):
+                raise ValueError(f"FrictionChange.{name} must be in [0, 10], got {value!r}")
+
+
+@dataclass(frozen=True)
 class World:
     """One lab environment, in its surface frame (see the module docstring).
 
@@ -60,6 +84,8 @@ class World:
             aquarium's far wall (seed sec. VII-B); None where no protocol stops at a line.
         water_depth_m: depth of the water above the floor, m (0 when dry); in
             the aquarium the robot floats just under its surface.
+        friction_change: the floor's friction changes at a sim time (a dry world
+            only); None: it never does.
     """
 
     name: str
@@ -73,6 +99,7 @@ class World:
     fluid: FluidModel | None = None
     end_line_x_m: float | None = None
     water_depth_m: float = 0.0
+    friction_change: FrictionChange | None = None
 
     def __post_init__(self) -> None:
         if not self.name:
@@ -103,6 +130,8 @@ class World:
             raise ValueError(f"World.water_depth_m must be 0 in a dry world, got {self.water_depth_m!r}")
         if not self.floor_contact and self.water_x_m != self.arena_x_m:
             raise ValueError("World.floor_contact=False needs water over the whole arena (water_x_m == arena_x_m)")
+        if self.friction_change is not None and (not self.floor_contact or self.water_x_m is not None):
+            raise ValueError("World.friction_change needs a dry world with floor contact (no water_x_m)")
         if self.end_line_x_m is not None and not (self.arena_x_m[0] < self.end_line_x_m <= self.arena_x_m[1]):
             raise ValueError(f"World.end_line_x_m must be inside arena_x_m {self.arena_x_m}, got {self.end_line_x_m!r}")
 
@@ -145,6 +174,12 @@ _AQUARIUM_DEPTH_M = 0.3
 _SHORE_X_M = 1.5
 # Shallow water over the same floor, deeper than the robot is tall.
 _SHALLOW_DEPTH_M = 0.08
+# friction_change: the floor turns into carpet after 10 s: the wheels roll four times harder
+# (mu_par 0.05 -> 0.2, mu_perp unchanged), which halves the crawl of the library's flat gaits; 10 s:
+# the gait reaches its speed first, and at the top speed (~0.45 m/s) the robot has crossed about half of
+# the 10 m arena. (A floor slippery across the wheels, mu_perp x 0.3, was tried first: there the robot
+# starting straight from rest often spins on the spot, a gait's speed then depends on its start.)
+FRICTION_CHANGE = FrictionChange(at_s=10.0, mu_parallel_scale=4.0, mu_perpendicular_scale=1.0)
 
 WORLDS: dict[str, World] = {
     w.name: w
@@ -201,6 +236,16 @@ WORLDS: dict[str, World] = {
             fluid=FluidModel(),
             end_line_x_m=_SHORE_X_M + _AQUARIUM_LENGTH_M - _SWIM_STOP_MARGIN_M,
             water_depth_m=_SHALLOW_DEPTH_M,
+        ),
+        World(
+            name="friction_change",
+            description="the flat linoleum, carpet from 10 s of sim time on (wheels roll 4x harder: mu_par x 4)",
+            slope_deg=0.0,
+            arena_x_m=_DRY_ARENA_X,
+            arena_y_m=_DRY_ARENA_Y,
+            start_pose=_DRY_START,
+            floor_contact=True,
+            friction_change=FRICTION_CHANGE,
         ),
     )
 }

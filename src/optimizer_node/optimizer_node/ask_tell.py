@@ -37,6 +37,7 @@ class Status(Enum):
     COMPLETED = "completed"
     BUDGET_EXHAUSTED = "budget_exhausted"
     FAILED = "failed"
+    CANCELED = "canceled"
 
     @property
     def message(self) -> str:
@@ -50,6 +51,7 @@ _STATUS_MESSAGES = {
     Status.COMPLETED: "completed: every point of the design was evaluated",
     Status.BUDGET_EXHAUSTED: "stopped: the evaluation budget is used up",
     Status.FAILED: "failed",
+    Status.CANCELED: "canceled: stopped at an evaluation boundary; the run is unfinished and resumable",
 }
 
 

@@ -38,6 +38,10 @@ class Request:
     run_id: str | None = None
     extra_settings: tuple[tuple[str, Any], ...] = ()
     """More optimizer settings as (name, value) pairs, e.g. a one-cell grid for sweeps."""
+    protocol_overrides: tuple[tuple[str, Any], ...] = ()
+    """Protocol settings as (name, value) pairs over the world's defaults, e.g. a short
+    ``settle_s``/``measure_s`` [s] for tests; validated here, stored with a new run (a resumed
+    run keeps its stored settings)."""
 
     def __post_init__(self) -> None:
         get_world(self.world)
@@ -49,6 +53,8 @@ class Request:
             raise ValueError(f"protocol = {self.protocol!r}, allowed: {', '.join(PROTOCOL_NAMES)}")
         if not (isinstance(self.budget, int) and 0 <= self.budget <= 10_000):
             raise ValueError(f"budget = {self.budget!r}, allowed 0..10000 evaluations")
+        if self.protocol_overrides:
+            make_protocol(self.protocol_name, **self.protocol_settings())
 
     @property
     def protocol_name(self) -> str:
@@ -72,6 +78,9 @@ class Request:
         return settings
 
     def protocol_settings(self) -> dict[str, Any]:
+        return {**self._world_protocol_settings(), **dict(self.protocol_overrides)}
+
+    def _world_protocol_settings(self) -> dict[str, Any]:
         world = get_world(self.world)
         if self.protocol_name == "swim":
             if world.water_x_m is None:
@@ -139,6 +148,31 @@ def open_driver(store: RunStore, request: Request) -> EvaluationDriver:
 def gait_of(x: tuple[float, float, float], frequency_hz: float) -> GaitParams:
     """The straight gait of search point x = (A rad, Phi cycles, alpha_1) at ``frequency_hz``."""
     return GaitParams.straight(frequency_hz, x[0], x[1], x[2])
+
+
+def point_of(gait: GaitParams, frequency_hz: float) -> tuple[float, float, float] | None:
+    """The search point (A rad, Phi cycles, alpha_1) of a straight gait at ``frequency_hz`` [Hz], the
+    inverse of :func:`gait_of` (exact); None for any other gait (another frequency, a turn)."""
+    if gait.frequency_hz != frequency_hz or gait.amplitude_left_rad != gait.amplitude_right_rad:
+        return None
+    return (gait.amplitude_rad, gait.phase_lag_cycles, gait.amplitude_gain)
+
+
+def parse_protocol_overrides(text: str) -> tuple[tuple[str, float], ...]:
+    """``"settle_s=2,measure_s=4"`` -> (("settle_s", 2.0), ("measure_s", 4.0)); "" -> ().
+
+    Values are numbers; the names and ranges are checked by the protocol (``Request``).
+    """
+    out: list[tuple[str, float]] = []
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        name, sep, value = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            out.append((name.strip(), float(value)))
+        except ValueError:
+            raise ValueError(f"protocol setting {item!r}: expected NAME=NUMBER, e.g. settle_s=2") from None
+    return tuple(out)
 
 
 def in_arena(world_name: str, visible: bool, x_m: float, y_m: float) -> bool:

@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 import os
 import sqlite3
+import subprocess
 from dataclasses import asdict, dataclass, field
 from datetime import datetime, timezone
 
@@ -67,6 +68,17 @@ CREATE VIEW IF NOT EXISTS best AS
         SELECT h.id FROM gaits h WHERE h.environment = g.environment AND h.frequency_hz = g.frequency_hz
         ORDER BY h.speed_mps DESC, h.id DESC LIMIT 1);
 """
+
+
+def code_version() -> str:
+    """The git commit of the code that runs (``-dirty`` with uncommitted changes), or 'unknown'."""
+    here = os.path.dirname(os.path.realpath(__file__))
+    try:
+        out = subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=12"], cwd=here,
+                             capture_output=True, text=True, timeout=10, check=True)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return out.stdout.strip() or "unknown"
 
 
 def _finite(name: str, value: object, low: float, high: float, unit: str) -> float:

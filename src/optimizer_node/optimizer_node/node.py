@@ -1,15 +1,25 @@
 """ROS 2 node of the offboard PC's optimizer (thin wrapper of :class:`EvaluationDriver`).
 
-The driver is a pure state machine; this node feeds it tracker observations and
+The driver is a pure state machine; this node feeds it tracker observations, the
+CPG's reports of the gait that runs, the sim's reports of repositions and the
+disturbances it sees itself (sim time going backwards: a restarted bridge), and
 carries out its commands (reposition service, gait over /gait, records on
 /optimizer/evaluations, action feedback and result) one after the other, never
 blocking the executor.
+
+No wait is unbounded: the reposition service, the CPG's acknowledgement of a gait
+and the observations each have a wall-time bound (parameters); past it the run
+ends FAILED with a message naming the silent node and topic, and stays unfinished
+in the store, so the same goal resumes it. A cancel stops the run at the next
+evaluation boundary (CANCELED, resumable).
 """
 
 from __future__ import annotations
 
 import math
 import os
+import sqlite3
+import time
 from collections import deque
 from pathlib import Path
 
@@ -17,18 +27,23 @@ from amphibot_msgs.action import Optimize
 from amphibot_msgs.msg import EvaluationRecord as EvaluationMsg
 from amphibot_msgs.msg import GaitParameters, LockstepAck, TrackerObservation
 from amphibot_msgs.srv import Reposition as RepositionSrv
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
+from std_msgs.msg import Header
 
 from lab_core.lockstep import OPTIMIZER
 from lab_core.robot import BODY_LENGTH_M, NS_PER_S, TICK_NS
-from lab_core.ros import RELIABLE, gait_to_msg, ns_from_time, spin_node, time_from_ns
-from optimizer_node.campaign import Request, gait_of, in_arena, open_driver
+from lab_core.ros import LATCHED, RELIABLE, gait_from_msg, gait_to_msg, ns_from_time, spin_node, time_from_ns
+from optimizer_node.ask_tell import Status
+from optimizer_node.campaign import Request, gait_of, in_arena, open_driver, parse_protocol_overrides, point_of
 from optimizer_node.driver import EvaluationDriver, Finished, Report, Reposition, SendGait
 from optimizer_node.store import EvaluationRecord, RunStore
+
+REPOSITION_RETRY_S = 2.0
+"""Wall time [s] after which an unanswered /sim/reposition call is made again (within reposition_timeout_s)."""
 
 
 def record_to_msg(run_id: str, record: EvaluationRecord, frequency_hz: float) -> EvaluationMsg:
@@ -58,12 +73,19 @@ class OptimizerNode(Node):
             evaluation, voided ones included, after it is in the store;
         /lockstep/ack (amphibot_msgs/LockstepAck): lockstep only, after each observation is handled.
     Subscribes:
-        /tracker/observation (amphibot_msgs/TrackerObservation), /cpg/gait_ack (the CPG's radio acknowledgement).
+        /tracker/observation (amphibot_msgs/TrackerObservation), /cpg/gait_ack (the CPG's radio acknowledgement),
+        /cpg/gait (GaitParameters, latched: the gait that runs, from when; integrity of the evaluations),
+        /sim/repositioned (std_msgs/Header: every reposition; one the run did not ask for voids its evaluation).
     Clients:
         /sim/reposition (amphibot_msgs/srv/Reposition).
     Parameters:
         store_path (runs/optimizer.sqlite), lockstep (false), hold_when_idle (false: in lockstep, hold
-        the sim at its current frame while no run is active, so a run in a fresh graph starts at tick 0).
+        the sim at its current frame while no run is active, so a run in a fresh graph starts at tick 0),
+        reposition_timeout_s (10 s wall: sim_bridge's answer on /sim/reposition), gait_ack_timeout_s
+        (10 s wall: cpg_node's acknowledgement on /cpg/gait_ack, lockstep), observation_timeout_s (30 s
+        wall without an observation on /tracker/observation during a run), protocol_settings ("": the
+        protocol's settings over the world's defaults for new runs, e.g. "settle_s=2,measure_s=4").
+        Each timeout ends the run FAILED (unfinished in the store, resumable); all three are 0.1..3600 s.
     """
 
     def __init__(self) -> None:
@@ -75,7 +97,21 @@ class OptimizerNode(Node):
         store_path = Path(d("store_path", "runs/optimizer.sqlite", "SQLite run store (WAL) [path]"))
         self._lockstep = d("lockstep", False, "acknowledge every observation on /lockstep/ack once handled")
         self._hold = d("hold_when_idle", False, "lockstep: hold the sim at its current frame while no run is active")
+
+        def bound(name, default, text):
+            descriptor = ParameterDescriptor(description=text, read_only=True, floating_point_range=[
+                FloatingPointRange(from_value=0.1, to_value=3600.0)])
+            return float(self.declare_parameter(name, default, descriptor).value)
+
+        self._bounds = {
+            "reposition": bound("reposition_timeout_s", 10.0, "wall time for sim_bridge to answer /sim/reposition [s]"),
+            "gait": bound("gait_ack_timeout_s", 10.0, "wall time for cpg_node to acknowledge a gait [s]"),
+            "observation": bound("observation_timeout_s", 30.0, "wall time without an observation in a run [s]"),
+        }
+        self._protocol_overrides = parse_protocol_overrides(
+            d("protocol_settings", "", "protocol settings over the world's defaults for new runs: NAME=NUMBER,..."))
         store_path.parent.mkdir(parents=True, exist_ok=True)
+        self._store_path = store_path
         self._store = RunStore(store_path)
         self._driver: EvaluationDriver | None = None
         self._request: Request | None = None
@@ -90,16 +126,28 @@ class OptimizerNode(Node):
         self._last_obs: TrackerObservation | None = None
         self._records: list[EvaluationMsg] = []
         self._start_pending = False
+        self._blocked_since = 0.0  # wall (monotonic) time [s] the current wait began
+        self._obs_wall = 0.0  # wall (monotonic) time [s] of the last observation (or the run's start)
+        self._obs_arrival_ns = 0  # the node's clock (sim time in realtime) when the last observation arrived
+        self._own_repositions: set[int] = set()
+        self._reposition_seq = 0
+        self._reposition_called = 0.0
 
         self._gait_pub = self.create_publisher(GaitParameters, "/gait", RELIABLE)
         self._eval_pub = self.create_publisher(EvaluationMsg, "/optimizer/evaluations", RELIABLE)
         self._ack_pub = self.create_publisher(LockstepAck, "/lockstep/ack", RELIABLE)
         self.create_subscription(TrackerObservation, "/tracker/observation", self._on_observation, RELIABLE)
         self.create_subscription(GaitParameters, "/cpg/gait_ack", self._on_cpg_gait_ack, RELIABLE)
+        self.create_subscription(GaitParameters, "/cpg/gait", self._on_cpg_gait, LATCHED)
+        self.create_subscription(Header, "/sim/repositioned", self._on_sim_repositioned, RELIABLE)
         self._reposition = self.create_client(RepositionSrv, "/sim/reposition")
         # Radio retries: a gait the CPG has not acknowledged goes out again (it may have been sent
         # before discovery matched the CPG's subscription).
-        self.create_timer(0.5, self._resend_gait, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.5, self._resend_gait, clock=steady)
+        # Bounds on every wait, cancel between evaluations, and (realtime) the sim-clock check that
+        # voids an evaluation whose tracker fell silent: no observation would report it.
+        self.create_timer(0.25, self._watchdog, clock=steady)
         self._action = ActionServer(self, Optimize, "/optimize", execute_callback=self._execute,
                                     goal_callback=self._on_goal, cancel_callback=lambda _g: CancelResponse.ACCEPT)
         self.get_logger().info(f"optimizer ready: store={store_path.resolve()}, lockstep={self._lockstep}, pid={os.getpid()}")
@@ -116,28 +164,31 @@ class OptimizerNode(Node):
             return GoalResponse.REJECT
         return GoalResponse.ACCEPT
 
-    @staticmethod
-    def _request_of(goal: Optimize.Goal) -> Request:
+    def _request_of(self, goal: Optimize.Goal) -> Request:
         start = None
         if goal.start.frequency_hz != 0.0:
             start = (goal.start.amplitude_left_rad + goal.start.amplitude_right_rad, goal.start.phase_lag_cycles,
                      goal.start.amplitude_gain)
         return Request(world=goal.world, frequency_hz=goal.frequency_hz, optimizer=goal.optimizer,
-                       protocol=goal.protocol or None, budget=int(goal.budget), start=start, run_id=goal.run_id or None)
+                       protocol=goal.protocol or None, budget=int(goal.budget), start=start, run_id=goal.run_id or None,
+                       protocol_overrides=self._protocol_overrides)
 
     async def _execute(self, goal_handle) -> Optimize.Result:
         request, self._request = self._request, None
         try:
             self._driver = open_driver(self._store, request)
-        except ValueError as exc:
+        except (ValueError, sqlite3.Error) as exc:
+            message = f"{exc} (store {self._store_path.resolve()})"
+            self.get_logger().error(f"goal aborted: {message}")
             goal_handle.abort()
-            return Optimize.Result(success=False, message=str(exc), run_id=goal_handle.request.run_id)
+            return Optimize.Result(success=False, message=message, run_id=goal_handle.request.run_id)
         self._frequency = request.frequency_hz
         self._world = request.world
         self._records = [record_to_msg(self._driver.run_id, r, self._frequency)
                          for r in self._store.evaluations(self._driver.run_id)]
         self._goal_handle = goal_handle
         self._done = Future()
+        self._obs_wall = time.monotonic()
         self.get_logger().info(f"run {self._driver.run_id}: {request} ({len(self._records)} evaluations in the store)")
         if self._last_obs is not None:
             self._start(self._last_obs)
@@ -152,41 +203,100 @@ class OptimizerNode(Node):
         self._pump()
 
     def _finish(self, command: Finished) -> None:
-        driver, handle = self._driver, self._goal_handle
         result = command.result
         ok = result.status.name in ("CONVERGED", "COMPLETED", "BUDGET_EXHAUSTED")
-        out = Optimize.Result(success=ok, message=f"{result.status.name}: {result.message}", run_id=driver.run_id)
+        self._end(result.status, result.message, ok)
+
+    def _end(self, status: Status, message: str, ok: bool) -> None:
+        """Answer the goal with the run's best so far and end it; the store says whether it is finished."""
+        driver, handle = self._driver, self._goal_handle
+        result = driver.result()
+        out = Optimize.Result(success=ok, message=f"{status.name}: {message}", run_id=driver.run_id)
         if result.best_x is not None:
             out.best = gait_to_msg(gait_of(tuple(result.best_x), self._frequency))
             out.best_speed_mps = float(result.best_value)
             out.best_speed_blps = float(result.best_value) / BODY_LENGTH_M
         out.evaluations = list(self._records)
         self._result = out
-        if handle.is_cancel_requested:
+        if status is Status.CANCELED:
             handle.canceled()
         elif ok:
             handle.succeed()
         else:
             handle.abort()
-        self.get_logger().info(f"run {driver.run_id} finished: {out.message}")
+        if ok or status is Status.CANCELED:
+            self.get_logger().info(f"run {driver.run_id} ended: {out.message}")
+        else:
+            self.get_logger().error(f"run {driver.run_id} ended: {out.message}")
         self._driver = self._goal_handle = None
+        self._queue.clear()
+        self._blocked = self._awaited_gait = None
+        self._start_pending = False
         self._done.set_result(True)
+
+    def _stop_unfinished(self, status: Status, why: str) -> None:
+        """End the run here without closing it in the store (FAILED on a bound, or CANCELED): resumable."""
+        run_id = self._driver.run_id
+        self._end(status, f"{why}; run {run_id} stays unfinished in {self._store_path.resolve()}: "
+                          f"send the goal again with run_id {run_id} to resume it", False)
+        self._pump()
+
+    def _watchdog(self) -> None:
+        """Every 0.25 s of wall time: bounds on the waits, cancel between evaluations, realtime sim-clock check."""
+        if self._driver is None:
+            return
+        now = time.monotonic()
+        if self._blocked == "reposition" and now - self._reposition_called > REPOSITION_RETRY_S:
+            self._call_reposition()
+        if self._blocked is not None and now - self._blocked_since > self._bounds[self._blocked]:
+            silent = {"reposition": "sim_bridge did not answer the /sim/reposition service",
+                      "gait": "cpg_node did not acknowledge the gait on /cpg/gait_ack"}[self._blocked]
+            self._stop_unfinished(Status.FAILED, f"{silent} within {self._bounds[self._blocked]:g} s "
+                                                 f"({'reposition' if self._blocked == 'reposition' else 'gait_ack'}"
+                                                 f"_timeout_s)")
+            return
+        if self._blocked is None and now - self._obs_wall > self._bounds["observation"]:
+            nodes = "tracker_node" + (" (or sim_bridge / cpg_node: the lockstep sim did not reach the next frame)"
+                                      if self._lockstep else "")
+            self._stop_unfinished(Status.FAILED, f"no observation on /tracker/observation for "
+                                                 f"{now - self._obs_wall:.1f} s of wall time from {nodes} "
+                                                 f"(observation_timeout_s = {self._bounds['observation']:g} s)")
+            return
+        if self._goal_handle.is_cancel_requested and not self._driver.evaluating and self._blocked is None:
+            self._stop_unfinished(Status.CANCELED, "canceled between evaluations")
+            return
+        if not self._lockstep and self._blocked is None and self._last_obs is not None:
+            # Sim time since the last observation arrived, counted from its stamp: the tracker's own
+            # latency (a camera frame is rendered first) is not a gap, a silent tracker is.
+            since_ns = self.get_clock().now().nanoseconds - self._obs_arrival_ns
+            if since_ns > 0:
+                t_s = (ns_from_time(self._last_obs.header.stamp) + since_ns) / NS_PER_S
+                self._queue.extend(self._driver.on_time(t_s))
+                self._pump()
 
     # --- carrying out the driver's commands ------------------------------------------
     def _pump(self) -> None:
         while self._queue and self._blocked is None:
             command = self._queue.popleft()
             if isinstance(command, Reposition):
-                self._blocked = "reposition"
-                self._reposition.call_async(RepositionSrv.Request()).add_done_callback(self._on_repositioned)
+                self._blocked, self._blocked_since = "reposition", time.monotonic()
+                self._reposition_seq += 1
+                self._call_reposition()
             elif isinstance(command, SendGait):
-                stamp_ns = self._apply_tick() * TICK_NS
-                msg = gait_to_msg(gait_of(command.x, self._frequency), stamp_ns)
+                if command.apply_at_s is None:
+                    stamp_ns = self._apply_tick() * TICK_NS
+                else:  # a full reset: from the reposition's tick, which the CPG has not computed yet
+                    stamp_ns = round(command.apply_at_s * NS_PER_S)
+                msg = gait_to_msg(gait_of(command.x, self._frequency), stamp_ns, command.restart)
                 self._gait_pub.publish(msg)
                 if self._lockstep:  # the sim must not pass the apply tick before the CPG has the gait
-                    self._blocked, self._awaited_gait = "gait", msg
+                    self._blocked, self._awaited_gait, self._blocked_since = "gait", msg, time.monotonic()
             elif isinstance(command, Report):
                 self._report(command)
+                if self._goal_handle.is_cancel_requested and not (self._queue and isinstance(self._queue[0], Finished)):
+                    self._stop_unfinished(Status.CANCELED, f"canceled after evaluation {command.record.index}."
+                                                           f"{command.record.attempt}")
+                    return
             elif isinstance(command, Finished):
                 self._finish(command)
         if not self._queue and self._blocked is None and self._ack_tick is not None:
@@ -212,14 +322,45 @@ class OptimizerNode(Node):
         state = f"voided ({p.reason})" if p.voided else f"{p.speed_mps:.3f} m/s"
         self.get_logger().info(f"evaluation {p.index}.{p.attempt}: {state}; best {p.best_speed_mps or 0.0:.3f} m/s")
 
-    def _on_repositioned(self, future) -> None:
+    def _call_reposition(self) -> None:
+        """(Re)issue the pending reposition once the service is matched: a request or its answer sent
+        before discovery completed is lost, and repositioning twice at one frame does nothing more."""
+        self._reposition_called = time.monotonic()
+        if self._reposition.service_is_ready():
+            seq = self._reposition_seq
+            future = self._reposition.call_async(RepositionSrv.Request())
+            future.add_done_callback(lambda f: self._on_repositioned(f, seq))
+
+    def _on_repositioned(self, future, seq: int) -> None:
+        if self._driver is None or self._blocked != "reposition" or seq != self._reposition_seq:
+            return  # the run ended while the call was out (a bound, a cancel), or a retry's second answer
         self._blocked = None
         response = future.result()
         if response is None or not response.success:
             self.get_logger().error(f"reposition failed: {getattr(response, 'message', 'no response')}; retrying")
             self._queue.appendleft(Reposition(-1, -1))
         else:
+            self._own_repositions.add(ns_from_time(response.stamp))
             self._queue.extend(self._driver.on_repositioned(ns_from_time(response.stamp) / NS_PER_S))
+        self._pump()
+
+    def _on_cpg_gait(self, msg: GaitParameters) -> None:
+        """The CPG reports the gait that runs: integrity of the evaluation under way."""
+        if self._driver is None:
+            return
+        try:
+            x = point_of(gait_from_msg(msg), self._frequency)
+        except ValueError:
+            x = None
+        self._queue.extend(self._driver.on_cpg_gait(ns_from_time(msg.header.stamp) / NS_PER_S, x, msg.restart))
+        self._pump()
+
+    def _on_sim_repositioned(self, msg: Header) -> None:
+        """The sim placed the robot (anyone's call): one this run did not ask for voids its evaluation."""
+        stamp_ns = ns_from_time(msg.stamp)
+        if self._driver is None or stamp_ns in self._own_repositions or self._blocked == "reposition":
+            return  # ours (the service's answer may come before or after this report)
+        self._queue.extend(self._driver.on_sim_repositioned(stamp_ns / NS_PER_S))
         self._pump()
 
     def _resend_gait(self) -> None:
@@ -238,7 +379,16 @@ class OptimizerNode(Node):
             if self._lockstep and self._acked_tick == tick:  # the sim re-announced a frame we finished
                 self._ack_pub.publish(LockstepAck(tick=tick, participant=OPTIMIZER))
             return
-        self._last_obs = msg
+        previous, self._last_obs = self._last_obs, msg
+        self._obs_wall = time.monotonic()
+        self._obs_arrival_ns = self.get_clock().now().nanoseconds
+        back = previous is not None and ns_from_time(msg.header.stamp) < ns_from_time(previous.header.stamp)
+        if back:
+            self._own_repositions.clear()  # stamps of the old sim's clock
+        if back and self._driver is not None:
+            t_old, t_new = (ns_from_time(m.header.stamp) / NS_PER_S for m in (previous, msg))
+            self._queue.extend(self._driver.on_disturbance(
+                t_new, f"sim time went back from t = {t_old:.3f} s to {t_new:.3f} s: sim_bridge restarted"))
         if self._lockstep:
             self._ack_tick = tick
         if self._driver is None:

@@ -61,7 +61,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from enum import Enum
 from typing import Any
 
@@ -182,6 +182,9 @@ class Protocol(ABC):
     name: str
     needs_reposition: bool
     voids: bool = True
+    full_reset: bool = False
+    """Every evaluation starts from a full reset of the lab (pose and oscillators), so that it is a
+    pure function of the gait (the ``simulation`` protocol)."""
 
     def __init__(self, gap_timeout_s: float) -> None:
         self._gap_timeout_s = gap_timeout_s
@@ -241,8 +244,22 @@ class Protocol(ABC):
         if self._phase is _Phase.IDLE or t_s - self._t_last <= self._gap_timeout_s + _TIME_EPS_S:
             return None
         return self._void(
-            t_s, None, f"no observation for {t_s - self._t_last:.3f} s (gap timeout {self._gap_timeout_s} s)"
+            t_s, None, f"no observation for {t_s - self._t_last:.3f} s of sim time (gap timeout "
+            f"{self._gap_timeout_s} s): tracker_node silent on /tracker/observation"
         )
+
+    def abort(self, t_s: float, reason: str) -> Outcome | None:
+        """Void the evaluation under way at sim time ``t_s`` [s] for ``reason`` (something other than
+        the gait moved the robot); ``None`` when idle."""
+        if self._phase is _Phase.IDLE:
+            return None
+        return self._void(t_s, None, reason)
+
+    def voided(self, outcome: Outcome, reason: str) -> Outcome:
+        """``outcome`` (which ended this protocol's evaluation) voided for ``reason``: the same times
+        and positions, no distance, duration or speed."""
+        return replace(outcome, voided=True, reason=reason, distance_m=None, duration_s=None, speed_mps=None,
+                       speed_blps=None)
 
     @abstractmethod
     def _settling(self, t_s: float, x_m: float, y_m: float) -> Outcome | None:
@@ -276,7 +293,12 @@ class Protocol(ABC):
     def _complete(self, t_s: float, x_m: float, y_m: float, distance_m: float) -> Outcome:
         assert self._start is not None
         t_start, x0, y0 = self._start
-        duration = t_s - t_start
+        if self.full_reset:
+            # From the integer ns of the frame stamps: the same window gives the same duration to the
+            # bit wherever on the sim clock it lies (a float difference depends on the absolute times).
+            duration = (round(t_s * 1e9) - round(t_start * 1e9)) / 1e9
+        else:
+            duration = t_s - t_start
         speed = distance_m / duration
         self._phase = _Phase.IDLE
         return Outcome(
@@ -302,6 +324,7 @@ class WindowProtocol(Protocol):
         self.name = name
         self.needs_reposition = settings.reposition
         self.voids = settings.voids
+        self.full_reset = name == "simulation"
         self._settings = settings
 
     def settings(self) -> dict[str, Any]:

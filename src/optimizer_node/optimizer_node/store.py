@@ -17,6 +17,16 @@ Bookkeeping invariants, checked in the same transaction as each insert: a run's 
 unique index backs this), a new record is either a further attempt at index k or the
 first attempt at the next index, and attempts of an index are numbered 0, 1, ... in
 order. So a log can have neither a lost nor a duplicated evaluation.
+
+Safety: a file that is not a run store (not SQLite, damaged, another schema) raises
+:class:`StoreError` naming the file, never a traceback from deep inside sqlite3, and
+``RunStore(path, create=False)`` (what a resume opens) also refuses a missing or empty
+file instead of starting a fresh store in its place.
+
+Test hook: with ``AMPHIBOT_STORE_COMMIT_DELAY_S`` set, :meth:`RunStore.append` waits that
+long [s] inside its transaction, after touching the file named by
+``AMPHIBOT_STORE_COMMIT_MARK`` (if set), so a fault test can kill the process in the
+middle of a store write.
 """
 
 from __future__ import annotations
@@ -37,6 +47,10 @@ from optimizer_node.protocols import Outcome
 
 SCHEMA_VERSION = 1
 """``PRAGMA user_version`` of the schema below."""
+
+
+class StoreError(ValueError):
+    """The store file is missing, empty, damaged or not a run store; the message names the file."""
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (
@@ -179,18 +193,43 @@ class RunInfo:
 class RunStore:
     """The SQLite store at ``path`` (created if missing). Use as a context manager."""
 
-    def __init__(self, path: str | os.PathLike[str]) -> None:
+    def __init__(self, path: str | os.PathLike[str], *, create: bool = True) -> None:
+        """Open the store at ``path``; ``create`` False: it must exist already (a resume), not be empty.
+
+        Raises :class:`StoreError` naming the file when it cannot be used.
+        """
+        self.path = os.fspath(path)
+        exists = os.path.exists(self.path)
+        if not create and not exists:
+            raise StoreError(f"{self.path}: the run store file is missing")
+        if not create and os.path.getsize(self.path) == 0:
+            raise StoreError(f"{self.path}: the run store file is empty (0 bytes)")
+        try:
+            self._open(self.path, check=exists and os.path.getsize(self.path) > 0)
+        except sqlite3.Error as exc:
+            raise StoreError(f"{self.path}: not a usable run store ({exc})") from None
+
+    def _open(self, path: str, check: bool) -> None:
         # Autocommit mode: every write below opens its own explicit transaction.
-        self._db = sqlite3.connect(os.fspath(path), isolation_level=None)
+        self._db = sqlite3.connect(path, isolation_level=None)
         self._db.execute("PRAGMA busy_timeout = 5000")
+        if check:
+            problems = [row[0] for row in self._db.execute("PRAGMA quick_check")]
+            if problems != ["ok"]:
+                self._db.close()
+                raise StoreError(f"{path}: the run store is damaged ({'; '.join(problems[:3])})")
+            tables = {row[0] for row in self._db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            if not {"runs", "evaluations"} <= tables:
+                self._db.close()
+                raise StoreError(f"{path}: not a run store (tables {sorted(tables)}, expected runs and evaluations)")
         mode = self._db.execute("PRAGMA journal_mode = WAL").fetchone()[0]
         if mode != "wal":
-            raise RuntimeError(f"{path}: cannot switch the journal to WAL (got {mode!r})")
+            raise StoreError(f"{path}: cannot switch the journal to WAL (got {mode!r})")
         self._db.execute("PRAGMA synchronous = FULL")
         self._db.execute("PRAGMA foreign_keys = ON")
         version = self._db.execute("PRAGMA user_version").fetchone()[0]
         if version not in (0, SCHEMA_VERSION):
-            raise RuntimeError(f"{path}: schema version {version}, expected {SCHEMA_VERSION}")
+            raise StoreError(f"{path}: schema version {version}, expected {SCHEMA_VERSION}")
         self._db.executescript(_SCHEMA)
         self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
 
@@ -327,6 +366,7 @@ class RunStore:
                     record.wall_time_s,
                 ),
             )
+            _commit_delay_hook(record)
 
     def evaluations(self, run_id: str, include_voided: bool = True) -> list[EvaluationRecord]:
         """The run's records ordered by (index, attempt); valid ones only if asked."""
@@ -360,6 +400,18 @@ class RunStore:
             self._db.execute("ROLLBACK")
             raise
         self._db.execute("COMMIT")
+
+
+def _commit_delay_hook(record: EvaluationRecord) -> None:
+    """Test hook (see the module doc): hold the open transaction so a test can kill the writer in it."""
+    delay = os.environ.get("AMPHIBOT_STORE_COMMIT_DELAY_S")
+    if not delay:
+        return
+    mark = os.environ.get("AMPHIBOT_STORE_COMMIT_MARK")
+    if mark:
+        with open(mark, "a") as fh:
+            fh.write(f"{record.index}.{record.attempt}\n")
+    time.sleep(float(delay))
 
 
 def _to_json(settings: dict[str, Any]) -> str:

@@ -71,6 +71,9 @@ class FakeLab:
                     assert sum(r.index == command.index for r in stored) == command.attempt
                     self.velocity = self.speed(command.x)
                     self.gait = (command.index, command.attempt, self.frame)
+                    # the CPG reports the gait running from its apply tick (the next 10 ms tick)
+                    applied = command.apply_at_s if command.apply_at_s is not None else self.frame / FPS + 0.01
+                    pending += driver.on_cpg_gait(applied, command.x, command.restart)
             self.frame += 1
             self.frames_since_placed += 1
             index, attempt, sent = self.gait
@@ -253,9 +256,113 @@ def test_a_silent_tracker_voids_the_evaluation_on_the_sim_clock(tmp_path):
         assert isinstance(send, SendGait)
         assert driver.on_observation(10.1, 0.0, 0.0, True, True) == []
         assert driver.on_time(10.5) == []
-        report, reposition = driver.on_time(10.7)
+        [report] = driver.on_time(10.7)
         assert report.record.voided and "no observation" in report.record.reason
+        assert "tracker_node" in report.record.reason and "/tracker/observation" in report.record.reason
         assert report.record.end_xy_m is None
-        assert reposition == Reposition(0, 1)
+        assert driver.on_time(20.0) == []  # pending: no attempt is burnt while the tracker stays silent
+        assert driver.on_observation(30.0, 0.0, 0.0, True, True) == [Reposition(0, 1)]
         assert [(r.index, r.attempt, r.voided) for r in store.evaluations("run")] == [(0, 0, True)]
         assert driver.optimizer.result().evaluations == 0
+
+
+# --- evaluation integrity (issue 10) ------------------------------------------------------
+def _online_driver(store, **settings):
+    return new_driver(store, protocol="online", protocol_settings={"settle_s": 1.0, "measure_s": 1.0, **settings})
+
+
+def _measure(driver, x, t0, t1, step=0.1):
+    """Observations every ``step`` s from t0 to t1 (robot at 0.1 m/s along x); the commands they return."""
+    out = []
+    t = t0
+    while t <= t1 + 1e-9 and not any(isinstance(c, Report) for c in out):
+        out += driver.on_observation(round(t, 6), 0.1 * t, 0.0, True, True)
+        t += step
+    return out
+
+
+def test_an_evaluation_is_valid_only_when_the_cpg_reported_its_gait_running(tmp_path):
+    with RunStore(tmp_path / "s.sqlite") as store:
+        driver = _online_driver(store)
+        [send] = driver.start(0.0)
+        driver.on_cpg_gait(0.0, None, True)  # the power-on gait at the send tick: history
+        assert driver.on_cpg_gait(0.01, send.x, False) == []
+        [report, nxt] = _measure(driver, send.x, 0.1, 2.5)
+        assert not report.record.voided and isinstance(nxt, SendGait)
+        # the next gait is never reported running (lost on the radio): voided, repeated after a reposition
+        [report, reposition] = _measure(driver, nxt.x, 2.1, 4.5)
+        assert report.record.voided and "never" in report.record.reason and "/cpg/gait" in report.record.reason
+        assert reposition == Reposition(1, 1)
+
+
+def test_a_cpg_restart_or_another_gait_inside_the_window_voids_it(tmp_path):
+    """Regression (issue 10): a CPG restarted mid-evaluation came back with its start-up gait and the
+    evaluation was stored VALID although most of its window ran another gait."""
+    with RunStore(tmp_path / "s.sqlite") as store:
+        driver = _online_driver(store)
+        [send] = driver.start(0.0)
+        driver.on_cpg_gait(0.01, send.x, False)
+        _measure(driver, send.x, 0.1, 1.4)
+        [report] = driver.on_cpg_gait(1.5, (0.5, 0.75, 0.5), True)  # restarted with its start-up gait
+        assert report.record.voided and "cpg_node reported gait" in report.record.reason
+        assert driver.on_observation(1.6, 0.16, 0.0, True, True) == [Reposition(0, 1)]
+        [resend] = driver.on_repositioned(1.6)
+        driver.on_cpg_gait(1.61, resend.x, False)
+        _measure(driver, resend.x, 1.7, 2.5)
+        [report] = driver.on_cpg_gait(2.6, resend.x, True)  # same gait, but an MCU restart nobody asked for
+        assert report.record.voided and "restarted" in report.record.reason
+        assert [(r.index, r.attempt, r.voided) for r in store.evaluations("run")] == [(0, 0, True), (0, 1, True)]
+
+
+def test_a_reposition_the_run_did_not_ask_for_voids_the_window(tmp_path):
+    """Regression (issue 10): a teleport inside a measuring window left the evaluation VALID."""
+    with RunStore(tmp_path / "s.sqlite") as store:
+        driver = new_driver(store, protocol="reset", protocol_settings={"settle_s": 1.0, "measure_s": 1.0})
+        [reposition] = driver.start(0.0)
+        assert driver.on_sim_repositioned(0.0) == []  # ours, reported before the service's answer
+        [send] = driver.on_repositioned(0.0)
+        assert driver.on_sim_repositioned(0.0) == []  # ours, reported after it
+        driver.on_cpg_gait(0.01, send.x, False)
+        _measure(driver, send.x, 0.1, 1.5)
+        [report] = driver.on_sim_repositioned(1.5)
+        assert report.record.voided and "repositioned at t = 1.500 s by someone else" in report.record.reason
+        assert driver.on_observation(1.6, 0.0, 0.0, True, True) == [Reposition(0, 1)]
+
+
+def test_a_disturbance_voids_only_an_evaluation_under_way(tmp_path):
+    with RunStore(tmp_path / "s.sqlite") as store:
+        driver = _online_driver(store)
+        assert driver.on_disturbance(0.0, "sim time went back") == []  # not started
+        [send] = driver.start(5.0)
+        [report] = driver.on_disturbance(0.0, "sim time went back from t = 5.1 s to 0.000 s: sim_bridge restarted")
+        assert report.record.voided and "sim_bridge restarted" in report.record.reason
+        assert driver.on_disturbance(0.1, "again") == []  # pending: nothing under way
+
+
+def test_simulation_resets_wait_for_the_frame_pattern_and_restart_the_cpg_at_the_reposition_tick(tmp_path):
+    """15 Hz frames on 10 ms ticks repeat every 20 ticks: the reset waits (at most 2 frames) for such a tick."""
+    from optimizer_node.driver import frame_pattern_ticks
+
+    assert frame_pattern_ticks(15.0) == 20 and frame_pattern_ticks(16.0) == 25 and frame_pattern_ticks(10.0) == 10
+    with RunStore(tmp_path / "s.sqlite") as store:
+        driver = new_driver(store, protocol="simulation", protocol_settings={"settle_s": 0.5, "measure_s": 0.5})
+        frame_ticks = [-(-k * 100 // 15) for k in range(60)]
+        assert driver.on_observation(0.0, 0, 0, True, True) == []
+        [reposition] = driver.start(0.0)
+        [send] = driver.on_repositioned(0.0)
+        assert send.restart and send.apply_at_s == 0.0
+        driver.on_cpg_gait(0.0, send.x, True)  # the requested restart, at the reposition tick: no void
+        ended = None
+        for k in range(1, 60):
+            t = frame_ticks[k] / 100
+            commands = driver.on_observation(t, 0.1 * t, 0.0, True, True)
+            if ended is None and any(isinstance(c, Report) for c in commands):
+                ended = k
+                assert not commands[0].record.voided
+                assert not any(isinstance(c, Reposition) for c in commands), f"frame {k} is no pattern tick"
+            elif ended is not None and commands:
+                assert commands == [Reposition(1, 0)]
+                assert frame_ticks[k] % 20 == 0 and k - ended <= 2
+                break
+        else:
+            pytest.fail(f"no reset after the evaluation that ended at frame {ended}")

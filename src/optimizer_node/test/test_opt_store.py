@@ -167,3 +167,58 @@ def test_records_with_nan_or_inconsistent_voiding_are_rejected():
         EvaluationRecord(**{**valid(0).__dict__, "distance_m": math.nan})
     with pytest.raises(ValueError, match="voided"):
         EvaluationRecord(**{**valid(0).__dict__, "voided": True})
+
+
+# --- store safety (issue 10) --------------------------------------------------------------
+def test_a_resume_refuses_a_missing_or_empty_store_naming_the_file(tmp_path):
+    from optimizer_node.store import StoreError
+
+    path = tmp_path / "store.sqlite"
+    with pytest.raises(StoreError, match=f"{path}: the run store file is missing"):
+        RunStore(path, create=False)
+    assert not path.exists(), "no fresh store in its place"
+    path.write_bytes(b"")
+    with pytest.raises(StoreError, match=f"{path}: the run store file is empty"):
+        RunStore(path, create=False)
+
+
+@pytest.mark.parametrize("content", [b"this is no database at all" * 100, None])
+def test_a_corrupt_store_is_one_error_naming_the_file(tmp_path, content):
+    from optimizer_node.store import StoreError
+
+    path = tmp_path / "store.sqlite"
+    if content is None:  # a real store with its pages overwritten in the middle
+        with RunStore(path) as store:
+            store.create_run(world="flat", frequency_hz=1.0, optimizer="powell", optimizer_settings={},
+                             protocol="online", protocol_settings={}, run_id="r")
+        data = bytearray(path.read_bytes())
+        data[100:4096] = b"\xff" * (4096 - 100)
+        content = bytes(data)
+    path.write_bytes(content)
+    for create in (True, False):
+        with pytest.raises(StoreError, match=str(path)):
+            RunStore(path, create=create)
+
+
+def test_the_commit_delay_hook_holds_the_write_open(tmp_path, monkeypatch):
+    import time as _time
+
+    mark = tmp_path / "mark"
+    monkeypatch.setenv("AMPHIBOT_STORE_COMMIT_DELAY_S", "0.3")
+    monkeypatch.setenv("AMPHIBOT_STORE_COMMIT_MARK", str(mark))
+    with RunStore(tmp_path / "s.sqlite") as store:
+        store.create_run(world="flat", frequency_hz=1.0, optimizer="powell", optimizer_settings={},
+                         protocol="online", protocol_settings={}, run_id="r")
+        t0 = _time.monotonic()
+        store.append("r", _valid_record_for_hook())
+        assert _time.monotonic() - t0 >= 0.3
+    assert mark.read_text() == "0.0\n"
+
+
+def _valid_record_for_hook():
+    from optimizer_node.store import EvaluationRecord
+
+    return EvaluationRecord(index=0, attempt=0, x=(0.5, 0.75, 0.5), voided=False, reason="", distance_m=1.0,
+                            duration_s=10.0, speed_mps=0.1, speed_blps=0.1 / 0.77, start_xy_m=(0.0, 0.0),
+                            end_xy_m=(1.0, 0.0), sim_time_sent_s=0.0, sim_time_start_s=3.0, sim_time_end_s=13.0,
+                            wall_time_s=1.7e9)

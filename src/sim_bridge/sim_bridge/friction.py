@@ -113,3 +113,11 @@ class WheelFriction:
             scale = _array("d", [reg / (reg if h <= reg else h) * f for h, f in zip(self._speeds.tolist(), dry, strict=True)])
         self._ctrl_along[:] = scale
         self._ctrl_across[:] = scale
+
+    def update_scaled(self, along: float, across: float) -> None:
+        """``update()`` with eq. 6's coefficients multiplied by ``along`` (mu_par) and ``across`` (mu_perp)."""
+        _hypot(self._v_along, self._v_across, self._speed)
+        reg = self._regularization
+        base = [reg / (reg if h <= reg else h) for h in self._speeds.tolist()]
+        self._ctrl_along[:] = _array("d", [b * along for b in base])
+        self._ctrl_across[:] = _array("d", [b * across for b in base])

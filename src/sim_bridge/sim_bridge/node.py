@@ -16,15 +16,48 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import Header, String
 
 from lab_core.lockstep import SetpointBuffer
 from lab_core.robot import JOINT_NAMES, NS_PER_S, TICK_NS
-from lab_core.ros import LATCHED, RELIABLE, batch_from_msg, spin_node, time_from_ns
+from lab_core.ros import LATCHED, RELIABLE, SETPOINT_LIMIT_RAD, batch_from_msg, spin_node, time_from_ns
 from sim_bridge.robot import RobotSpec
 from sim_bridge.sim import Simulation
 
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+"""/sim/reposition: a burst of up to 1000 calls is queued and each answered (with the default depth of
+10, 13 of 40 concurrent callers got an answer). Every client's reader sees every response and keeps
+its own, so a caller among many sizes its response queue too (``create_client(..., qos_profile=)``)."""
+STALL_WARN_S = 5.0
+"""Lockstep: after this much wall time without setpoints the re-announcements are logged as warnings [s]."""
+
+
+def setpoints_by_name(names, positions, limit_rad: float = SETPOINT_LIMIT_RAD) -> np.ndarray:
+    """The servo targets (7, rad, joint_1..joint_7) of a JointState's ``names`` and ``positions``, in any order.
+
+    Raises ValueError naming the field: unknown, repeated or missing joint names, a length
+    mismatch, non-finite values or values beyond +/- ``limit_rad``.
+    """
+    names, positions = list(names), list(positions)
+    if len(names) != len(positions):
+        raise ValueError(f"name has {len(names)} entries and position {len(positions)}, expected equal lengths")
+    unknown = [n for n in names if n not in JOINT_NAMES]
+    if unknown:
+        raise ValueError(f"name holds unknown joints {unknown}, allowed {list(JOINT_NAMES)}")
+    if len(set(names)) != len(names):
+        raise ValueError(f"name repeats joints: {names}")
+    if len(names) != len(JOINT_NAMES):
+        missing = [n for n in JOINT_NAMES if n not in names]
+        raise ValueError(f"name lacks joints {missing}: every joint needs its setpoint")
+    values = np.asarray(positions, dtype=float)
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"position holds non-finite values: {positions}")
+    if np.any(np.abs(values) > limit_rad):
+        raise ValueError(f"position beyond +/-{limit_rad:.4g} rad: {positions}")
+    out = np.empty(len(JOINT_NAMES))
+    out[[JOINT_NAMES.index(n) for n in names]] = values
+    return out
 
 
 class SimBridgeNode(Node):
@@ -42,15 +75,21 @@ class SimBridgeNode(Node):
             (geometry_msgs/PointStamped, LED in the arena frame): every tick, each only while
             someone subscribes to it;
         /sim/tick (amphibot_msgs/SimTick): lockstep, "waiting at tick k" with the LED and qpos.
+        /sim/repositioned (std_msgs/Header, reliable): after every reposition, stamp = the sim time
+            at which the robot was placed, frame_id = who asked ("service": a /sim/reposition call);
+            an evaluation whose window holds one was not moved by its gait alone.
     Subscribes:
-        /cpg/setpoints (JointState, rad): realtime mode, the servo targets.
-        /lockstep/setpoints (amphibot_msgs/SetpointBatch): lockstep mode, setpoints by tick.
+        /cpg/setpoints (JointState, rad): realtime mode, the servo targets, mapped by joint name (any
+            order; all of joint_1..joint_7, each once, finite, within +/-pi rad, else the message is
+            rejected with the reason and the servos keep the last good command).
+        /lockstep/setpoints (amphibot_msgs/SetpointBatch): lockstep mode, setpoints by tick (names,
+            finite values within +/-pi rad, first_tick at most 6000 ticks ahead, else rejected).
     Services:
         /sim/reposition (amphibot_msgs/srv/Reposition): robot to the world's start pose (sim time
-        and the CPG untouched).
+        and the CPG untouched); a queue of 1000 requests, so a burst of callers is answered.
     Parameters:
         world, mode (realtime|lockstep), physics_dt_s (0.001), mu_parallel (0.05),
-        mu_perpendicular (1.0), watchdog_s (0.1 s of sim time without setpoints: hold and log),
+        mu_perpendicular (1.0), blocked_joint (0: none; 1..7: that servo holds 0 rad), watchdog_s (0.1 s of sim time without setpoints: hold and log),
         realtime_factor (1.0), lockstep_resend_s (1.0 s wall: re-announce a tick nobody answered).
     The lockstep barrier itself is the CPG's (lab_core.lockstep.CpgGate): this bridge steps
     through every tick it has setpoints for and waits where it has none.
@@ -67,6 +106,9 @@ class SimBridgeNode(Node):
         physics_dt = d("physics_dt_s", 0.001, "physics step [s]; must divide the 10 ms control period")
         mu_par = d("mu_parallel", 0.05, "wheel friction along each element [1]")
         mu_perp = d("mu_perpendicular", 1.0, "wheel friction across each element [1]")
+        blocked = d("blocked_joint", 0, "a damaged module: this joint's servo holds 0 rad (1..7; 0 = none)")
+        if not (isinstance(blocked, int) and 0 <= blocked <= len(JOINT_NAMES)):
+            raise ValueError(f"blocked_joint = {blocked!r}, allowed 0 (none) or 1..{len(JOINT_NAMES)}")
         self._watchdog_ns = round(d("watchdog_s", 0.1, "hold the last command after this much sim time without setpoints [s]") * NS_PER_S)
         self._factor = d("realtime_factor", 1.0, "realtime mode: sim seconds per wall second")
         self._resend_s = d("lockstep_resend_s", 1.0, "lockstep: re-announce an unanswered tick after this wall time [s]")
@@ -76,7 +118,8 @@ class SimBridgeNode(Node):
             raise ValueError(f"realtime_factor = {self._factor!r}, allowed 0.01..100")
         # Nobody renders the bridge's own model: it steps the model without the visual-only geoms
         # (the same dynamics to the bit) and publishes the one with them for renderers.
-        self.sim = Simulation(world, RobotSpec(mu_parallel=mu_par, mu_perpendicular=mu_perp), physics_dt_s=physics_dt,
+        self.sim = Simulation(world, RobotSpec(mu_parallel=mu_par, mu_perpendicular=mu_perp,
+                                               blocked_joints=(blocked,) if blocked else ()), physics_dt_s=physics_dt,
                               visuals=False)
         model = self.sim.model
         # every joint of the model, in qpos order (all are 1-dof: slides and hinges)
@@ -96,8 +139,9 @@ class SimBridgeNode(Node):
         self._pose_pub = self.create_publisher(PoseStamped, "/sim/head_pose", RELIABLE)
         self._led_pub = self.create_publisher(PointStamped, "/sim/led", RELIABLE)
         self._tick_pub = self.create_publisher(SimTick, "/sim/tick", RELIABLE)
+        self._repositioned_pub = self.create_publisher(Header, "/sim/repositioned", RELIABLE)
         self._count_subscribers()
-        self.create_service(Reposition, "/sim/reposition", self._on_reposition)
+        self.create_service(Reposition, "/sim/reposition", self._on_reposition, qos_profile=SERVICE_QOS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self._mode == "realtime":
             self.create_subscription(JointState, "/cpg/setpoints", self._on_setpoints, RELIABLE)
@@ -107,7 +151,7 @@ class SimBridgeNode(Node):
             self._publish_state()
         else:
             self.create_subscription(SetpointBatch, "/lockstep/setpoints", self._on_batch, RELIABLE)
-            self._progress_at = time.monotonic()
+            self._progress_at = self._stepped_at = time.monotonic()
             self.create_timer(0.25, self._on_resend_timer, clock=steady)
             self._publish_state()
             self._wait()
@@ -165,13 +209,12 @@ class SimBridgeNode(Node):
 
     # --- inputs --------------------------------------------------------------------
     def _on_setpoints(self, msg: JointState) -> None:
-        """Realtime mode: the latest setpoints drive the servos until the next ones."""
-        if len(msg.position) != len(JOINT_NAMES):
-            self.get_logger().warning(f"ignored setpoints with {len(msg.position)} positions, expected {len(JOINT_NAMES)}")
-            return
-        positions = np.asarray(msg.position, dtype=float)
-        if not np.all(np.isfinite(positions)):
-            self.get_logger().warning("ignored non-finite setpoints")
+        """Realtime mode: the latest setpoints drive the servos until the next ones (mapped by joint name)."""
+        try:
+            positions = setpoints_by_name(msg.name, msg.position)
+        except ValueError as exc:
+            self.get_logger().warning(f"rejected /cpg/setpoints, the servos keep the last good command: {exc}",
+                                      throttle_duration_sec=2.0)
             return
         self._command = positions
         self._last_setpoint_ns = self._now_ns()
@@ -184,7 +227,8 @@ class SimBridgeNode(Node):
         try:
             self._buffer.receive(batch_from_msg(msg), self.sim.tick)
         except ValueError as exc:
-            self.get_logger().warning(f"ignored setpoint batch from tick {msg.first_tick}: {exc}")
+            self.get_logger().warning(f"rejected /lockstep/setpoints batch from tick {msg.first_tick}: {exc}",
+                                      throttle_duration_sec=2.0)
             return
         self._count_subscribers()
         stepped = False
@@ -194,6 +238,7 @@ class SimBridgeNode(Node):
             self._publish_state()
             stepped = True
         if stepped:
+            self._stepped_at = time.monotonic()
             self._wait()
 
     def _on_reposition(self, _request, response):
@@ -202,6 +247,7 @@ class SimBridgeNode(Node):
         response.success, response.message = True, f"robot at the start pose of {self.sim.world.name}"
         response.x_m, response.y_m, response.yaw_rad = float(x), float(y), float(yaw)
         response.stamp = time_from_ns(self._now_ns())
+        self._repositioned_pub.publish(Header(stamp=response.stamp, frame_id="service"))
         self.get_logger().info(f"repositioned at sim time {self._now_ns() / NS_PER_S:.2f} s")
         return response
 
@@ -217,8 +263,8 @@ class SimBridgeNode(Node):
             if not self._holding and self._now_ns() - self._last_setpoint_ns > self._watchdog_ns:
                 self._holding = True
                 self.get_logger().warning(
-                    f"no setpoints for {self._watchdog_ns / 1e6:.0f} ms of sim time: servos hold the last command "
-                    f"{np.degrees(self._command).round(1).tolist()} deg")
+                    f"no /cpg/setpoints (cpg_node) for {self._watchdog_ns / 1e6:.0f} ms of sim time, at tick "
+                    f"{self.sim.tick}: servos hold the last command {np.degrees(self._command).round(1).tolist()} deg")
             self.sim.step(self._command)
         if steps > 0:
             self._publish_state()
@@ -226,8 +272,13 @@ class SimBridgeNode(Node):
     def _on_resend_timer(self) -> None:
         if time.monotonic() - self._progress_at < self._resend_s:
             return
-        self.get_logger().info(f"lockstep waiting at tick {self.sim.tick} for its setpoints; re-announcing",
-                               throttle_duration_sec=10.0)
+        silent_s = time.monotonic() - self._stepped_at
+        text = (f"lockstep: waiting at tick {self.sim.tick} for /lockstep/setpoints from cpg_node "
+                f"(none for {silent_s:.0f} s); re-announcing the tick")
+        if silent_s < STALL_WARN_S:  # a graph that is still starting
+            self.get_logger().info(text, throttle_duration_sec=10.0)
+        else:
+            self.get_logger().warning(text, throttle_duration_sec=10.0)
         self._count_subscribers()
         self._publish_state()  # for subscribers that joined since (the state of tick 0 goes out before anyone)
         self._wait()

@@ -136,6 +136,9 @@ class RobotSpec:
         torque_limit_nm: servo torque limit, Nm (seed: 4.2 mNm x gear 125).
         armature_kg_m2: reflected rotor inertia per joint, kg m^2.
         joint_limit_rad: mechanical stop and setpoint clamp, +/- rad.
+        blocked_joints: joint numbers (1 = head joint .. 7) of damaged modules whose
+            servo holds zero whatever the CPG sends (the PD servo still acts: it holds
+            the joint straight against the body's forces).
     """
 
     total_length_m: float = BODY_LENGTH_M
@@ -151,6 +154,7 @@ class RobotSpec:
     torque_limit_nm: float = 4.2e-3 * 125
     armature_kg_m2: float = 1.0e-7 * 125**2
     joint_limit_rad: float = math.pi / 2
+    blocked_joints: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         bounds: dict[str, tuple[float, float]] = {
@@ -173,6 +177,10 @@ class RobotSpec:
             raise ValueError(
                 f"RobotSpec.com_drop_m must be in [0, element_height_m/2 = {self.element_height_m / 2}), got {self.com_drop_m!r}"
             )
+        blocked = self.blocked_joints
+        if not isinstance(blocked, tuple) or not all(
+                isinstance(j, int) and not isinstance(j, bool) and 1 <= j <= N_JOINTS for j in blocked):
+            raise ValueError(f"RobotSpec.blocked_joints must be a tuple of joint numbers in [1, {N_JOINTS}], got {blocked!r}")
         for name in ("kp_nm_per_rad", "kd_nm_s_per_rad"):
             gains = getattr(self, name)
             if (

@@ -155,6 +155,13 @@ class Simulation:
         self._element_x = memoryview(d.xpos[self._bodies, 0])
         self._geom_fluid_flat = memoryview(m.geom_fluid.reshape(-1))
         self._fluid_scale_idx = [m.geom(f"{b}_casing").id * m.geom_fluid.shape[1] for b in BODY_NAMES]
+        # A floor whose friction changes at a sim time (lab_core.worlds.FrictionChange), from that tick on.
+        change = self._world.friction_change
+        self._friction_change = change
+        self._friction_change_tick = (math.inf if change is None or self._wheels is None
+                                      else round(change.at_s / control_period_s))
+        # Damaged modules: their servos get 0 rad whatever the setpoints say.
+        self._blocked = tuple(j - 1 for j in self._spec.blocked_joints)
         self._tick = 0
         # The kinematics (mj_kinematics: poses) and the centres of mass (mj_comPos) lag the
         # state until a reader asks for them (see step); the poses alone are enough for most.
@@ -288,8 +295,10 @@ class Simulation:
         # The sum is finite iff every entry is (short of a sum beyond ~1e308, no angle).
         if not _isfinite(sum(values)):
             raise ValueError(f"setpoints_rad must be {N_JOINTS} finite angles (rad), got {setpoints_rad!r}")
+        for j in self._blocked:
+            values[j] = 0.0
         self._servo_ctrl[:] = _array("d", values)
-        if self._pool is not None:
+        if self._pool is not None or self._tick >= self._friction_change_tick:
             self._update_environment()
         elif self._wheels is not None:
             self._wheels.update()
@@ -311,8 +320,16 @@ class Simulation:
             for i, share in zip(self._fluid_scale_idx, f, strict=True):
                 fluid[i] = share if share >= _DRY_FLUID_SCALE or share != share else _DRY_FLUID_SCALE
             self._wheels.update([1.0 - share for share in f])
+        elif self._wheels is not None and self._tick >= self._friction_change_tick:
+            c = self._friction_change
+            self._wheels.update_scaled(c.mu_parallel_scale, c.mu_perpendicular_scale)
         elif self._wheels is not None:
             self._wheels.update()
+
+    @property
+    def friction_changed(self) -> bool:
+        """True once the world's floor friction has changed (``World.friction_change``)."""
+        return self._tick >= self._friction_change_tick
 
     # --- state ---------------------------------------------------------------------------------
 

@@ -126,10 +126,10 @@ def test_water_worlds_use_the_ellipsoid_fluid_model_and_dry_worlds_none() -> Non
 
 
 def test_worlds_registry() -> None:
-    assert set(WORLDS) == {"flat", "slope_up", "slope_down", "water", "ground_to_water"}
+    assert set(WORLDS) == {"flat", "slope_up", "slope_down", "water", "ground_to_water", "friction_change"}
     assert get_world("flat") is WORLDS["flat"]
     assert get_world(WORLDS["water"]) is WORLDS["water"]
-    with pytest.raises(ValueError, match="allowed: flat, ground_to_water, slope_down, slope_up, water"):
+    with pytest.raises(ValueError, match="allowed: flat, friction_change, ground_to_water, slope_down, slope_up, water"):
         get_world("lava")
     aquarium = WORLDS["water"]
     assert aquarium.arena_x_m[1] - aquarium.arena_x_m[0] == pytest.approx(2.5)

@@ -3,6 +3,7 @@
 import math
 import socket
 import threading
+import time
 
 import pytest
 
@@ -102,9 +103,49 @@ def test_client_limit() -> None:
         first = _connect(srv)
         first.sendall(b"GET\n")
         assert _read_line(first) == "NONE\n"  # the first client is served
-        with _connect(srv) as second:
-            assert second.recv(100) == b""
+        with _connect(srv) as second:  # an active client holds the only place: refused, with the reason
+            assert _read_to_eof(second) == b"ERR server full\n"
         first.close()
+
+
+def _read_to_eof(sock: socket.socket) -> bytes:
+    data = bytearray()
+    while chunk := sock.recv(100):
+        data += chunk
+    return bytes(data)
+
+
+def test_idle_clients_are_dropped_so_they_cannot_lock_others_out() -> None:
+    """16 idle connections used to hold every place of the server forever."""
+    with ObservationServer(max_clients=16, idle_timeout_s=0.3) as srv:
+        srv.update(Observation(1.0, 0.5, 0.25, True, "head"))
+        idle = [_connect(srv) for _ in range(16)]
+        try:
+            time.sleep(0.05)
+            # every place taken by clients that are not idle for long yet: a newcomer is refused, with the reason
+            with _connect(srv) as refused:
+                assert _read_to_eof(refused) == b"ERR server full\n"
+            for sock in idle:  # after the timeout each idle client is told why, and closed
+                assert _read_to_eof(sock) == b"ERR idle timeout\n"
+            assert request_observation(*srv.address, timeout_s=TIMEOUT_S) == srv.latest
+        finally:
+            for sock in idle:
+                sock.close()
+
+
+def test_a_streaming_client_is_not_idle() -> None:
+    with ObservationServer(idle_timeout_s=0.2) as srv:
+        with _connect(srv) as client:
+            client.sendall(b"STREAM\n")
+            time.sleep(0.6)
+            srv.update(Observation(2.0, 0.1, 0.2, True, "head"))
+            assert _read_line(client).endswith(" 1 2.000000 head\n")
+
+
+def test_idle_timeout_is_validated() -> None:
+    for bad in (0.0, -1.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match="idle_timeout_s"):
+            ObservationServer(idle_timeout_s=bad)
 
 
 def test_concurrent_updates_are_safe(server) -> None:

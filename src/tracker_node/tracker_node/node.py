@@ -18,7 +18,21 @@ from lab_core.worlds import get_world
 from tracker_node.head import HeadTracker
 from tracker_node.observation import ArenaBounds, Observation
 from tracker_node.sim_camera import CameraFrontend
-from tracker_node.tcp_server import ObservationServer
+from tracker_node.tcp_server import IDLE_TIMEOUT_S, ObservationServer
+
+
+def checked_stamp_ns(stamp, field: str) -> int:
+    """A sim-time stamp in ns; raises ValueError naming ``field`` for a malformed one (nanosec >= 1e9, < 0 s)."""
+    if not 0 <= stamp.nanosec < NS_PER_S:
+        raise ValueError(f"{field}.nanosec = {stamp.nanosec}, allowed 0..{NS_PER_S - 1}")
+    if stamp.sec < 0:
+        raise ValueError(f"{field}.sec = {stamp.sec}, allowed >= 0 (sim time)")
+    return ns_from_time(stamp)
+
+
+def check_finite(field: str, values) -> None:
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{field} holds non-finite values: {list(values)}")
 
 
 def observation_to_msg(obs: Observation) -> TrackerObservation:
@@ -51,7 +65,8 @@ class TrackerNode(Node):
     Parameters:
         mode (head|camera), world, rate_hz (15), noise_std_m (head mode, 0), seed (0),
         width/height/threshold (camera: 800, 600, 192), tcp_port (-1 off, 0 ephemeral),
-        tcp_host (127.0.0.1), lockstep (false), follow (false: head mode, no arena edge).
+        tcp_host (127.0.0.1), tcp_idle_timeout_s (10 s: idle TCP clients are dropped), lockstep (false),
+        follow (false: head mode, no arena edge).
     Also serves the seed's TCP line protocol (tracker_node.tcp_server) when tcp_port >= 0.
     """
 
@@ -71,10 +86,14 @@ class TrackerNode(Node):
         threshold = d("threshold", 192, "camera mode: LED pixels are brighter than this grey level")
         tcp_port = d("tcp_port", -1, "TCP server port; -1 off, 0 any free port")
         tcp_host = d("tcp_host", "127.0.0.1", "TCP server address (loopback by default)")
+        tcp_idle_s = d("tcp_idle_timeout_s", IDLE_TIMEOUT_S,
+                       "TCP server: drop a client that neither streams nor sends a command for this long [s], > 0")
         self._lockstep = d("lockstep", False, "acknowledge every frame on /lockstep/ack")
         follow = d("follow", False, "head mode: follow the robot beyond the arena's edge (simulation protocol)")
         if mode not in ("head", "camera"):
             raise ValueError(f"mode = {mode!r}, allowed: head, camera")
+        if not (isinstance(tcp_idle_s, (int, float)) and math.isfinite(tcp_idle_s) and tcp_idle_s > 0):
+            raise ValueError(f"tcp_idle_timeout_s = {tcp_idle_s!r}, allowed a finite number > 0 s")
         if follow and mode != "head":
             raise ValueError("follow = true needs mode = head: the overhead camera is fixed to the arena")
 
@@ -84,9 +103,10 @@ class TrackerNode(Node):
         self._pub = self.create_publisher(TrackerObservation, "/tracker/observation", RELIABLE)
         self._ack_pub = self.create_publisher(LockstepAck, "/lockstep/ack", RELIABLE)
         self._last: tuple[int, TrackerObservation, int] | None = None  # (stamp ns, msg, next tick)
+        self._sim_ns = -1  # the latest sim time seen [ns]: earlier stamps mean a restarted sim bridge
         self._camera: CameraFrontend | None = None
         self._camera_args = (width, height, threshold, rate_hz, bounds)
-        self._server = ObservationServer(tcp_host, tcp_port) if tcp_port >= 0 else None
+        self._server = ObservationServer(tcp_host, tcp_port, idle_timeout_s=tcp_idle_s) if tcp_port >= 0 else None
         if self._server is not None:
             host, port = self._server.address
             self.get_logger().info(f"TCP observation server on {host}:{port}")
@@ -109,6 +129,21 @@ class TrackerNode(Node):
         self._camera = CameraFrontend(msg.data, *self._camera_args)
         self._tracker = self._camera.tracker
         self.get_logger().info(f"camera built from /robot_description ({len(msg.data)} characters of MJCF)")
+
+    def _follow_sim_time(self, stamp_ns: int) -> None:
+        """Sim time went backwards (a restarted bridge starts again at tick 0): frame it from there.
+
+        Without this the frame clock, ahead of the new sim time, would yield no frame (and, in
+        lockstep, no acknowledgement) until the sim caught up with it: the graph would stall.
+        """
+        if stamp_ns < self._sim_ns:
+            self.get_logger().warning(
+                f"sim time went back from {self._sim_ns / NS_PER_S:.2f} s to {stamp_ns / NS_PER_S:.2f} s "
+                "(sim bridge restarted?): frame clock reset, framing from there")
+            if self._mode == "head" or self._camera is not None:
+                self._tracker.clock.reset()
+            self._last = None
+        self._sim_ns = stamp_ns
 
     def _repeat(self, stamp_ns: int) -> bool:
         """A re-sent state of the frame just processed: answer it again (lockstep retransmission)."""
@@ -136,9 +171,24 @@ class TrackerNode(Node):
         if self._lockstep:
             self._ack_pub.publish(LockstepAck(tick=stamp_ns // TICK_NS, participant=TRACKER, next_tick=next_tick))
 
+    def _reject(self, topic: str, exc: ValueError) -> None:
+        self.get_logger().warning(f"rejected {topic}, no frame from it (the frame clock is untouched): {exc}",
+                                  throttle_duration_sec=2.0)
+
     def _on_wait(self, msg: SimTick) -> None:
         """Lockstep step 2: the frame due where the bridge waits, then the acknowledgement."""
-        stamp_ns = ns_from_time(msg.stamp)
+        try:
+            stamp_ns = checked_stamp_ns(msg.stamp, "stamp")
+            if msg.tick * TICK_NS != stamp_ns:
+                raise ValueError(f"tick = {msg.tick} is not at stamp = {stamp_ns} ns (tick x {TICK_NS} ns)")
+            if self._mode == "head":
+                check_finite("led", (msg.led.x, msg.led.y))
+            elif self._camera is not None:
+                self._camera.check_qpos(msg.qpos)
+        except ValueError as exc:
+            self._reject("/sim/tick", exc)
+            return
+        self._follow_sim_time(stamp_ns)
         if self._repeat(stamp_ns):
             return
         t_s = stamp_ns / NS_PER_S
@@ -152,14 +202,28 @@ class TrackerNode(Node):
             self._emit(stamp_ns, obs)
 
     def _on_led(self, msg: PointStamped) -> None:
-        stamp_ns = ns_from_time(msg.header.stamp)
+        try:
+            stamp_ns = checked_stamp_ns(msg.header.stamp, "header.stamp")
+            check_finite("point", (msg.point.x, msg.point.y))
+        except ValueError as exc:
+            self._reject("/sim/led", exc)
+            return
+        self._follow_sim_time(stamp_ns)
         obs = self._tracker.sample(stamp_ns / NS_PER_S, msg.point.x, msg.point.y)
         if obs is not None:
             self._emit(stamp_ns, obs)
 
     def _on_state(self, msg: JointState) -> None:
-        stamp_ns = ns_from_time(msg.header.stamp)
-        if self._camera_ready() and self._tracker.due(stamp_ns / NS_PER_S):
+        if not self._camera_ready():
+            return
+        try:
+            stamp_ns = checked_stamp_ns(msg.header.stamp, "header.stamp")
+            self._camera.check_state(msg.name, msg.position)
+        except ValueError as exc:
+            self._reject("/sim/state", exc)
+            return
+        self._follow_sim_time(stamp_ns)
+        if self._tracker.due(stamp_ns / NS_PER_S):
             self._emit(stamp_ns, self._camera.observe(msg.name, msg.position, stamp_ns / NS_PER_S))
 
     def destroy_node(self) -> None:

@@ -10,6 +10,7 @@ that model, poses it, and renders the overhead camera through
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import mujoco
@@ -37,18 +38,41 @@ class CameraFrontend:
                                      plane=Plane.horizontal(led_z), arena_bounds=bounds)
         self._qpos_adr = {self.model.joint(j).name: int(self.model.jnt_qposadr[j]) for j in range(self.model.njnt)}
 
+    def check_state(self, names: Sequence[str], positions: Sequence[float]) -> None:
+        """Raise ValueError (naming the field) unless ``names``/``positions`` can pose the model.
+
+        Equal lengths, joints of the model only, each once, finite values [m, rad].
+        """
+        if len(names) != len(positions):
+            raise ValueError(f"name has {len(names)} entries and position {len(positions)}, expected equal lengths")
+        unknown = [n for n in names if n not in self._qpos_adr]
+        if unknown:
+            raise ValueError(f"name holds joints the model on /robot_description lacks: {unknown}")
+        if len(set(names)) != len(names):
+            raise ValueError("name repeats joints")
+        if not all(math.isfinite(q) for q in positions):
+            raise ValueError("position holds non-finite values")
+
+    def check_qpos(self, qpos: Sequence[float]) -> None:
+        """Raise ValueError unless ``qpos`` is a finite qpos vector of the model (nq values)."""
+        if len(qpos) != self.model.nq:
+            raise ValueError(f"qpos has {len(qpos)} values, the model on /robot_description has nq = {self.model.nq}")
+        if not all(math.isfinite(q) for q in qpos):
+            raise ValueError("qpos holds non-finite values")
+
     def observe(self, names: Sequence[str], positions: Sequence[float], stamp_s: float) -> Observation:
-        """Pose the robot (joint name -> qpos value), render, and track the LED."""
+        """Pose the robot (joint name -> qpos value), render, and track the LED.
+
+        Raises ValueError (before touching the pose) for what :meth:`check_state` refuses.
+        """
+        self.check_state(names, positions)
         for name, q in zip(names, positions, strict=True):
-            adr = self._qpos_adr.get(name)
-            if adr is not None:
-                self.data.qpos[adr] = q
+            self.data.qpos[self._qpos_adr[name]] = q
         return self._render(stamp_s)
 
     def observe_qpos(self, qpos: Sequence[float], stamp_s: float) -> Observation:
         """Pose the robot from the model's whole qpos vector, render, and track the LED."""
-        if len(qpos) != self.model.nq:
-            raise ValueError(f"qpos has {len(qpos)} values, the model on /robot_description has nq = {self.model.nq}")
+        self.check_qpos(qpos)
         self.data.qpos[:] = qpos
         return self._render(stamp_s)
 

@@ -21,7 +21,10 @@ wakes; if several updates arrive between two wake-ups only the newest is sent
 (the stamps show it). A client that lets more than 64 KiB of replies pile up
 is disconnected, so a stalled reader cannot grow the server's memory; so is
 one that sends a line longer than 256 bytes. At most ``max_clients`` clients
-are served at once; more are closed on accept.
+are served at once; a client that is not streaming and has sent nothing for
+``idle_timeout_s`` (10 s by default) is sent ``ERR idle timeout`` and closed,
+so idle connections cannot lock the others out; one that connects while all
+places are taken by active clients is sent ``ERR server full`` and closed.
 
 The server binds to 127.0.0.1 by default: the tracker's data is for the lab's
 own PC, not the network.
@@ -33,6 +36,7 @@ import math
 import selectors
 import socket
 import threading
+import time
 from dataclasses import dataclass, field
 
 from tracker_node.observation import Observation
@@ -40,6 +44,8 @@ from tracker_node.observation import Observation
 DEFAULT_HOST = "127.0.0.1"
 MAX_LINE_BYTES = 256
 MAX_PENDING_BYTES = 64 * 1024
+IDLE_TIMEOUT_S = 10.0
+"""Default: a connected client that neither streams nor sends a command for this long is dropped [s]."""
 
 
 def format_observation(obs: Observation) -> str:
@@ -90,6 +96,7 @@ class _Client:
     streaming: bool = False
     close_after_flush: bool = False
     sent_seq: int = 0
+    last_active: float = field(default_factory=time.monotonic)  # monotonic s of the last bytes received
 
 
 class ObservationServer:
@@ -101,18 +108,24 @@ class ObservationServer:
     The socket is bound and listening when the constructor returns.
     """
 
-    def __init__(self, host: str = DEFAULT_HOST, port: int = 0, max_clients: int = 16) -> None:
+    def __init__(self, host: str = DEFAULT_HOST, port: int = 0, max_clients: int = 16,
+                 idle_timeout_s: float = IDLE_TIMEOUT_S) -> None:
         """Bind IPv4 ``host``:``port`` (0 = an ephemeral port) and start serving.
 
+        ``idle_timeout_s`` (s, finite, > 0): drop a client that neither streams nor sends for this long.
+
         Raises:
-            ValueError: bad port or max_clients.
+            ValueError: bad port, max_clients or idle_timeout_s.
             OSError: the address cannot be bound.
         """
         if not 0 <= port <= 65535:
             raise ValueError(f"port must be in 0..65535, got {port}")
         if max_clients < 1:
             raise ValueError(f"max_clients must be >= 1, got {max_clients}")
+        if not (math.isfinite(idle_timeout_s) and idle_timeout_s > 0):
+            raise ValueError(f"idle_timeout_s must be finite and > 0 s, got {idle_timeout_s!r}")
         self._max_clients = max_clients
+        self._idle_timeout_s = float(idle_timeout_s)
         self._lock = threading.Lock()
         self._latest: Observation | None = None
         self._seq = 0
@@ -183,8 +196,9 @@ class ObservationServer:
 
     def _run(self) -> None:
         try:
+            sweep_s = min(1.0, max(0.02, self._idle_timeout_s / 4))
             while True:
-                for key, events in self._selector.select():
+                for key, events in self._selector.select(timeout=sweep_s):
                     client: _Client | None = key.data
                     if client is not None:
                         if events & selectors.EVENT_READ:
@@ -198,6 +212,7 @@ class ObservationServer:
                 with self._lock:
                     if self._closed:
                         return
+                self._drop_idle()
                 self._broadcast()
         finally:
             for client in list(self._clients.values()):
@@ -217,6 +232,13 @@ class ObservationServer:
             client.sent_seq = seq
             self._send(client, line)
 
+    def _drop_idle(self) -> None:
+        limit = time.monotonic() - self._idle_timeout_s
+        for client in [c for c in self._clients.values()
+                       if not c.streaming and not c.close_after_flush and c.last_active < limit]:
+            client.close_after_flush = True
+            self._send(client, b"ERR idle timeout\n")
+
     def _drain_wake(self) -> None:
         try:
             while self._wake_r.recv(4096):
@@ -234,6 +256,12 @@ class ObservationServer:
                 # e.g. the peer reset before accept or fds ran out: keep serving.
                 return
             if len(self._clients) >= self._max_clients:
+                self._drop_idle()
+            if len(self._clients) >= self._max_clients:
+                try:
+                    sock.send(b"ERR server full\n")
+                except OSError:
+                    pass
                 sock.close()
                 continue
             sock.setblocking(False)
@@ -252,6 +280,7 @@ class ObservationServer:
         if not data:
             self._drop(client)
             return
+        client.last_active = time.monotonic()
         client.inbuf += data
         while b"\n" in client.inbuf and client.sock in self._clients:
             raw, _, rest = client.inbuf.partition(b"\n")

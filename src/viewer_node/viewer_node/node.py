@@ -195,13 +195,23 @@ class ViewerNode(Node):
     def _on_tick(self, msg: SimTick) -> None:
         if self._ready():
             stamp_ns = ns_from_time(msg.stamp)
-            self._scene.pose_qpos(msg.qpos, stamp_ns)
+            try:
+                self._scene.pose_qpos(msg.qpos, stamp_ns)
+            except ValueError as exc:
+                self.get_logger().warning(f"rejected /sim/tick, the scene keeps its last pose: {exc}",
+                                          throttle_duration_sec=2.0)
+                return
             self._posed(stamp_ns)
 
     def _on_state(self, msg: JointState) -> None:
         if self._ready():
             stamp_ns = ns_from_time(msg.header.stamp)
-            self._scene.pose_joints(msg.name, msg.position, stamp_ns)
+            try:
+                self._scene.pose_joints(msg.name, msg.position, stamp_ns)
+            except ValueError as exc:
+                self.get_logger().warning(f"rejected /sim/state, the scene keeps its last pose: {exc}",
+                                          throttle_duration_sec=2.0)
+                return
             self._posed(stamp_ns)
 
     def _posed(self, stamp_ns: int) -> None:

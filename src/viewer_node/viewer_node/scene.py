@@ -177,11 +177,20 @@ class Scene:
         """Pose the robot from the model's whole qpos vector (lockstep ``/sim/tick``) at sim time ``stamp_ns``."""
         if len(qpos) != self.model.nq:
             raise ValueError(f"qpos has {len(qpos)} values, the model on /robot_description has nq = {self.model.nq}")
+        if not np.all(np.isfinite(qpos)):
+            raise ValueError("qpos holds non-finite values")
         self.data.qpos[:] = qpos
         self._update(stamp_ns)
 
     def pose_joints(self, names: Sequence[str], positions: Sequence[float], stamp_ns: int) -> None:
-        """Pose the robot from joint name -> position [m or rad] (``/sim/state``); unknown names are ignored."""
+        """Pose the robot from joint name -> position [m or rad] (``/sim/state``); unknown names are ignored.
+
+        Raises ValueError, before touching the pose, for unequal lengths or non-finite values.
+        """
+        if len(names) != len(positions):
+            raise ValueError(f"name has {len(names)} entries and position {len(positions)}, expected equal lengths")
+        if not np.all(np.isfinite(positions)):
+            raise ValueError("position holds non-finite values")
         for name, q in zip(names, positions, strict=True):
             adr = self._qpos_adr.get(name)
             if adr is not None:

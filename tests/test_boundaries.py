@@ -1,0 +1,261 @@
+"""Every node boundary refuses bad input with a reason, stays up, and keeps its last good state.
+
+Regression tests of issue 10's defects on the node side: a future-stamped /gait was
+acknowledged but never ran; /cpg/setpoints with unknown joint names or 1e6 rad were
+applied silently; one /sim/state with mismatched lengths killed the camera tracker; a
+burst of /sim/reposition calls left most callers unanswered; a bad parameter value
+stopped a node with a traceback; SIGTERM printed a traceback from the CPG's 10 ms thread.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+import rclpy
+from amphibot_msgs.msg import GaitParameters, TrackerObservation
+from amphibot_msgs.srv import Reposition
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+
+from graph_util import processes, run_cli, wait_for
+from lab_core.gait import GaitParams
+from lab_core.robot import JOINT_NAMES
+from lab_core.ros import gait_to_msg
+
+RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+NS = 1_000_000_000
+
+
+# --- the bridge's mapping of /cpg/setpoints by joint name (no graph) ---------------------------
+def test_setpoints_are_mapped_by_joint_name_in_any_order():
+    from sim_bridge.node import setpoints_by_name
+
+    names = list(reversed(JOINT_NAMES))
+    got = setpoints_by_name(names, [0.1 * i for i in range(7)])
+    assert got.tolist() == [0.1 * i for i in reversed(range(7))]
+
+
+@pytest.mark.parametrize("names, positions, match", [
+    (["joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6", "elbow"], [0.0] * 7, "unknown joints"),
+    (list(JOINT_NAMES), [0.0] * 6, "equal lengths"),
+    (list(JOINT_NAMES[:6]), [0.0] * 6, "lacks joints"),
+    ([], [0.0] * 7, "equal lengths"),
+    (list(JOINT_NAMES[:6]) + ["joint_1"], [0.0] * 7, "repeats"),
+    (list(JOINT_NAMES), [0.0] * 6 + [1e6], "beyond"),
+    (list(JOINT_NAMES), [0.0] * 6 + [math.nan], "non-finite"),
+    (list(JOINT_NAMES), [math.inf] + [0.0] * 6, "non-finite"),
+])
+def test_bad_setpoints_are_refused_naming_the_field(names, positions, match):
+    from sim_bridge.node import setpoints_by_name
+
+    with pytest.raises(ValueError, match=match):
+        setpoints_by_name(names, positions)
+
+
+# --- a realtime graph fed bad input ----------------------------------------------------------------
+@pytest.fixture(scope="module")
+def graph(tmp_path_factory):
+    with processes(tmp_path_factory.mktemp("boundaries")) as procs:
+        procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge"])
+        procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "use_sim_time:=true"])
+        procs.start("tracker_node", ["ros2", "run", "tracker_node", "tracker_node", "--ros-args",
+                                     "-p", "use_sim_time:=true", "-p", "mode:=camera",
+                                     "-p", "width:=200", "-p", "height:=150", "-p", "rate_hz:=5.0"])
+        rclpy.init()
+        node = rclpy.create_node("boundary_probe")
+        got: dict[str, list] = {"ack": [], "obs": [], "repositioned": []}
+        node.create_subscription(GaitParameters, "/cpg/gait_ack", got["ack"].append, RELIABLE)
+        node.create_subscription(TrackerObservation, "/tracker/observation", got["obs"].append, RELIABLE)
+        node.create_subscription(Header, "/sim/repositioned", got["repositioned"].append, RELIABLE)
+        pubs = {
+            "gait": node.create_publisher(GaitParameters, "/gait", RELIABLE),
+            "setpoints": node.create_publisher(JointState, "/cpg/setpoints", RELIABLE),
+            "state": node.create_publisher(JointState, "/sim/state", RELIABLE),
+        }
+
+        def spin_until(predicate, timeout: float, what: str) -> None:
+            deadline = time.monotonic() + timeout
+            while not predicate():
+                if time.monotonic() > deadline:
+                    logs = "\n".join(f"--- {n}\n{procs.log(n)[-1500:]}" for n, _ in procs.procs)
+                    pytest.fail(f"timed out after {timeout} s waiting for {what}\n{logs}")
+                rclpy.spin_once(node, timeout_sec=0.05)
+
+        try:
+            spin_until(lambda: len(got["obs"]) >= 2, 90.0, "camera observations")
+            spin_until(lambda: all(p.get_subscription_count() for p in pubs.values()), 30.0, "the nodes' subscriptions")
+            yield procs, node, got, pubs, spin_until
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+        for name in ("sim_bridge", "cpg_node", "tracker_node"):
+            assert procs.alive(name), procs.log(name)
+
+
+def _stamp_ns(stamp) -> int:
+    return stamp.sec * NS + stamp.nanosec
+
+
+def test_future_stamped_gait_is_rejected_not_acknowledged_and_a_good_one_still_runs(graph):
+    procs, node, got, pubs, spin_until = graph
+    now_ns = _stamp_ns(got["obs"][-1].header.stamp)
+    gait = GaitParams.straight(1.0, math.radians(30.0), 0.75, 0.8)
+    far = gait_to_msg(gait, now_ns + 1000 * NS)
+    pubs["gait"].publish(far)
+    bad = gait_to_msg(gait)
+    bad.phase_lag_cycles = math.nan
+    pubs["gait"].publish(bad)
+    good = gait_to_msg(gait)
+    spin_until(lambda: "ahead of the MCU's clock" in procs.log("cpg_node") and "phase_lag_cycles" in procs.log("cpg_node"),
+               10.0, "the two rejections in the CPG's log")
+    pubs["gait"].publish(good)
+    spin_until(lambda: got["ack"], 10.0, "the good gait's acknowledgement")
+    assert got["ack"] == [good], "only the good gait is acknowledged"
+    assert "max_gait_lead_s" in procs.log("cpg_node")
+
+
+@pytest.mark.parametrize("names, positions, reason", [
+    (["joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6", "joint_99"], [0.0] * 7, "unknown joints"),
+    (list(JOINT_NAMES), [1e6] * 7, "beyond"),
+    (list(JOINT_NAMES), [0.1] * 3, "equal lengths"),
+    (list(JOINT_NAMES), [math.nan] * 7, "non-finite"),
+])
+def test_bad_setpoints_are_rejected_by_the_bridge_with_the_reason(graph, names, positions, reason):
+    procs, node, got, pubs, spin_until = graph
+    before = procs.log("sim_bridge").count("rejected /cpg/setpoints")
+    time.sleep(2.1)  # the bridge's rejections are throttled to one per 2 s
+    pubs["setpoints"].publish(JointState(name=names, position=positions))
+    spin_until(lambda: procs.log("sim_bridge").count("rejected /cpg/setpoints") > before, 10.0, "the rejection")
+    assert reason in procs.log("sim_bridge").rsplit("rejected /cpg/setpoints", 1)[1]
+    assert procs.alive("sim_bridge")
+
+
+def test_sim_state_with_mismatched_lengths_does_not_kill_the_camera_tracker(graph):
+    procs, node, got, pubs, spin_until = graph
+    bad = JointState(name=["root_x", "root_y"], position=[1.0])
+    bad.header.stamp = got["obs"][-1].header.stamp
+    pubs["state"].publish(bad)
+    spin_until(lambda: "rejected /sim/state" in procs.log("tracker_node"), 10.0, "the tracker's rejection")
+    assert "equal lengths" in procs.log("tracker_node")
+    n = len(got["obs"])
+    spin_until(lambda: len(got["obs"]) >= n + 2, 20.0, "observations after the bad state")
+    assert procs.alive("tracker_node")
+
+
+def test_a_burst_of_reposition_calls_gets_every_caller_an_answer(graph):
+    procs, node, got, pubs, spin_until = graph
+    n_before = len(got["repositioned"])
+    clients = [node.create_client(Reposition, "/sim/reposition", qos_profile=RELIABLE) for _ in range(30)]
+    try:
+        for client in clients:
+            assert client.wait_for_service(timeout_sec=10.0)
+        futures = [client.call_async(Reposition.Request()) for client in clients for _ in range(2)]
+        spin_until(lambda: all(f.done() for f in futures), 30.0,
+                   f"60 answers ({sum(f.done() for f in futures)} so far)")
+        assert all(f.result().success for f in futures)
+        spin_until(lambda: len(got["repositioned"]) >= n_before + 60, 10.0, "60 /sim/repositioned")
+        assert {h.frame_id for h in got["repositioned"][n_before:]} == {"service"}
+    finally:
+        for client in clients:
+            node.destroy_client(client)
+
+
+# --- parameters and signals --------------------------------------------------------------------------
+@pytest.mark.parametrize("package, parameter, names", [
+    ("sim_bridge", "mode:=fast", ["mode", "realtime, lockstep"]),
+    ("sim_bridge", "world:=moon", ["world", "flat"]),
+    ("sim_bridge", "realtime_factor:=1000.0", ["realtime_factor", "0.01..100"]),
+    ("cpg_node", "mode:=fast", ["mode", "realtime, lockstep"]),
+    ("cpg_node", "integrator:=rk4", ["integrator", "fixed_point, float64"]),
+    ("cpg_node", "oscillator:=hopf", ["oscillator", "matsuoka"]),
+    ("cpg_node", "link_loss:=1.5", ["link_loss", "0..1"]),
+    ("cpg_node", "link_latency_ms:=abc", ["link_latency_ms", "0..10000"]),
+    ("cpg_node", "amplitude_deg:=400.0", ["amplitude_deg"]),
+    ("tracker_node", "mode:=lidar", ["mode", "head, camera"]),
+    ("tracker_node", "tcp_idle_timeout_s:=-1.0", ["tcp_idle_timeout_s", "> 0"]),
+    ("tracker_node", "rate_hz:=abc", ["rate_hz"]),
+    ("viewer_node", "rate_hz:=0.0", ["rate_hz", "0.1..1000"]),
+])
+def test_a_bad_parameter_stops_the_node_with_one_line_and_no_traceback(package, parameter, names):
+    out = run_cli(["ros2", "run", package, package, "--ros-args", "-p", parameter], timeout=60)
+    text = out.stdout + out.stderr
+    assert out.returncode == 2, text
+    assert "Traceback" not in text, text
+    [line] = [ln for ln in text.splitlines() if "error" in ln]
+    assert line.startswith(f"[{package}] error:"), text
+    assert all(n in line for n in names), line
+
+
+@pytest.mark.parametrize("package, args, ready", [
+    ("cpg_node", [], "CPG ready"),
+    ("sim_bridge", [], "sim ready"),
+    ("tracker_node", ["-p", "tcp_port:=0"], "tracker ready"),
+    ("viewer_node", [], "viewer ready"),
+])
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_every_node_stops_on_a_signal_without_a_traceback(tmp_path, package, args, ready, sig):
+    log = tmp_path / f"{package}.log"
+    with open(log, "wb") as out:
+        proc = subprocess.Popen(["ros2", "run", package, package, "--ros-args", *args], stdout=out,
+                                stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        wait_for(lambda: ready in log.read_text(errors="replace"), 60.0, 0.2, f"{package} ready")
+        time.sleep(1.0)  # the CPG's 10 ms thread and the bridge's timer running
+        os.killpg(proc.pid, sig)
+        rc = proc.wait(timeout=15)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    text = log.read_text(errors="replace")
+    assert rc == 0, text
+    assert "Traceback" not in text and "context is invalid" not in text, text
+
+
+def test_a_stalled_lockstep_graph_names_the_silent_node_and_topic(tmp_path):
+    """Bridge and CPG in lockstep without the tracker and the optimizer they wait for."""
+    with processes(tmp_path) as procs:
+        procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "mode:=lockstep"])
+        procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "mode:=lockstep",
+                                 "-p", "lockstep_participants:=[tracker_node, optimizer_node]"])
+        wait_for(lambda: "waiting for /lockstep/ack from optimizer_node, tracker_node" in procs.log("cpg_node")
+                 and "[WARN]" in procs.log("sim_bridge"), 40.0, 0.5, "both stall messages")
+        cpg = procs.log("cpg_node")
+        assert "at frame tick 0" in cpg and "is tracker_node running?" in cpg, cpg
+        bridge = procs.log("sim_bridge")
+        assert "waiting at tick 0 for /lockstep/setpoints from cpg_node" in bridge, bridge
+
+
+def test_viewer_and_camera_refuse_a_mismatched_state_before_touching_the_pose():
+    import numpy as np
+
+    from sim_bridge.sim import Simulation
+    from tracker_node.sim_camera import CameraFrontend
+    from viewer_node.scene import Scene
+
+    mjcf = Simulation("flat").description_mjcf
+    scene = Scene(mjcf)
+    camera = CameraFrontend(mjcf, 80, 60)
+    try:
+        for data, pose, pose_qpos in ((scene.data, lambda n, p: scene.pose_joints(n, p, 0),
+                                       lambda q: scene.pose_qpos(q, 0)),
+                                      (camera.data, lambda n, p: camera.observe(n, p, 0.0),
+                                       lambda q: camera.observe_qpos(q, 0.0))):
+            before = np.array(data.qpos)
+            with pytest.raises(ValueError, match="equal lengths"):
+                pose(["joint_1", "joint_2"], [0.5])
+            with pytest.raises(ValueError, match="non-finite"):
+                pose(["joint_1"], [math.nan])
+            with pytest.raises(ValueError, match="non-finite"):
+                pose_qpos([math.nan] * len(before))
+            np.testing.assert_array_equal(data.qpos, before)
+        with pytest.raises(ValueError, match="lacks"):
+            camera.observe(["joint_1", "elbow"], [0.1, 0.2], 0.0)
+    finally:
+        camera.close()

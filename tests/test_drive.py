@@ -1,0 +1,72 @@
+"""`amphibot drive` in a real terminal (tmux on its own socket): keys in, screen text out.
+
+The teleop starts the lockstep graph and the operator node; pressing w speeds the robot up,
+a turns it left, e switches the library environment, q quits and stops the graph.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+from amphibot.library import gaits_from_reproduce
+from optimizer_node.library import GaitLibrary
+
+pytestmark = pytest.mark.graph
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _tmux(socket: str, *args: str) -> str:
+    return subprocess.run(["tmux", "-L", socket, *args], capture_output=True, text=True, timeout=10).stdout
+
+
+def _screen_until(socket: str, pattern: str, timeout_s: float) -> re.Match:
+    deadline = time.monotonic() + timeout_s
+    screen = ""
+    while time.monotonic() < deadline:
+        screen = _tmux(socket, "capture-pane", "-p")
+        if (m := re.search(pattern, screen)) is not None:
+            return m
+        time.sleep(0.2)
+    raise AssertionError(f"no {pattern!r} on the screen within {timeout_s} s:\n{screen}")
+
+
+@pytest.mark.skipif(shutil.which("tmux") is None, reason="tmux is not installed (ros_ws/test.sh installs it)")
+def test_drive_steers_the_robot_from_the_keyboard(tmp_path):
+    library = tmp_path / "library.sqlite"
+    with GaitLibrary(library) as lib:
+        for g in gaits_from_reproduce(REPO / "docs" / "reproduce", None, "test"):
+            if g.environment in ("flat", "water"):
+                lib.add(g)
+    socket = f"amphibot-drive-test-{os.getpid()}"
+    rc = tmp_path / "rc"
+    cmd = (f"amphibot drive --mode lockstep --library {library} --out {tmp_path} 2> {tmp_path / 'stderr'}; "
+           f"echo $? > {rc}; sleep 60")
+    subprocess.run(["tmux", "-L", socket, "new-session", "-d", "-x", "130", "-y", "30", cmd], check=True, timeout=10)
+    try:
+        _screen_until(socket, r"state driving", 60.0)
+        for _ in range(6):
+            _tmux(socket, "send-keys", "w")
+            time.sleep(0.1)
+        _screen_until(socket, r"wanted speed 0\.300 m/s", 5.0)
+        measured = _screen_until(socket, r"nu 0\.[5-9]\d* Hz.*\n.*measured (0\.[1-9]\d*) m/s", 30.0)
+        print(f"\nat 0.300 m/s wanted the screen shows {measured.group(1)} m/s measured")
+        _tmux(socket, "send-keys", "a")
+        _screen_until(socket, r"turn \+0\.25\n", 10.0)  # the gait line: A_L > A_R
+        yaw = _screen_until(socket, r"yaw rate \+(\d\.\d\d) rad/s", 30.0)
+        assert float(yaw.group(1)) > 0.0
+        _tmux(socket, "send-keys", "e")
+        _screen_until(socket, r"environment water", 15.0)
+        _tmux(socket, "send-keys", "q")
+        deadline = time.monotonic() + 20.0
+        while not rc.exists() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert rc.exists() and rc.read_text().strip() == "0", (tmp_path / "stderr").read_text()
+    finally:
+        _tmux(socket, "kill-server")
