@@ -5,16 +5,15 @@
 set -eo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bash "$ROOT/ros_ws/bootstrap.sh"
-# Test-only system tool: watching the wire for DDS traffic that leaves localhost.
-if ! command -v tcpdump >/dev/null 2>&1 && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq tcpdump >/dev/null 2>&1 \
-    || { apt-get update -qq >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq tcpdump >/dev/null; }
-fi
-# Test-only system tool: a terminal for the `amphibot drive` teleop test (keys in, screen out).
-if ! command -v tmux >/dev/null 2>&1 && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq tmux >/dev/null 2>&1 \
-    || { apt-get update -qq >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq tmux >/dev/null; }
-fi
+# Test-only system tools (Debian packages, installed when root and missing): tcpdump watches
+# the wire for DDS traffic that leaves localhost; tmux is the terminal of the `amphibot drive` test.
+need_tool() {
+  command -v "$1" >/dev/null 2>&1 || [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null 2>&1 && return 0
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$1" >/dev/null 2>&1 \
+    || { apt-get update -qq >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$1" >/dev/null; }
+}
+need_tool tcpdump
+need_tool tmux
 # shellcheck disable=SC1091
 source "$ROOT/ros_ws/install/setup.bash"
 cd "$ROOT"
