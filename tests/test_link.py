@@ -132,7 +132,7 @@ def test_realtime_link_delays_both_directions_and_a_dead_link_acknowledges_nothi
 
 def test_the_cli_hands_the_link_to_the_cpg_node_only():
     from amphibot.cli import _link_parameters, build_parser
-    from amphibot.graph import graph_specs, radio_link
+    from amphibot.graph import graph_specs
 
     args = build_parser().parse_args(["launch", "--mode", "lockstep", "--link-loss", "0.3", "--link-latency-ms", "20"])
     link = _link_parameters(args)
@@ -140,7 +140,5 @@ def test_the_cli_hands_the_link_to_the_cpg_node_only():
     specs = {s.name: s.parameters for s in graph_specs("lockstep", link=link)}
     assert {k: v for k, v in specs["cpg_node"].items() if k.startswith("link_")} == link
     assert not any(k.startswith("link_") for name, p in specs.items() if name != "cpg_node" for k in p)
-    with radio_link(link):  # `amphibot optimize` builds its graph further down
-        assert graph_specs("lockstep")[1].parameters["link_loss"] == 0.3
     assert "link_loss" not in graph_specs("lockstep")[1].parameters
     assert _link_parameters(build_parser().parse_args(["launch"])) == {}, "a perfect link changes no command line"

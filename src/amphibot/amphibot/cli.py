@@ -25,7 +25,7 @@ import math
 import sys
 from pathlib import Path
 
-from amphibot.graph import MODES, TRACKERS, Graph, graph_specs, radio_link, supervise
+from amphibot.graph import MODES, TRACKERS, Graph, graph_specs, supervise
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
 
@@ -95,8 +95,7 @@ def _optimize(args: argparse.Namespace) -> int:
         print(f"amphibot optimize: error: --link-* needs a graph this command starts ({where}; "
               "give them to `amphibot launch` instead)", file=sys.stderr)
         return 2
-    with radio_link(link):
-        return run_optimize(args)
+    return run_optimize(args, link=link)
 
 
 def _sweep(args: argparse.Namespace) -> int:

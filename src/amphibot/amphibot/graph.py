@@ -17,9 +17,7 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
-from contextvars import ContextVar
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
@@ -28,23 +26,6 @@ from lab_core.lockstep import OPTIMIZER, TRACKER
 
 MODES = ("realtime", "lockstep")
 TRACKERS = ("head", "camera")
-
-_RADIO_LINK: ContextVar[dict[str, object] | None] = ContextVar("radio_link", default=None)
-
-
-@contextmanager
-def radio_link(parameters: dict[str, object]) -> Iterator[None]:
-    """Every graph built inside gives its CPG these radio link parameters (link_loss, link_latency_ms, ...).
-
-    For commands whose graph is built further down (``amphibot optimize``): the CLI sets the
-    link once around the command instead of threading it through every layer.
-    """
-    token = _RADIO_LINK.set(dict(parameters))
-    try:
-        yield
-    finally:
-        _RADIO_LINK.reset(token)
-
 
 @dataclass(frozen=True)
 class NodeSpec:
@@ -103,8 +84,7 @@ def graph_specs(
 
     ``foxglove_port`` >= 0 starts the viewer with its Foxglove WebSocket server on that port
     (0: any free one), bound to 127.0.0.1. ``link``: the CPG's radio link parameters
-    (``link_loss``, ``link_latency_ms``, ``link_jitter_ms``, ``link_seed``); default: those of
-    the enclosing :func:`radio_link`, else a perfect link.
+    (``link_loss``, ``link_latency_ms``, ``link_jitter_ms``, ``link_seed``); default: a perfect link.
     """
     if mode not in MODES:
         raise ValueError(f"mode = {mode!r}, allowed: {', '.join(MODES)}")
@@ -118,7 +98,7 @@ def graph_specs(
         # tracker need no /clock (one message less to handle per frame for each).
         NodeSpec("cpg_node", "cpg_node", {"mode": mode, "use_sim_time": not lockstep,
                                           **({"lockstep_participants": participants} if lockstep else {}),
-                                          **((_RADIO_LINK.get() or {}) if link is None else link)}),
+                                          **(link or {})}),
         NodeSpec("tracker_node", "tracker_node", {"mode": tracker, "world": world, "lockstep": lockstep,
                                                   "use_sim_time": not lockstep}),
     ]

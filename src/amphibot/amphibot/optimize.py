@@ -52,15 +52,15 @@ def check_resume(folder: Path, store_path: Path, run_id: str) -> bool:
     return True
 
 
-def run_optimize(args: argparse.Namespace) -> int:
+def run_optimize(args: argparse.Namespace, link: dict[str, object] | None = None) -> int:
     try:
-        return _run_optimize(args)
+        return _run_optimize(args, link)
     except GraphFailure as exc:
         print(f"amphibot: error: {exc}", file=sys.stderr)
         return 1
 
 
-def _run_optimize(args: argparse.Namespace) -> int:
+def _run_optimize(args: argparse.Namespace, link: dict[str, object] | None) -> int:
     from amphibot.record import run_bag_dir
     from optimizer_node.campaign import Request, parse_protocol_overrides
     from optimizer_node.store import RunStore
@@ -100,7 +100,7 @@ def _run_optimize(args: argparse.Namespace) -> int:
             info.update(status=result.status.name, message=result.message, sim_s=outcome.sim_s,
                         store=str(store_path.resolve()))
         else:
-            result_msg = _optimize_graph(args, request, store_path, folder, bar, task, bag_dir)
+            result_msg = _optimize_graph(args, request, store_path, folder, bar, task, bag_dir, link)
             rows = rows_from_msgs(result_msg.evaluations)
             info.update(status="SUCCEEDED" if result_msg.success else "FAILED", message=result_msg.message)
             if not args.attach:
@@ -128,8 +128,10 @@ def _run_optimize(args: argparse.Namespace) -> int:
     return 0 if out["best"] is not None else 1
 
 
-def _optimize_graph(args, request, store_path: Path, folder: Path, bar, task, bag_dir: Path | None = None):
-    """Drive the Optimize action with a progress bar; launch the graph first unless --attach; record into bag_dir."""
+def _optimize_graph(args, request, store_path: Path, folder: Path, bar, task, bag_dir: Path | None = None,
+                    link: dict[str, object] | None = None):
+    """Drive the Optimize action with a progress bar; launch the graph first unless --attach (its CPG with the
+    radio ``link`` parameters); record into bag_dir."""
     from amphibot.record import recording
 
     def on_status(completed: int, status: str) -> None:
@@ -139,7 +141,8 @@ def _optimize_graph(args, request, store_path: Path, folder: Path, bar, task, ba
         return optimize_graph(request, mode=args.mode, tracker=args.tracker, noise_std_m=args.noise, seed=args.seed,
                               store_path=store_path, log_dir=folder / "logs", attach=args.attach, on_status=on_status,
                               before_goal=None if recorder is None else recorder.wait_until_recording,
-                              wait_for_hold=recorder is not None and args.mode == "lockstep" and not args.attach)
+                              wait_for_hold=recorder is not None and args.mode == "lockstep" and not args.attach,
+                              link=link)
 
 
 def _last_line(path: Path) -> str:
@@ -185,7 +188,7 @@ class _HoldWatch:
 
 def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed: int, store_path: Path,
                    log_dir: Path, attach: bool = False, on_status=lambda completed, status: None,
-                   before_goal=None, wait_for_hold: bool = False):
+                   before_goal=None, wait_for_hold: bool = False, link: dict[str, object] | None = None):
     """Run ``request`` through the Optimize action of a graph and return the action's result.
 
     Launches the four nodes in ``mode`` first (their logs in ``log_dir``) unless ``attach``; the
@@ -212,7 +215,8 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
         specs = graph_specs(mode, request.world, tracker, optimizer=True, optimizer_parameters={
             "store_path": str(store_path.resolve()), "hold_when_idle": mode == "lockstep",
             **({"protocol_settings": protocol_settings} if protocol_settings else {})},
-            extra={"tracker_node": {"noise_std_m": noise_std_m, "seed": seed, "follow": request.tracker_follows}})
+            extra={"tracker_node": {"noise_std_m": noise_std_m, "seed": seed, "follow": request.tracker_follows}},
+            link=link)
         graph = Graph(specs, sink=lambda _line: None, log_dir=log_dir).start()
     rclpy.init()
     node = rclpy.create_node("amphibot_optimize")

@@ -289,8 +289,9 @@ class OptimizerNode(Node):
                     stamp_ns = round(command.apply_at_s * NS_PER_S)
                 msg = gait_to_msg(gait_of(command.x, self._frequency), stamp_ns, command.restart)
                 self._gait_pub.publish(msg)
+                self._awaited_gait = msg  # resent every 0.5 s until the CPG acknowledges it (a lossy radio)
                 if self._lockstep:  # the sim must not pass the apply tick before the CPG has the gait
-                    self._blocked, self._awaited_gait, self._blocked_since = "gait", msg, time.monotonic()
+                    self._blocked, self._blocked_since = "gait", time.monotonic()
             elif isinstance(command, Report):
                 self._report(command)
                 if self._goal_handle.is_cancel_requested and not (self._queue and isinstance(self._queue[0], Finished)):
@@ -364,12 +365,17 @@ class OptimizerNode(Node):
         self._pump()
 
     def _resend_gait(self) -> None:
-        if self._blocked == "gait" and self._awaited_gait is not None:
+        """Radio retries, in both modes: in realtime a lost gait would otherwise never run (the
+        evaluation would be voided for it); in lockstep the sim holds until the acknowledgement."""
+        if self._awaited_gait is not None:
             self._gait_pub.publish(self._awaited_gait)
 
     def _on_cpg_gait_ack(self, msg: GaitParameters) -> None:
-        if self._blocked == "gait" and msg == self._awaited_gait:
-            self._blocked, self._awaited_gait = None, None
+        if self._awaited_gait is None or msg != self._awaited_gait:
+            return
+        self._awaited_gait = None
+        if self._blocked == "gait":
+            self._blocked = None
             self._pump()
 
     # --- observations ----------------------------------------------------------------
