@@ -11,6 +11,10 @@ although measured at other sim times after other histories), and end with the sa
 speed. The same graph also shows cancel (CANCELED at an evaluation boundary, then resumed to the
 same result), a teleport inside a window (voided), and the bounds: a dead CPG in lockstep and a
 dead tracker in realtime each end the run FAILED with a message naming the silent node, resumable.
+
+The suite itself is a lockstep participant (``fault_suite`` in the CPG's list): it acknowledges a frame
+only after it has checked its kill point on that frame, so the sim cannot run past a kill point
+however slow the machine is, and every kill lands where the test says.
 """
 
 from __future__ import annotations
@@ -26,16 +30,19 @@ from pathlib import Path
 import pytest
 import rclpy
 from amphibot_msgs.action import Optimize
-from amphibot_msgs.msg import GaitParameters, TrackerObservation
+from amphibot_msgs.msg import GaitParameters, LockstepAck, TrackerObservation
 from amphibot_msgs.srv import Reposition
 from rclpy.action import ActionClient
 
 from graph_util import processes, run_cli, wait_for
-from lab_core.ros import LATCHED, RELIABLE
+from lab_core.robot import TICK_NS
+from lab_core.ros import LATCHED, RELIABLE, ns_from_time
 
 pytestmark = pytest.mark.graph
 
 SETTLE_S, MEASURE_S, BUDGET = 1.0, 3.0, 6
+SUITE = "fault_suite"
+"""The test's node: a lockstep participant, so that the sim waits for its kill-point checks."""
 PROTOCOL_SETTINGS = f"settle_s={SETTLE_S},measure_s={MEASURE_S}"
 
 
@@ -47,7 +54,7 @@ def _node_cmds(store: Path, **optimizer: object) -> dict[str, list[str]]:
     extra = [f"{k}:={v}" for k, v in optimizer.items()]
     return {
         "sim_bridge": _cmd("sim_bridge", "mode:=lockstep"),
-        "cpg_node": _cmd("cpg_node", "mode:=lockstep", "lockstep_participants:=[tracker_node, optimizer_node]"),
+        "cpg_node": _cmd("cpg_node", "mode:=lockstep", f"lockstep_participants:=[tracker_node, optimizer_node, {SUITE}]"),
         "tracker_node": _cmd("tracker_node", "lockstep:=true", "follow:=true"),
         "optimizer_node": _cmd("optimizer_node", f"store_path:={store}", "lockstep:=true", "hold_when_idle:=true",
                                "use_sim_time:=true", f"protocol_settings:={PROTOCOL_SETTINGS}", *extra),
@@ -105,11 +112,21 @@ class Graph:
         return self.current[name].poll() is None
 
     def listen(self, node) -> None:
+        """Follow observations and restart reports; hold each frame until :meth:`release`."""
+        self._ack_pub = node.create_publisher(LockstepAck, "/lockstep/ack", RELIABLE)
+        self._pending: int | None = None  # the frame tick seen but not yet checked
+        self._released: int | None = None
+
         def stamp(s) -> float:
             return s.sec + s.nanosec * 1e-9
 
         def on_obs(m) -> None:
             self.obs_t = stamp(m.header.stamp)
+            tick = ns_from_time(m.header.stamp) // TICK_NS
+            if tick == self._released:  # a frame re-announced (a restarted node needs the ack again)
+                self._ack_pub.publish(LockstepAck(tick=tick, participant=SUITE))
+            else:
+                self._pending = tick
 
         def on_gait(m) -> None:
             if m.restart:
@@ -118,13 +135,22 @@ class Graph:
         node.create_subscription(TrackerObservation, "/tracker/observation", on_obs, RELIABLE)
         node.create_subscription(GaitParameters, "/cpg/gait", on_gait, LATCHED)
 
+    def release(self) -> None:
+        """The kill points were checked on the pending frame: acknowledge it, the sim moves on."""
+        if self._pending is not None:
+            self._ack_pub.publish(LockstepAck(tick=self._pending, participant=SUITE))
+            self._released, self._pending = self._pending, None
 
-def _spin_until(node, predicate, timeout: float, what: str) -> None:
+
+def _spin_until(node, graph: Graph, predicate, timeout: float, what: str) -> None:
+    """Spin until ``predicate()``; each frame is released only after the predicate saw it false,
+    so the frame where it turns true is held for the caller (a kill lands on it)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.02)
         if predicate():
             return
+        graph.release()
     raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
@@ -143,10 +169,14 @@ def _in_window(graph: Graph, store: Path, run_id: str, index: int, into_s: float
     return check
 
 
-def _finish(client, procs, name: str, timeout: float = 240.0) -> dict:
+def _finish(client, procs, name: str, node=None, graph: Graph | None = None, timeout: float = 240.0) -> dict:
+    """The client's JSON summary once it exits; with ``node``, the suite keeps releasing frames meanwhile."""
     try:
-        client.wait(timeout=timeout)
-    except subprocess.TimeoutExpired:
+        if node is None:
+            client.wait(timeout=timeout)
+        else:
+            _spin_until(node, graph, lambda: client.poll() is not None, timeout, name)
+    except (subprocess.TimeoutExpired, AssertionError):
         pytest.fail(f"{name} did not finish:\n" + procs.log(name)[-3000:])
     assert client.returncode == 0, procs.log(name)[-3000:]
     return json.loads(procs.log(name).strip().splitlines()[-1])
@@ -163,19 +193,16 @@ def undisturbed(tmp_path_factory):
         graph = Graph(procs, _node_cmds(store, observation_timeout_s=6.0))
         for name in ("sim_bridge", "cpg_node", "tracker_node", "optimizer_node"):
             graph.start(name)
-        t0 = time.monotonic()
-        out["summary"] = _finish(_client(procs, "client_u", "u", tmp / "runs"), procs, "client_u")
-        out["wall_s"] = time.monotonic() - t0
-        out["rows"] = _rows(store, "u")
-
         rclpy.init()
-        node = rclpy.create_node("fault_suite")
+        node = rclpy.create_node(SUITE)
         try:
             graph.listen(node)
+            out["summary"] = _finish(_client(procs, "client_u", "u", tmp / "runs"), procs, "client_u", node, graph)
+            out["rows"] = _rows(store, "u")
             action = ActionClient(node, Optimize, "/optimize")
             reposition = node.create_client(Reposition, "/sim/reposition")
             assert action.wait_for_server(timeout_sec=30) and reposition.wait_for_service(timeout_sec=30)
-            out["cancel"] = _cancel_and_resume(node, action, store, procs, tmp)
+            out["cancel"] = _cancel_and_resume(node, graph, action, store)
             out["teleport"] = _teleport(node, graph, action, reposition, store)
             out["dead_cpg"] = _dead_cpg(node, graph, action, store)
         finally:
@@ -189,45 +216,45 @@ def _goal(run_id: str) -> Optimize.Goal:
                          run_id=run_id)
 
 
-def _send(node, action, goal):
+def _send(node, graph, action, goal):
     future = action.send_goal_async(goal)
-    _spin_until(node, future.done, 30, "goal accepted")
+    _spin_until(node, graph, future.done, 30, "goal accepted")
     handle = future.result()
     assert handle.accepted
     return handle, handle.get_result_async()
 
 
-def _cancel_and_resume(node, action, store, procs, tmp) -> dict:
-    handle, result = _send(node, action, _goal("c"))
-    _spin_until(node, lambda: len(_rows(store, "c")) >= 2, 120, "two evaluations of run c")
+def _cancel_and_resume(node, graph, action, store) -> dict:
+    handle, result = _send(node, graph, action, _goal("c"))
+    _spin_until(node, graph, lambda: len(_rows(store, "c")) >= 2, 120, "two evaluations of run c")
     cancel = handle.cancel_goal_async()
-    _spin_until(node, result.done, 60, "the canceled run's result")
+    _spin_until(node, graph, result.done, 60, "the canceled run's result")
     canceled = result.result()
     rows_at_cancel = _rows(store, "c")
     run_at_cancel = _run_row(store, "c")
-    _spin_until(node, cancel.done, 10, "cancel answered")
-    handle, result = _send(node, action, _goal("c"))  # the same goal again: resumes
-    _spin_until(node, result.done, 180, "the resumed run's result")
+    _spin_until(node, graph, cancel.done, 10, "cancel answered")
+    handle, result = _send(node, graph, action, _goal("c"))  # the same goal again: resumes
+    _spin_until(node, graph, result.done, 180, "the resumed run's result")
     return {"canceled": canceled, "rows_at_cancel": rows_at_cancel, "run_at_cancel": run_at_cancel,
             "resumed": result.result(), "rows": _rows(store, "c")}
 
 
 def _teleport(node, graph, action, reposition, store) -> dict:
-    _, result = _send(node, action, _goal("t"))
-    _spin_until(node, _in_window(graph, store, "t", 1), 120, "evaluation 1 of run t in its window")
+    _, result = _send(node, graph, action, _goal("t"))
+    _spin_until(node, graph, _in_window(graph, store, "t", 1), 120, "evaluation 1 of run t in its window")
     call = reposition.call_async(Reposition.Request())
-    _spin_until(node, call.done, 30, "the teleport's answer")
-    _spin_until(node, result.done, 180, "run t's result")
+    _spin_until(node, graph, call.done, 30, "the teleport's answer")
+    _spin_until(node, graph, result.done, 180, "run t's result")
     return {"result": result.result(), "rows": _rows(store, "t"), "teleport_t": call.result().stamp.sec
             + call.result().stamp.nanosec * 1e-9}
 
 
 def _dead_cpg(node, graph, action, store) -> dict:
-    _, result = _send(node, action, _goal("h"))
-    _spin_until(node, _in_window(graph, store, "h", 0), 120, "evaluation 0 of run h in its window")
+    _, result = _send(node, graph, action, _goal("h"))
+    _spin_until(node, graph, _in_window(graph, store, "h", 0), 120, "evaluation 0 of run h in its window")
     graph.kill("cpg_node")
     t0 = time.monotonic()
-    _spin_until(node, result.done, 60, "the bound on the dead CPG")
+    _spin_until(node, graph, result.done, 60, "the bound on the dead CPG")
     return {"result": result.result(), "after_s": time.monotonic() - t0, "run": _run_row(store, "h"),
             "rows": _rows(store, "h")}
 
@@ -296,20 +323,20 @@ def test_kill_9_of_every_node_at_several_points_changes_nothing_in_the_result(un
         graph.start("optimizer_node", env=hook)
         client = _client(procs, "client_d", "d", tmp_path / "runs")
         rclpy.init()
-        node = rclpy.create_node("fault_suite_d")
+        node = rclpy.create_node(SUITE)
         try:
             graph.listen(node)
-            _spin_until(node, lambda: mark.exists() and mark.read_text().strip() == "0.0", 120,
+            _spin_until(node, graph, lambda: mark.exists() and mark.read_text().strip() == "0.0", 120,
                         "the optimizer inside the store write of evaluation 0")
             graph.kill("optimizer_node")
             assert _rows(store, "d") == [], "the killed write left nothing behind"
             graph.start("optimizer_node")
 
-            _spin_until(node, _in_window(graph, store, "d", 1), 120, "evaluation 1 in its window")
+            _spin_until(node, graph, _in_window(graph, store, "d", 1), 120, "evaluation 1 in its window")
             graph.kill("cpg_node")
             graph.start("cpg_node")
 
-            _spin_until(node, _in_window(graph, store, "d", 2), 120, "evaluation 2 in its window")
+            _spin_until(node, graph, _in_window(graph, store, "d", 2), 120, "evaluation 2 in its window")
             graph.kill("tracker_node")
             graph.start("tracker_node")
 
@@ -317,17 +344,17 @@ def test_kill_9_of_every_node_at_several_points_changes_nothing_in_the_result(un
                 rows = _rows(store, "d")
                 return len(_valid(rows)) == 3 and graph.reset_t >= rows[-1][8] and graph.obs_t < graph.reset_t + 0.5
 
-            _spin_until(node, at_reset_of_3, 120, "the reset of evaluation 3")
+            _spin_until(node, graph, at_reset_of_3, 120, "the reset of evaluation 3")
             graph.kill("sim_bridge")
             graph.start("sim_bridge")
 
-            _spin_until(node, _in_window(graph, store, "d", 4), 120, "evaluation 4 in its window")
+            _spin_until(node, graph, _in_window(graph, store, "d", 4), 120, "evaluation 4 in its window")
             graph.kill("optimizer_node")
             graph.start("optimizer_node")
+            summary = _finish(client, procs, "client_d", node, graph)
         finally:
             node.destroy_node()
             rclpy.try_shutdown()
-        summary = _finish(client, procs, "client_d")
         logs = {name: procs.log(f"{name}.{graph.starts[name]}") for name in graph.starts}
         for name in ("sim_bridge", "cpg_node", "tracker_node", "optimizer_node"):
             assert graph.alive(name), logs[name][-2000:]

@@ -52,10 +52,17 @@ def test_lockstep_optimization_with_30_percent_loss_finds_the_same_best_gait(tmp
     (["optimize", "--mode", "inprocess", "--link-loss", "0.3"], "--mode inprocess has no radio"),
     (["optimize", "--attach", "--link-latency-ms", "20"], "--attach"),
 ])
-def test_link_flags_are_validated(args, message):
-    out = run_cli(["amphibot", *args], timeout=60)
-    assert out.returncode == 2, out.stdout + out.stderr
-    assert message in out.stderr and "Traceback" not in out.stderr, out.stderr
+def test_link_flags_are_validated(args, message, capsys):
+    """Through the entry point's main in this process (argparse's errors exit 2 before any work)."""
+    from amphibot.cli import main
+
+    try:
+        code = main(args)
+    except SystemExit as exc:
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert message in err and "Traceback" not in err, err
 
 
 def _spin_until(node, predicate, timeout: float, what: str, procs) -> None:

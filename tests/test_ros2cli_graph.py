@@ -157,6 +157,7 @@ def test_echo_once_prints_one_yaml_document(calls):
         "amplitude_right_rad",
         "phase_lag_cycles",
         "amplitude_gain",
+        "restart",
     ]
     assert doc["header"]["frame_id"] == "demo"
     assert set(doc["header"]["stamp"]) == {"sec", "nanosec"} and doc["header"]["stamp"]["sec"] > 0

@@ -59,6 +59,7 @@ def test_fields_in_msg_order_nested_and_time_as_sec_nanosec():
         "amplitude_right_rad",
         "phase_lag_cycles",
         "amplitude_gain",
+        "restart",
     ]
     assert isinstance(d["header"], OrderedDict)
     assert d["header"] == {"stamp": {"sec": 12, "nanosec": 500_000_000}, "frame_id": "radio"}
