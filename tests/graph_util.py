@@ -78,3 +78,35 @@ def wait_for(predicate, timeout: float, interval: float = 0.1, what: str = "cond
 
 
 PYTHON = sys.executable
+
+
+def descendants(pid: int) -> list[int]:
+    """All descendants of process ``pid`` (from /proc)."""
+    kids: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    ppid = int(fh.read().rsplit(")", 1)[1].split()[1])
+            except OSError:
+                continue
+            kids.setdefault(ppid, []).append(int(entry))
+    out, todo = [], [pid]
+    while todo:
+        for child in kids.get(todo.pop(), []):
+            out.append(child)
+            todo.append(child)
+    return out
+
+
+def spin_until(node, predicate, timeout: float, what: str, procs: Processes | None = None) -> None:
+    """Spin the rclpy ``node`` until ``predicate()``; on timeout fail with the processes' last log lines."""
+    import pytest
+    import rclpy
+
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            logs = "" if procs is None else "\n".join(f"--- {n}\n{procs.log(n)[-1500:]}" for n, _ in procs.procs)
+            pytest.fail(f"timed out after {timeout} s waiting for {what}\n{logs}")
+        rclpy.spin_once(node, timeout_sec=0.02)

@@ -10,28 +10,11 @@ import time
 
 import pytest
 
-from graph_util import run_cli, wait_for
+from graph_util import descendants, run_cli, wait_for
 
 NODES = ("sim_bridge", "cpg_node", "tracker_node", "optimizer_node")
 
 
-def _children(pid: int) -> list[int]:
-    """All descendants of ``pid`` (from /proc)."""
-    kids: dict[int, list[int]] = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as fh:
-                    ppid = int(fh.read().rsplit(")", 1)[1].split()[1])
-            except OSError:
-                continue
-            kids.setdefault(ppid, []).append(int(entry))
-    out, todo = [], [pid]
-    while todo:
-        for child in kids.get(todo.pop(), []):
-            out.append(child)
-            todo.append(child)
-    return out
 
 
 def _alive(pid: int) -> bool:
@@ -46,7 +29,7 @@ def _start_launch(tmp_path, *extra: str) -> subprocess.Popen:
     log = open(tmp_path / "launch.log", "w")  # noqa: SIM115
     proc = subprocess.Popen(["amphibot", "launch", "--mode", "realtime", *extra], stdout=log,
                             stderr=subprocess.STDOUT, start_new_session=True, cwd=tmp_path)
-    wait_for(lambda: len(_children(proc.pid)) >= 4 or proc.poll() is not None, 30.0, what="four node processes")
+    wait_for(lambda: len(descendants(proc.pid)) >= 4 or proc.poll() is not None, 30.0, what="four node processes")
     return proc
 
 
@@ -57,7 +40,7 @@ def test_launch_stops_every_node_on_sigterm(tmp_path):
         log = tmp_path / "launch.log"
         wait_for(lambda: sum(" ready" in line for line in log.read_text().splitlines()) >= len(NODES), 60.0, 0.5,
                  "all four nodes up")
-        nodes = _children(proc.pid)
+        nodes = descendants(proc.pid)
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(20) == 0
         wait_for(lambda: not any(_alive(p) for p in nodes), 10.0, what="no orphan node process")
@@ -75,7 +58,7 @@ def test_launch_exits_nonzero_naming_a_node_that_died(tmp_path):
     try:
         time.sleep(3.0)
         by_name = {}
-        for pid in _children(proc.pid):
+        for pid in descendants(proc.pid):
             with open(f"/proc/{pid}/cmdline", "rb") as fh:
                 by_name[fh.read().decode(errors="replace")] = pid
         cpg = next(pid for cmd, pid in by_name.items() if "lib/cpg_node/cpg_node" in cmd)

@@ -24,6 +24,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
 from graph_util import processes, run_cli, wait_for
+from graph_util import spin_until as wait_spinning
 from lab_core.gait import GaitParams
 from lab_core.robot import JOINT_NAMES
 from lab_core.ros import gait_to_msg
@@ -80,12 +81,7 @@ def graph(tmp_path_factory):
         }
 
         def spin_until(predicate, timeout: float, what: str) -> None:
-            deadline = time.monotonic() + timeout
-            while not predicate():
-                if time.monotonic() > deadline:
-                    logs = "\n".join(f"--- {n}\n{procs.log(n)[-1500:]}" for n, _ in procs.procs)
-                    pytest.fail(f"timed out after {timeout} s waiting for {what}\n{logs}")
-                rclpy.spin_once(node, timeout_sec=0.05)
+            wait_spinning(node, predicate, timeout, what, procs)
 
         try:
             spin_until(lambda: len(got["obs"]) >= 2, 90.0, "camera observations")

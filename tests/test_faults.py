@@ -34,7 +34,7 @@ from amphibot_msgs.msg import GaitParameters, LockstepAck, TrackerObservation
 from amphibot_msgs.srv import Reposition
 from rclpy.action import ActionClient
 
-from graph_util import processes, run_cli, wait_for
+from graph_util import descendants, processes, run_cli, wait_for
 from lab_core.robot import TICK_NS
 from lab_core.ros import LATCHED, RELIABLE, ns_from_time
 
@@ -406,7 +406,7 @@ def test_amphibot_optimize_names_a_node_that_died_in_one_line(tmp_path):
     try:
         store = tmp_path / "dies" / "store.sqlite"
         wait_for(lambda: len(_rows(store, "dies")) >= 1, 120.0, 0.2, "the first evaluation")
-        cpg = next(pid for pid in _descendants(proc.pid) if b"lib/cpg_node/cpg_node" in _cmdline(pid))
+        cpg = next(pid for pid in descendants(proc.pid) if b"lib/cpg_node/cpg_node" in _cmdline(pid))
         os.kill(cpg, signal.SIGKILL)
         _, err = proc.communicate(timeout=60)
     finally:
@@ -426,19 +426,3 @@ def _cmdline(pid: int) -> bytes:
     except OSError:
         return b""
 
-
-def _descendants(pid: int) -> list[int]:
-    kids: dict[int, list[int]] = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as fh:
-                    kids.setdefault(int(fh.read().rsplit(")", 1)[1].split()[1]), []).append(int(entry))
-            except OSError:
-                continue
-    out, todo = [], [pid]
-    while todo:
-        for child in kids.get(todo.pop(), []):
-            out.append(child)
-            todo.append(child)
-    return out

@@ -17,7 +17,7 @@ from amphibot_msgs.msg import GaitParameters
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from graph_util import processes, run_cli
+from graph_util import processes, run_cli, spin_until
 from lab_core.gait import GaitParams
 from lab_core.ros import gait_to_msg
 
@@ -65,13 +65,6 @@ def test_link_flags_are_validated(args, message, capsys):
     assert message in err and "Traceback" not in err, err
 
 
-def _spin_until(node, predicate, timeout: float, what: str, procs) -> None:
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            logs = "\n".join(f"--- {n}\n{procs.log(n)[-1500:]}" for n, _ in procs.procs)
-            pytest.fail(f"timed out after {timeout} s waiting for {what}\n{logs}")
-        rclpy.spin_once(node, timeout_sec=0.02)
 
 
 def test_lockstep_latency_delays_the_apply_time_in_sim_time(tmp_path):
@@ -91,14 +84,14 @@ def test_lockstep_latency_delays_the_apply_time_in_sim_time(tmp_path):
         node.create_subscription(GaitParameters, "/cpg/gait_ack", acks.append, RELIABLE)
         pub = node.create_publisher(GaitParameters, "/gait", RELIABLE)
         try:
-            _spin_until(node, lambda: clock and clock[-1] > NS, 60.0, "1 s of sim time", procs)
-            _spin_until(node, lambda: pub.get_subscription_count() > 0, 10.0, "the CPG's /gait", procs)
+            spin_until(node, lambda: clock and clock[-1] > NS, 60.0, "1 s of sim time", procs)
+            spin_until(node, lambda: pub.get_subscription_count() > 0, 10.0, "the CPG's /gait", procs)
             apply_at = (clock[-1] // NS + 5) * NS  # ahead of the free-running sim by a few seconds
             msg = gait_to_msg(GaitParams.straight(1.0, math.radians(40.0), 0.6, 0.7), apply_at)
             pub.publish(msg)
-            _spin_until(node, lambda: acks, 10.0, "the acknowledgement", procs)
+            spin_until(node, lambda: acks, 10.0, "the acknowledgement", procs)
             assert acks == [msg]
-            _spin_until(node, lambda: any(g.phase_lag_cycles == 0.6 for g in gaits), 60.0, "the gait running", procs)
+            spin_until(node, lambda: any(g.phase_lag_cycles == 0.6 for g in gaits), 60.0, "the gait running", procs)
             [running] = [g for g in gaits if g.phase_lag_cycles == 0.6]
             assert running.header.stamp.sec * NS + running.header.stamp.nanosec == apply_at + 50_000_000
         finally:
@@ -120,12 +113,12 @@ def test_realtime_link_delays_both_directions_and_a_dead_link_acknowledges_nothi
                                      lambda _m, n=name: acks[n].append(time.monotonic()), RELIABLE)
         pubs = {name: node.create_publisher(GaitParameters, f"/gait_{name}", RELIABLE) for name in acks}
         try:
-            _spin_until(node, lambda: all(p.get_subscription_count() for p in pubs.values()), 60.0, "both CPGs", procs)
+            spin_until(node, lambda: all(p.get_subscription_count() for p in pubs.values()), 60.0, "both CPGs", procs)
             msg = gait_to_msg(GaitParams.straight(1.0, math.radians(40.0), 0.6, 0.7))
             sent = time.monotonic()
             pubs["slow"].publish(msg)
             pubs["dead"].publish(msg)
-            _spin_until(node, lambda: acks["slow"], 10.0, "the slow link's acknowledgement", procs)
+            spin_until(node, lambda: acks["slow"], 10.0, "the slow link's acknowledgement", procs)
             assert acks["slow"][0] - sent >= 0.6, "300 ms up and 300 ms down"
             deadline = time.monotonic() + 1.5
             while time.monotonic() < deadline:

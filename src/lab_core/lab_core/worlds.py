@@ -14,7 +14,7 @@ All lengths m, angles rad unless the name says deg.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 GRAVITY_M_S2 = 9.81
 """Magnitude of gravity, m/s^2."""
@@ -181,18 +181,20 @@ _SHALLOW_DEPTH_M = 0.08
 # starting straight from rest often spins on the spot, a gait's speed then depends on its start.)
 FRICTION_CHANGE = FrictionChange(at_s=10.0, mu_parallel_scale=4.0, mu_perpendicular_scale=1.0)
 
+_FLAT = World(
+    name="flat",
+    description="horizontal linoleum surface",
+    slope_deg=0.0,
+    arena_x_m=_DRY_ARENA_X,
+    arena_y_m=_DRY_ARENA_Y,
+    start_pose=_DRY_START,
+    floor_contact=True,
+)
+
 WORLDS: dict[str, World] = {
     w.name: w
     for w in (
-        World(
-            name="flat",
-            description="horizontal linoleum surface",
-            slope_deg=0.0,
-            arena_x_m=_DRY_ARENA_X,
-            arena_y_m=_DRY_ARENA_Y,
-            start_pose=_DRY_START,
-            floor_contact=True,
-        ),
+        _FLAT,
         World(
             name="slope_up",
             description="+15 deg incline; starts 8 m up the slope facing uphill",
@@ -237,16 +239,8 @@ WORLDS: dict[str, World] = {
             end_line_x_m=_SHORE_X_M + _AQUARIUM_LENGTH_M - _SWIM_STOP_MARGIN_M,
             water_depth_m=_SHALLOW_DEPTH_M,
         ),
-        World(
-            name="friction_change",
-            description="the flat linoleum, carpet from 10 s of sim time on (wheels roll 4x harder: mu_par x 4)",
-            slope_deg=0.0,
-            arena_x_m=_DRY_ARENA_X,
-            arena_y_m=_DRY_ARENA_Y,
-            start_pose=_DRY_START,
-            floor_contact=True,
-            friction_change=FRICTION_CHANGE,
-        ),
+        replace(_FLAT, name="friction_change", friction_change=FRICTION_CHANGE,
+                description="the flat linoleum, carpet from 10 s of sim time on (wheels roll 4x harder: mu_par x 4)"),
     )
 }
 """All worlds by name."""
