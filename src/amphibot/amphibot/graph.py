@@ -112,6 +112,17 @@ def graph_specs(
     return specs
 
 
+def open_log(path: Path, cmd: list[str]) -> IO[str]:
+    """A process's log, opened for appending with a header line naming the start and the command.
+
+    Appended, never overwritten: a resumed run keeps the logs of its earlier attempts.
+    """
+    log = open(path, "a")  # noqa: SIM115 - closed by the caller's pump thread
+    log.write(f"--- {time.strftime('%Y-%m-%d %H:%M:%S')} started: {' '.join(cmd)}\n")
+    log.flush()
+    return log
+
+
 def _die_with_parent() -> None:
     libc = ctypes.CDLL("libc.so.6", use_errno=True)
     libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
@@ -142,11 +153,7 @@ class Graph:
             proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                     start_new_session=True, preexec_fn=_die_with_parent)
             self.procs[name] = proc
-            # Appended, never overwritten: a resumed run keeps the logs of its earlier attempts.
-            log = open(self._log_dir / f"{name}.log", "a") if self._log_dir is not None else None  # noqa: SIM115
-            if log is not None:
-                log.write(f"--- {time.strftime('%Y-%m-%d %H:%M:%S')} started: {' '.join(cmd)}\n")
-                log.flush()
+            log = open_log(self._log_dir / f"{name}.log", cmd) if self._log_dir is not None else None
             t = threading.Thread(target=self._pump, args=(name, proc.stdout, log), daemon=True)
             t.start()
             self._threads.append(t)

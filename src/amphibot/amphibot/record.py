@@ -29,11 +29,11 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import IO, Any
 
-from amphibot.graph import Graph, _die_with_parent, supervise
+from amphibot.graph import Graph, _die_with_parent, open_log, supervise
 
 RECORDER_NAME = "rosbag2_recorder"
 SETTLE_S = 1.0
@@ -94,11 +94,12 @@ class BagRecorder:
         if ros2 is None:
             raise ValueError("--record needs `ros2` on PATH (is ros_ws/install/setup.bash sourced?)")
         self.bag_dir.parent.mkdir(parents=True, exist_ok=True)
+        cmd = [ros2, "bag", "record", "-a", "-o", str(self.bag_dir)]
         log = None
         if self._log_path is not None:
             self._log_path.parent.mkdir(parents=True, exist_ok=True)
-            log = open(self._log_path, "w")  # noqa: SIM115 - closed by the pump thread
-        self.proc = subprocess.Popen([ros2, "bag", "record", "-a", "-o", str(self.bag_dir)], stdout=subprocess.PIPE,
+            log = open_log(self._log_path, cmd)
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE,
                                      stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, start_new_session=True,
                                      preexec_fn=_die_with_parent)
         self._thread = threading.Thread(target=self._pump, args=(self.proc.stdout, log), daemon=True)
@@ -208,10 +209,9 @@ def supervise_recorded(graph: Graph, bag_dir: Path) -> int:
     recorder = BagRecorder(bag_dir, sink=lambda line: print(line, flush=True))
     code = 0
     try:
-        recorder.start().wait_until_listening()
-        code = supervise(graph)
-    except KeyboardInterrupt:
-        pass  # Ctrl-C before the graph started: close the (empty) bag all the same
+        with suppress(KeyboardInterrupt):  # Ctrl-C before the graph started: close the (empty) bag
+            recorder.start().wait_until_listening()
+            code = supervise(graph)
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         recorded = recorder.stop()
