@@ -252,15 +252,29 @@ def require_node(node: Node, args: argparse.Namespace, node_name: str, not_found
     return full_name
 
 
-def call_service(node: Node, client: Client, request: Any, timeout_s: float) -> Any:
-    """Call a service once and return the response, spinning `node` while waiting.
+IDEMPOTENT_RESEND_S = 2.0
+"""An idempotent request (the parameter services) goes out again after this long without an answer."""
+
+
+def call_service(node: Node, client: Client, request: Any, timeout_s: float, idempotent: bool = False) -> Any:
+    """Call a service and return the response, spinning `node` while waiting.
+
+    DDS may drop the answer to a request sent before the server's side of discovery matched this
+    client (the server answers a reader it does not know yet). An ``idempotent`` request is
+    therefore sent again every ``IDEMPOTENT_RESEND_S`` until an answer comes; any other goes out once.
 
     :raises CliError: if no server appears or no response comes within timeout_s seconds each.
     """
     if not client.wait_for_service(timeout_sec=timeout_s):
         raise CliError(f"Service '{client.srv_name}' not available after {timeout_s:g} s")
-    future = client.call_async(request)
-    rclpy.spin_until_future_complete(node, future, timeout_sec=timeout_s)
+    deadline = time.monotonic() + timeout_s
+    futures = [client.call_async(request)]
+    while not any(f.done() for f in futures) and time.monotonic() < deadline:
+        wait_s = min(deadline - time.monotonic(), IDEMPOTENT_RESEND_S if idempotent else timeout_s)
+        rclpy.spin_until_future_complete(node, futures[-1], timeout_sec=max(wait_s, 0.0))
+        if idempotent and not any(f.done() for f in futures) and time.monotonic() < deadline:
+            futures.append(client.call_async(request))
+    future = next((f for f in futures if f.done()), futures[-1])
     if not future.done():
         raise CliError(f"No response from service '{client.srv_name}' within {timeout_s:g} s")
     if future.exception() is not None:

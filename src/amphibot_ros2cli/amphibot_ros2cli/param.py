@@ -38,7 +38,7 @@ _TYPES = {
 def _call(node: Node, srv_type: type, node_name: str, service: str, request: object, timeout_s: float) -> object:
     client = node.create_client(srv_type, f"{node_name}/{service}")
     try:
-        return call_service(node, client, request, timeout_s)
+        return call_service(node, client, request, timeout_s, idempotent=True)  # get/set/list/describe
     finally:
         node.destroy_client(client)
 
