@@ -69,7 +69,12 @@ def test_launch_exits_nonzero_naming_a_node_that_died(tmp_path):
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
-    assert "node cpg_node exited with code -9" in (tmp_path / "launch.log").read_text()
+    text = (tmp_path / "launch.log").read_text()
+    [line] = [ln for ln in text.splitlines() if "node cpg_node exited with code -9" in ln]
+    logs = next((tmp_path / "runs").glob("launch-*/logs"))  # the default log folder, under the cwd
+    assert f"its log: {logs.relative_to(tmp_path)}/cpg_node.log" in line, line
+    assert {p.name for p in logs.iterdir()} == {f"{name}.log" for name in NODES}
+    assert "CPG ready" in (logs / "cpg_node.log").read_text(), "the node's own output, not only the prefixed copy"
 
 
 def test_optimize_json_schema_and_run_folder(tmp_path):

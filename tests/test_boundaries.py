@@ -14,6 +14,7 @@ import os
 import signal
 import subprocess
 import time
+from pathlib import Path
 
 import pytest
 import rclpy
@@ -23,7 +24,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
-from graph_util import processes, run_cli, wait_for
+from graph_util import processes, wait_for
 from graph_util import spin_until as wait_spinning
 from lab_core.gait import GaitParams
 from lab_core.robot import JOINT_NAMES
@@ -163,7 +164,9 @@ def test_a_burst_of_reposition_calls_gets_every_caller_an_answer(graph):
 
 
 # --- parameters and signals --------------------------------------------------------------------------
-@pytest.mark.parametrize("package, parameter, names", [
+# Each case is its own process; the cases of a group start together (one node start each, in
+# parallel) in a module fixture, and each test checks its own case's outcome.
+BAD_PARAMETERS = [
     ("sim_bridge", "mode:=fast", ["mode", "realtime, lockstep"]),
     ("sim_bridge", "world:=moon", ["world", "flat"]),
     ("sim_bridge", "realtime_factor:=1000.0", ["realtime_factor", "0.01..100"]),
@@ -177,39 +180,81 @@ def test_a_burst_of_reposition_calls_gets_every_caller_an_answer(graph):
     ("tracker_node", "tcp_idle_timeout_s:=-1.0", ["tcp_idle_timeout_s", "> 0"]),
     ("tracker_node", "rate_hz:=abc", ["rate_hz"]),
     ("viewer_node", "rate_hz:=0.0", ["rate_hz", "0.1..1000"]),
-])
-def test_a_bad_parameter_stops_the_node_with_one_line_and_no_traceback(package, parameter, names):
-    out = run_cli(["ros2", "run", package, package, "--ros-args", "-p", parameter], timeout=60)
-    text = out.stdout + out.stderr
-    assert out.returncode == 2, text
+]
+
+
+@pytest.fixture(scope="module")
+def bad_parameter_runs():
+    """(return code, stdout + stderr) of every BAD_PARAMETERS case, all started at once."""
+    procs = [subprocess.Popen(["ros2", "run", package, package, "--ros-args", "-p", parameter],
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+             for package, parameter, _ in BAD_PARAMETERS]
+    try:
+        return {case[:2]: (proc.communicate(timeout=90)[0], proc.returncode)
+                for case, proc in zip(BAD_PARAMETERS, procs, strict=True)}
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+
+
+@pytest.mark.parametrize("package, parameter, names", BAD_PARAMETERS)
+def test_a_bad_parameter_stops_the_node_with_one_line_and_no_traceback(bad_parameter_runs, package, parameter, names):
+    text, returncode = bad_parameter_runs[(package, parameter)]
+    assert returncode == 2, text
     assert "Traceback" not in text, text
     [line] = [ln for ln in text.splitlines() if "error" in ln]
     assert line.startswith(f"[{package}] error:"), text
     assert all(n in line for n in names), line
 
 
-@pytest.mark.parametrize("package, args, ready", [
+SIGNAL_NODES = [
     ("cpg_node", [], "CPG ready"),
     ("sim_bridge", [], "sim ready"),
     ("tracker_node", ["-p", "tcp_port:=0"], "tracker ready"),
     ("viewer_node", [], "viewer ready"),
-])
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_every_node_stops_on_a_signal_without_a_traceback(tmp_path, package, args, ready, sig):
-    log = tmp_path / f"{package}.log"
-    with open(log, "wb") as out:
-        proc = subprocess.Popen(["ros2", "run", package, package, "--ros-args", *args], stdout=out,
-                                stderr=subprocess.STDOUT, start_new_session=True)
+]
+SIGNALS = [signal.SIGTERM, signal.SIGINT]
+
+
+@pytest.fixture(scope="module")
+def signal_runs(tmp_path_factory):
+    """(return code, log) of every node stopped by every signal: all eight started at once, each
+    with a DDS domain of its own (two bridges in one domain would drive each other's nodes)."""
+    tmp = tmp_path_factory.mktemp("signals")
+    base = int(os.environ["ROS_DOMAIN_ID"])
+    runs = {}
+    for k, ((package, args, ready), sig) in enumerate((n, s) for n in SIGNAL_NODES for s in SIGNALS):
+        log = tmp / f"{package}.{sig.name}.log"
+        with open(log, "wb") as out:
+            env = {**os.environ, "ROS_DOMAIN_ID": str((base + 1 + k) % 101 + 1)}
+            proc = subprocess.Popen(["ros2", "run", package, package, "--ros-args", *args], stdout=out,
+                                    stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        runs[(package, sig)] = (proc, log, ready)
     try:
-        wait_for(lambda: ready in log.read_text(errors="replace"), 60.0, 0.2, f"{package} ready")
+        def started(proc: subprocess.Popen, log: Path, ready: str) -> bool:
+            return ready in log.read_text(errors="replace") or proc.poll() is not None
+
+        wait_for(lambda: all(started(*run) for run in runs.values()), 90.0, 0.2, "the eight nodes ready")
         time.sleep(1.0)  # the CPG's 10 ms thread and the bridge's timer running
-        os.killpg(proc.pid, sig)
-        rc = proc.wait(timeout=15)
+        for (_, sig), (proc, _, _) in runs.items():
+            if proc.poll() is None:
+                os.killpg(proc.pid, sig)
+        return {key: (proc.wait(timeout=30), log.read_text(errors="replace")) for key, (proc, log, _) in runs.items()}
     finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-    text = log.read_text(errors="replace")
+        for proc, _, _ in runs.values():
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+
+
+@pytest.mark.parametrize("package", [n[0] for n in SIGNAL_NODES])
+@pytest.mark.parametrize("sig", SIGNALS)
+def test_every_node_stops_on_a_signal_without_a_traceback(signal_runs, package, sig):
+    rc, text = signal_runs[(package, sig)]
+    ready = next(r for p, _, r in SIGNAL_NODES if p == package)
+    assert ready in text, text
     assert rc == 0, text
     assert "Traceback" not in text and "context is invalid" not in text, text
 

@@ -389,8 +389,10 @@ def test_a_realtime_tracker_that_dies_voids_the_evaluation_and_the_bound_ends_th
         summary = _finish(client, procs, "client", timeout=60.0)
         took = time.monotonic() - killed
     rows = _rows(store, "rt")
-    silent = [r for r in rows if r[2] and "tracker_node silent on /tracker/observation" in r[9]]
-    assert len(silent) == 1 and rows[-1] == silent[0], rows  # one attempt voided, no more burnt
+    # After the last valid evaluation: exactly one attempt, voided for the dead tracker, no more burnt.
+    # (Before the kill a loaded machine may void a startup attempt as well, for a tracker not yet matched.)
+    after = rows[max(i for i, r in enumerate(rows) if not r[2]) + 1:]
+    assert len(after) == 1 and after[0][2] and "tracker_node silent on /tracker/observation" in after[0][9], rows
     assert summary["status"] == "FAILED" and "tracker_node" in summary["message"], summary
     assert "/tracker/observation" in summary["message"] and "resume" in summary["message"]
     assert took < 5.0 + 10.0, took

@@ -1,16 +1,19 @@
-"""The realtime graph started with `ros2 run`: 100 Hz setpoints, head-first crawl, operator input validated."""
+"""The realtime graph started with `ros2 run`: 100 Hz setpoints, head-first crawl, operator and sim input validated."""
 
 from __future__ import annotations
 
+import math
 import re
 import time
 
 import pytest
 import rclpy
-from geometry_msgs.msg import PoseStamped
+from amphibot_msgs.msg import TrackerObservation
+from geometry_msgs.msg import PointStamped, PoseStamped
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from graph_util import processes, run_cli, wait_for
+from graph_util import spin_until as wait_spinning
 
 pytestmark = pytest.mark.graph
 
@@ -22,8 +25,8 @@ def graph(tmp_path_factory):
         procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "use_sim_time:=true"])
         procs.start("tracker_node", ["ros2", "run", "tracker_node", "tracker_node", "--ros-args",
                                      "-p", "use_sim_time:=true", "-p", "tcp_port:=0"])
-        wait_for(lambda: all(n in run_cli(["ros2", "node", "list"]).stdout
-                             for n in ("/sim_bridge", "/cpg_node", "/tracker_node")), 90.0, 0.5, "three nodes")
+        ready = {"sim_bridge": "sim ready", "cpg_node": "CPG ready", "tracker_node": "tracker ready"}
+        wait_for(lambda: all(line in procs.log(name) for name, line in ready.items()), 90.0, 0.2, "three nodes ready")
         yield procs
         for name in ("sim_bridge", "cpg_node", "tracker_node"):
             assert procs.alive(name), procs.log(name)
@@ -88,3 +91,30 @@ def test_tracker_tcp_server_answers(graph):
     assert match, graph.log("tracker_node")
     obs = request_observation(match.group(1), int(match.group(2)), timeout_s=2.0)
     assert obs is not None and obs.source == "head"
+
+
+def test_a_non_finite_led_position_is_rejected_and_tracking_goes_on(graph):
+    """/sim/led is the head tracker's only input: a NaN there is refused with the field named, and
+    the tracker keeps publishing observations from the bridge's good positions."""
+    rclpy.init()
+    node = rclpy.create_node("led_probe")
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    observations: list = []
+    node.create_subscription(TrackerObservation, "/tracker/observation", observations.append, qos)
+    pub = node.create_publisher(PointStamped, "/sim/led", qos)
+    try:
+        wait_spinning(node, lambda: observations and pub.get_subscription_count() > 0, 30.0, "observations")
+        bad = PointStamped()
+        bad.header.stamp = observations[-1].header.stamp
+        bad.point.x, bad.point.y = float("nan"), 0.0
+        pub.publish(bad)
+        wait_spinning(node, lambda: "rejected /sim/led" in graph.log("tracker_node"), 10.0, "the rejection")
+        n = len(observations)
+        wait_spinning(node, lambda: len(observations) >= n + 3, 20.0, "observations after the bad position")
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    assert "point" in graph.log("tracker_node").rsplit("rejected /sim/led", 1)[1]
+    # Not visible (the robot crawls off the arena in this graph) is reported with NaN, by design; the
+    # bad position was not taken for a visible one.
+    assert all(math.isfinite(o.position.x) for o in observations[n:] if o.visible), "no NaN reached a visible one"

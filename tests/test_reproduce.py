@@ -115,11 +115,12 @@ def test_reproduce_through_the_lockstep_graph_gives_the_same_numbers(tmp_path):
 def test_compare_scores_each_optimizer_against_the_grid_of_the_same_command(tmp_path):
     out = tmp_path / "compare"
     proc = subprocess.run([sys.executable, "-m", "amphibot.cli", "compare", "--world", "slope_down", "--optimizers",
-                           "powell,grid", "--seeds", "2", "--budget", "4", "--out", str(out), "--json"],
+                           "powell,grid", "--seeds", "2", "--budget", "4", "--grid-amplitudes", "20,50",
+                           "--grid-phase-lags", "0.5,1.0", "--out", str(out), "--json"],
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     summary = json.loads(proc.stdout)
-    assert summary["protocol"] == "simulation" and summary["grid_best"]["speed_mps"] > 1.0
+    assert summary["protocol"] == "simulation" and summary["grid_best"]["speed_mps"] > 1.0 and summary["grid_cells"] == 4
     names = [o["name"] for o in summary["optimizers"]]
     assert names == ["powell", "grid"]
     for o in summary["optimizers"]:

@@ -4,12 +4,21 @@ empty or corrupt store, says so in one line naming the file, and the run logs ar
 from __future__ import annotations
 
 import json
+import subprocess
 
+from amphibot.cli import main
 from amphibot.graph import Graph, NodeSpec
-from graph_util import run_cli
 
-INPROCESS = ["amphibot", "optimize", "--mode", "inprocess", "--no-video", "--json", "--protocol", "simulation",
+INPROCESS = ["optimize", "--mode", "inprocess", "--no-video", "--json", "--protocol", "simulation",
              "--protocol-settings", "settle_s=0.5,measure_s=0.5", "--budget", "2"]
+
+
+def amphibot(args: list[str], capsys) -> subprocess.CompletedProcess:
+    """`amphibot ARGS` called in this process (its main(), as the console script does): output captured."""
+    capsys.readouterr()
+    returncode = main(args)
+    out = capsys.readouterr()
+    return subprocess.CompletedProcess(["amphibot", *args], returncode, out.out, out.err)
 
 
 def _one_line_error(out, *needles: str) -> None:
@@ -21,35 +30,35 @@ def _one_line_error(out, *needles: str) -> None:
         assert needle in lines[0], lines[0]
 
 
-def test_resuming_over_an_empty_store_is_an_error_not_a_fresh_start(tmp_path):
+def test_resuming_over_an_empty_store_is_an_error_not_a_fresh_start(tmp_path, capsys):
     """Regression (issue 10): an empty store file made the run start again from scratch under its id."""
     folder = tmp_path / "r1"
     (folder / "logs").mkdir(parents=True)
     (folder / "logs" / "optimizer_node.log").write_text("the first attempt's log\n")
     (folder / "store.sqlite").write_bytes(b"")
-    out = run_cli([*INPROCESS, "--out", str(tmp_path), "--run-id", "r1"], timeout=120)
+    out = amphibot([*INPROCESS, "--out", str(tmp_path), "--run-id", "r1"], capsys)
     _one_line_error(out, str(folder / "store.sqlite"), "empty", "cannot resume run 'r1'")
     assert (folder / "store.sqlite").stat().st_size == 0
     assert (folder / "logs" / "optimizer_node.log").read_text() == "the first attempt's log\n"
     (folder / "store.sqlite").unlink()
-    out = run_cli([*INPROCESS, "--out", str(tmp_path), "--run-id", "r1"], timeout=120)
+    out = amphibot([*INPROCESS, "--out", str(tmp_path), "--run-id", "r1"], capsys)
     _one_line_error(out, str(folder / "store.sqlite"), "missing")
 
 
-def test_a_corrupt_store_reaches_the_user_as_one_line(tmp_path):
+def test_a_corrupt_store_reaches_the_user_as_one_line(tmp_path, capsys):
     """Regression (issue 10): a corrupt store reached the user as a Python traceback."""
     folder = tmp_path / "r2"
     folder.mkdir()
     (folder / "store.sqlite").write_bytes(b"garbage, not SQLite " * 200)
-    out = run_cli([*INPROCESS, "--out", str(tmp_path), "--run-id", "r2"], timeout=120)
+    out = amphibot([*INPROCESS, "--out", str(tmp_path), "--run-id", "r2"], capsys)
     _one_line_error(out, str(folder / "store.sqlite"), "not a usable run store")
 
 
-def test_an_unfinished_run_resumes_in_process_and_a_new_id_starts_fresh(tmp_path):
-    out = run_cli([*INPROCESS, "--out", str(tmp_path), "--run-id", "r3"], timeout=120)
+def test_an_unfinished_run_resumes_in_process_and_a_new_id_starts_fresh(tmp_path, capsys):
+    out = amphibot([*INPROCESS, "--out", str(tmp_path), "--run-id", "r3"], capsys)
     assert out.returncode == 0, out.stderr[-2000:]
     assert json.loads(out.stdout)["evaluations"] == 2
-    out = run_cli([*INPROCESS, "--out", str(tmp_path), "--run-id", "r3"], timeout=120)
+    out = amphibot([*INPROCESS, "--out", str(tmp_path), "--run-id", "r3"], capsys)
     assert out.returncode == 2 and "already finished" in out.stderr
 
 

@@ -1,7 +1,7 @@
 """The `amphibot` entry script: launch the graph, optimize, sweep, bench.
 
     amphibot launch   [--mode realtime|lockstep] [--world W] [--tracker head|camera] [--no-optimizer]
-                      [--viewer] [--foxglove [PORT]] [--record DIR]
+                      [--viewer] [--foxglove [PORT]] [--record DIR] [--log-dir DIR] [--link-loss P ...]
     amphibot optimize --world flat --frequency 1.0 --optimizer powell [--mode lockstep|realtime|inprocess]
                       [--protocol online|reset|swim] [--budget N] [--seed S] [--json] [--attach] [--out DIR]
                       [--record [DIR]]
@@ -9,6 +9,7 @@
     amphibot reproduce [--list] [--conditions C,...] [--runs 5] [--jobs N] [--scheduler ADDR|local]
                        [--mode inprocess|lockstep] [--out DIR] [--json]
     amphibot compare  [--world W] [--frequency F] [--optimizers a,b,...] [--seeds 5] [--budget 40] [--json]
+                      [--grid-amplitudes DEG,...] [--grid-phase-lags PHI,...]
     amphibot bench    [--json]
     amphibot oscillators [--generations N] [--quick] [--seed S] [--out DIR] [--json]
     amphibot video    --world W --frequency F --gait A_DEG,PHI,ALPHA1 [--seconds S] [--camera top|side|follow]
@@ -23,6 +24,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 from pathlib import Path
 
 from amphibot.graph import MODES, TRACKERS, Graph, graph_specs, supervise
@@ -79,11 +81,14 @@ def _link_parameters(args: argparse.Namespace) -> dict[str, object]:
 def _launch(args: argparse.Namespace) -> int:
     specs = graph_specs(args.mode, args.world, args.tracker, optimizer=not args.no_optimizer, viewer=args.viewer,
                         foxglove_port=-1 if args.foxglove is None else args.foxglove, link=_link_parameters(args))
+    log_dir = Path(args.log_dir or time.strftime("runs/launch-%Y%m%d-%H%M%S/logs"))
+    graph = Graph(specs, log_dir=log_dir)
+    print(f"amphibot: node logs in {log_dir}/<node>.log", file=sys.stderr, flush=True)
     if args.record is not None:
         from amphibot.record import supervise_recorded
 
-        return supervise_recorded(Graph(specs), Path(args.record))
-    return supervise(Graph(specs))
+        return supervise_recorded(graph, Path(args.record))
+    return supervise(graph)
 
 
 def _optimize(args: argparse.Namespace) -> int:
@@ -190,6 +195,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="start the viewer with a Foxglove WebSocket server on 127.0.0.1:PORT (default 8765; "
                         "0: any free port); the viewer logs the app URL")
     p.add_argument("--record", metavar="DIR", help="record every topic into the rosbag2 bag DIR (`ros2 bag record -a`)")
+    p.add_argument("--log-dir", metavar="DIR", default="",
+                   help="each node's output also goes to DIR/<node>.log, appended (default: runs/launch-<time>/logs)")
     _add_link_arguments(p)
     p.set_defaults(func=_launch)
 

@@ -30,7 +30,7 @@ import statistics
 import time
 from pathlib import Path
 
-from amphibot.reproduce import DEFAULT_BUDGET, DEFAULT_NOISE_STD_M, Unit, execute, grid_units
+from amphibot.reproduce import DEFAULT_BUDGET, DEFAULT_NOISE_STD_M, Unit, add_grid_arguments, execute, grid_units
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
 
@@ -56,6 +56,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None, help="override the world's protocol")
     p.add_argument("--jobs", type=int, default=0, help="parallel worker processes (0: one per core)")
     p.add_argument("--scheduler", default=None, metavar="ADDR|local", help="Dask scheduler (see amphibot reproduce)")
+    add_grid_arguments(p)
     p.add_argument("--out", default="", help="output folder (default: runs/compare-<time>-<world>)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--rebuild", default=None, metavar="DIR",
@@ -136,7 +137,7 @@ def run_compare(args: argparse.Namespace) -> int:
     out = Path(args.out or time.strftime(f"runs/compare-%Y%m%d-%H%M%S-{label}"))
     stores = out / "stores"
     stores.mkdir(parents=True, exist_ok=True)
-    units = grid_units(label, args.world, args.frequency, protocol) + [
+    units = grid_units(label, args.world, args.frequency, protocol, args.grid_amplitudes, args.grid_phase_lags) + [
         Unit(label, args.world, args.frequency, protocol, "run", optimizer=o, run=k, noise_std_m=args.noise, seed=k,
              budget=args.budget, store_dir=str(stores)) for o in optimizers for k in range(args.seeds)]
     units.sort(key=lambda u: -u.cost)
@@ -151,7 +152,8 @@ def run_compare(args: argparse.Namespace) -> int:
             log.flush()
             bar.advance(task)
     meta = {"world": args.world, "frequency_hz": args.frequency, "protocol": protocol, "seeds": args.seeds,
-            "budget": args.budget, "noise_std_m": args.noise, "wall_s": time.monotonic() - t0}
+            "budget": args.budget, "noise_std_m": args.noise, "wall_s": time.monotonic() - t0,
+            "grid_cells": sum(u.kind == "grid" for u in units)}
     return _finish(out, optimizers, results, meta, args)
 
 
@@ -161,7 +163,7 @@ def _rebuild(folder: Path, args: argparse.Namespace) -> int:
     if not (log.is_file() and previous.is_file()):
         raise ValueError(f"--rebuild {folder}: units.jsonl and compare.json must both be there")
     results = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
-    keys = ("world", "frequency_hz", "protocol", "seeds", "budget", "noise_std_m", "wall_s")
+    keys = ("world", "frequency_hz", "protocol", "seeds", "budget", "noise_std_m", "wall_s", "grid_cells")
     meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in keys}
     optimizers = list(dict.fromkeys(r["optimizer"] for r in results if r["kind"] == "run"))
     return _finish(folder, optimizers, results, meta, args)
@@ -190,7 +192,8 @@ def _fmt(v, fmt: str) -> str:
 def _markdown_table(summary: dict) -> str:
     g = summary["grid_best"]
     head = (f"{summary['world']} at {summary['frequency_hz']:g} Hz, protocol {summary['protocol']}, "
-            f"{summary['seeds']} seeds, budget {summary['budget']}; grid maximum "
+            f"{summary['seeds']} seeds, budget {summary['budget']}; grid maximum"
+            + (f" ({summary['grid_cells']} cells) " if "grid_cells" in summary else " ")
             + ("none" if g is None else f"{g['speed_mps']:.3f} m/s at A = {g['amplitude_deg']:.0f} deg, "
                f"Phi = {g['phase_lag']:.2f}"))
     lines = [head, "", "| optimizer | evaluations to 95 % (median) | quartiles | runs reaching 95 % | "

@@ -169,6 +169,10 @@ class Graph:
         if log is not None:
             log.close()
 
+    def log_path(self, name: str) -> Path | None:
+        """Node ``name``'s log file, or None when this graph keeps no log files."""
+        return None if self._log_dir is None else self._log_dir / f"{name}.log"
+
     def dead(self) -> tuple[str, int] | None:
         """The first node that exited, with its exit code, or None while all run."""
         for name, proc in self.procs.items():
@@ -224,7 +228,9 @@ def supervise(graph: Graph, poll_s: float = 0.1) -> int:
             dead = graph.dead()
             if dead is not None:
                 name, code = dead
-                print(f"amphibot: node {name} exited with code {code}; stopping the graph", file=sys.stderr, flush=True)
+                log = graph.log_path(name)
+                print(f"amphibot: node {name} exited with code {code}" + (f" (its log: {log})" if log else "")
+                      + "; stopping the graph", file=sys.stderr, flush=True)
                 return 1
             time.sleep(poll_s)
     except StopRequested as stop:

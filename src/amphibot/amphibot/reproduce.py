@@ -186,6 +186,14 @@ def _floats(text: str) -> tuple[float, ...]:
     return values
 
 
+def add_grid_arguments(p: argparse.ArgumentParser) -> None:
+    """--grid-amplitudes and --grid-phase-lags: the grid's cells (``amphibot reproduce`` and ``compare``)."""
+    p.add_argument("--grid-amplitudes", type=_floats, default=GRID_AMPLITUDES_DEG, metavar="DEG,...",
+                   help="grid amplitudes [deg] (default: the seed's 10..60)")
+    p.add_argument("--grid-phase-lags", type=_floats, default=GRID_PHASE_LAGS, metavar="PHI,...",
+                   help="grid total phase lags [cycles] (default: the seed's 0.25..1.5)")
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``amphibot reproduce`` options."""
     p.add_argument("--list", action="store_true", help="list the conditions and exit")
@@ -199,10 +207,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="run on a Dask cluster: tcp://HOST:PORT, or 'local' for a LocalCluster")
     p.add_argument("--mode", choices=("inprocess", "lockstep"), default="inprocess",
                    help="lockstep: the Powell runs go through the four-node lockstep graph")
-    p.add_argument("--grid-amplitudes", type=_floats, default=GRID_AMPLITUDES_DEG, metavar="DEG,...",
-                   help="grid amplitudes [deg] (default: the seed's 10..60)")
-    p.add_argument("--grid-phase-lags", type=_floats, default=GRID_PHASE_LAGS, metavar="PHI,...",
-                   help="grid total phase lags [cycles] (default: the seed's 0.25..1.5)")
+    add_grid_arguments(p)
     p.add_argument("--out", default="", help="report folder (default: runs/reproduce-<time>)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--rebuild", default=None, metavar="DIR",

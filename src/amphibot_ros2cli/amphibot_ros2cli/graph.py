@@ -252,8 +252,10 @@ def require_node(node: Node, args: argparse.Namespace, node_name: str, not_found
     return full_name
 
 
+IDEMPOTENT_FIRST_RESEND_S = 0.25
 IDEMPOTENT_RESEND_S = 2.0
-"""An idempotent request (the parameter services) goes out again after this long without an answer."""
+"""An idempotent request (the parameter services) goes out again after IDEMPOTENT_FIRST_RESEND_S
+without an answer, then after twice as long each time, at most IDEMPOTENT_RESEND_S apart."""
 
 
 def call_service(node: Node, client: Client, request: Any, timeout_s: float, idempotent: bool = False) -> Any:
@@ -261,7 +263,8 @@ def call_service(node: Node, client: Client, request: Any, timeout_s: float, ide
 
     DDS may drop the answer to a request sent before the server's side of discovery matched this
     client (the server answers a reader it does not know yet). An ``idempotent`` request is
-    therefore sent again every ``IDEMPOTENT_RESEND_S`` until an answer comes; any other goes out once.
+    therefore sent again, 0.25 s after the first and then backing off to every ``IDEMPOTENT_RESEND_S``,
+    until an answer comes (the first answer wins; later ones are ignored); any other goes out once.
 
     :raises CliError: if no server appears or no response comes within timeout_s seconds each.
     """
@@ -269,11 +272,14 @@ def call_service(node: Node, client: Client, request: Any, timeout_s: float, ide
         raise CliError(f"Service '{client.srv_name}' not available after {timeout_s:g} s")
     deadline = time.monotonic() + timeout_s
     futures = [client.call_async(request)]
+    resend_s = IDEMPOTENT_FIRST_RESEND_S if idempotent else timeout_s
     while not any(f.done() for f in futures) and time.monotonic() < deadline:
-        wait_s = min(deadline - time.monotonic(), IDEMPOTENT_RESEND_S if idempotent else timeout_s)
-        rclpy.spin_until_future_complete(node, futures[-1], timeout_sec=max(wait_s, 0.0))
+        resend_at = min(deadline, time.monotonic() + resend_s)
+        while not any(f.done() for f in futures) and time.monotonic() < resend_at:
+            rclpy.spin_once(node, timeout_sec=POLL_S)
         if idempotent and not any(f.done() for f in futures) and time.monotonic() < deadline:
             futures.append(client.call_async(request))
+            resend_s = min(2.0 * resend_s, IDEMPOTENT_RESEND_S)
     future = next((f for f in futures if f.done()), futures[-1])
     if not future.done():
         raise CliError(f"No response from service '{client.srv_name}' within {timeout_s:g} s")

@@ -33,7 +33,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import cma
 import numpy as np
 
 from optimizer_node import validate
@@ -104,6 +103,8 @@ class CmaesOptimizer(AskTellOptimizer):
         self._lower = np.array(self._settings.lower)
         self._upper = np.array(self._settings.upper)
         self._span = self._upper - self._lower
+        import cma  # here, not at module level: cma takes ~1.3 s to import (matplotlib, scipy.stats)
+
         rng = np.random.Generator(np.random.PCG64(self._settings.seed))
         u0 = np.clip((np.array(self._settings.x0) - self._lower) / self._span, 0.0, 1.0)
         self._es = cma.CMAEvolutionStrategy(
