@@ -273,6 +273,20 @@ def test_a_stalled_lockstep_graph_names_the_silent_node_and_topic(tmp_path):
         assert "waiting at tick 0 for /lockstep/setpoints from cpg_node" in bridge, bridge
 
 
+def test_a_realtime_bridge_without_setpoints_holds_and_keeps_saying_so(tmp_path):
+    """The realtime watchdog: servos hold the last command, said at once and then every 10 s (here the
+    sim runs 5 x faster than the wall clock, so 10 s of sim time without a CPG pass in 2 s)."""
+    with processes(tmp_path) as procs:
+        procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args",
+                                   "-p", "realtime_factor:=5.0"])
+        wait_for(lambda: "still no /cpg/setpoints" in procs.log("sim_bridge"), 40.0, 0.2, "the reminder")
+        log = procs.log("sim_bridge")
+    first = log.index("no /cpg/setpoints (cpg_node) for 100 ms of sim time")
+    reminder = log[log.index("still no /cpg/setpoints"):].splitlines()[0]
+    assert first < log.index("still no /cpg/setpoints") and "is cpg_node running?" in reminder, log
+    assert float(reminder.split("after ")[1].split(" s")[0]) >= 10.0, reminder
+
+
 def test_viewer_and_camera_refuse_a_mismatched_state_before_touching_the_pose():
     import numpy as np
 

@@ -31,6 +31,8 @@ SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 its own, so a caller among many sizes its response queue too (``create_client(..., qos_profile=)``)."""
 STALL_WARN_S = 5.0
 """Lockstep: after this much wall time without setpoints the re-announcements are logged as warnings [s]."""
+HOLD_REMIND_S = 10.0
+"""Realtime: while the servos hold for want of setpoints, a reminder at most this often [s]."""
 
 
 def setpoints_by_name(names, positions, limit_rad: float = SETPOINT_LIMIT_RAD) -> np.ndarray:
@@ -266,6 +268,12 @@ class SimBridgeNode(Node):
                     f"no /cpg/setpoints (cpg_node) for {self._watchdog_ns / 1e6:.0f} ms of sim time, at tick "
                     f"{self.sim.tick}: servos hold the last command {np.degrees(self._command).round(1).tolist()} deg")
             self.sim.step(self._command)
+        if self._holding and steps > 0:  # then a reminder at most every 10 s for as long as it lasts
+            silent_s = (self._now_ns() - self._last_setpoint_ns) / NS_PER_S
+            if silent_s >= HOLD_REMIND_S:
+                self.get_logger().warning(f"still no /cpg/setpoints (cpg_node) after {silent_s:.0f} s of sim time; "
+                                          "servos hold the last command: is cpg_node running?",
+                                          throttle_duration_sec=HOLD_REMIND_S)
         if steps > 0:
             self._publish_state()
 
