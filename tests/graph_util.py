@@ -63,6 +63,13 @@ def processes(log_dir: Path) -> Iterator[Processes]:
         procs.close()
 
 
+def private_domain_env(k: int) -> dict[str, str]:
+    """The environment with DDS domain number ``k`` of this test session's own (k = 0..98, none equal to
+    the session's ROS_DOMAIN_ID): for a process that must not see the session's other graphs."""
+    base = int(os.environ["ROS_DOMAIN_ID"])
+    return {**os.environ, "ROS_DOMAIN_ID": str((base + k) % 101 + 1)}
+
+
 def run_cli(args: list[str], timeout: float = 30.0, check: bool = False) -> subprocess.CompletedProcess:
     """Run a workspace command (ros2, amphibot, ...) and capture its output as text."""
     return subprocess.run(args, capture_output=True, text=True, timeout=timeout, check=check)

@@ -24,7 +24,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
-from graph_util import processes, wait_for
+from graph_util import private_domain_env, processes, wait_for
 from graph_util import spin_until as wait_spinning
 from lab_core.gait import GaitParams
 from lab_core.robot import JOINT_NAMES
@@ -185,18 +185,22 @@ BAD_PARAMETERS = [
 
 @pytest.fixture(scope="module")
 def bad_parameter_runs():
-    """(return code, stdout + stderr) of every BAD_PARAMETERS case, all started at once."""
+    """(stdout + stderr, return code) of every BAD_PARAMETERS case, all started at once, each in a DDS
+    domain of its own. A case still running after 60 s is killed and fails alone, with its output."""
     procs = [subprocess.Popen(["ros2", "run", package, package, "--ros-args", "-p", parameter],
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
-             for package, parameter, _ in BAD_PARAMETERS]
-    try:
-        return {case[:2]: (proc.communicate(timeout=90)[0], proc.returncode)
-                for case, proc in zip(BAD_PARAMETERS, procs, strict=True)}
-    finally:
-        for proc in procs:
-            if proc.poll() is None:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=private_domain_env(k),
+                              start_new_session=True)
+             for k, (package, parameter, _) in enumerate(BAD_PARAMETERS)]
+    deadline = time.monotonic() + 60.0
+    runs = {}
+    for case, proc in zip(BAD_PARAMETERS, procs, strict=True):
+        try:
+            text = proc.communicate(timeout=max(0.1, deadline - time.monotonic()))[0]
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            text = proc.communicate()[0] + "\n[test: still running after 60 s, killed]"
+        runs[case[:2]] = (text, proc.returncode)
+    return runs
 
 
 @pytest.mark.parametrize("package, parameter, names", BAD_PARAMETERS)
@@ -223,14 +227,12 @@ def signal_runs(tmp_path_factory):
     """(return code, log) of every node stopped by every signal: all eight started at once, each
     with a DDS domain of its own (two bridges in one domain would drive each other's nodes)."""
     tmp = tmp_path_factory.mktemp("signals")
-    base = int(os.environ["ROS_DOMAIN_ID"])
     runs = {}
     for k, ((package, args, ready), sig) in enumerate((n, s) for n in SIGNAL_NODES for s in SIGNALS):
         log = tmp / f"{package}.{sig.name}.log"
         with open(log, "wb") as out:
-            env = {**os.environ, "ROS_DOMAIN_ID": str((base + 1 + k) % 101 + 1)}
             proc = subprocess.Popen(["ros2", "run", package, package, "--ros-args", *args], stdout=out,
-                                    stderr=subprocess.STDOUT, env=env, start_new_session=True)
+                                    stderr=subprocess.STDOUT, env=private_domain_env(k), start_new_session=True)
         runs[(package, sig)] = (proc, log, ready)
     try:
         def started(proc: subprocess.Popen, log: Path, ready: str) -> bool:
@@ -261,10 +263,12 @@ def test_every_node_stops_on_a_signal_without_a_traceback(signal_runs, package, 
 
 def test_a_stalled_lockstep_graph_names_the_silent_node_and_topic(tmp_path):
     """Bridge and CPG in lockstep without the tracker and the optimizer they wait for."""
+    env = private_domain_env(len(SIGNAL_NODES) * 2 + 1)  # not the module graph's domain: it has a tracker
     with processes(tmp_path) as procs:
-        procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "mode:=lockstep"])
+        procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "mode:=lockstep"],
+                    env=env)
         procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "mode:=lockstep",
-                                 "-p", "lockstep_participants:=[tracker_node, optimizer_node]"])
+                                 "-p", "lockstep_participants:=[tracker_node, optimizer_node]"], env=env)
         wait_for(lambda: "waiting for /lockstep/ack from optimizer_node, tracker_node" in procs.log("cpg_node")
                  and "[WARN]" in procs.log("sim_bridge"), 40.0, 0.5, "both stall messages")
         cpg = procs.log("cpg_node")
@@ -276,9 +280,9 @@ def test_a_stalled_lockstep_graph_names_the_silent_node_and_topic(tmp_path):
 def test_a_realtime_bridge_without_setpoints_holds_and_keeps_saying_so(tmp_path):
     """The realtime watchdog: servos hold the last command, said at once and then every 10 s (here the
     sim runs 5 x faster than the wall clock, so 10 s of sim time without a CPG pass in 2 s)."""
-    with processes(tmp_path) as procs:
+    with processes(tmp_path) as procs:  # a domain of its own: the module's graph has a CPG
         procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args",
-                                   "-p", "realtime_factor:=5.0"])
+                                   "-p", "realtime_factor:=5.0"], env=private_domain_env(len(SIGNAL_NODES) * 2))
         wait_for(lambda: "still no /cpg/setpoints" in procs.log("sim_bridge"), 40.0, 0.2, "the reminder")
         log = procs.log("sim_bridge")
     first = log.index("no /cpg/setpoints (cpg_node) for 100 ms of sim time")
