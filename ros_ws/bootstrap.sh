@@ -58,9 +58,7 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   else
     "$PY" -m venv "$VENV"
   fi
-  # --no-compile: pip would byte-compile every module of every wheel (about 45 s here); Python
-  # compiles the ones actually imported, once, on first import.
-  pipargs=(-q --disable-pip-version-check --no-compile)
+  pipargs=(-q --disable-pip-version-check)
   if [ "$MODE" = system ]; then
     # System rclpy's message extensions are built against the system numpy: keep it.
     "$VENV/bin/python" -c 'import numpy; print(f"numpy=={numpy.__version__}")' > "$VENV/constraints.txt" \
