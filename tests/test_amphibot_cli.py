@@ -56,7 +56,8 @@ def test_launch_stops_every_node_on_sigterm(tmp_path):
 def test_launch_exits_nonzero_naming_a_node_that_died(tmp_path):
     proc = _start_launch(tmp_path)
     try:
-        time.sleep(3.0)
+        wait_for(lambda: "CPG ready" in (tmp_path / "launch.log").read_text() or proc.poll() is not None, 60.0, 0.2,
+                 "the CPG up")
         by_name = {}
         for pid in descendants(proc.pid):
             with open(f"/proc/{pid}/cmdline", "rb") as fh:
