@@ -23,8 +23,11 @@ TICKS = 400
 def _record_lockstep_led(tmp_path, ticks: int = TICKS) -> dict[int, tuple[float, float, float]]:
     """LED (x, y, z) for ticks 0..ticks-1 of a fresh lockstep graph (bridge, CPG, tracker via `ros2 run`).
 
-    The recorder is a lockstep participant (it acknowledges every tracker frame), so the
-    sim waits for it and it sees the graph from tick 0.
+    The recorder is a lockstep participant: it acknowledges tracker frame k only once it has the
+    LED of tick k, so the sim waits for it and it sees the graph from tick 0. (Acknowledging on the
+    observation alone lost the first ticks when DDS matched /tracker/observation before /sim/led:
+    the bridge publishes a state topic only to matched subscribers, and re-announces only a tick it
+    waits at.)
     """
     with processes(tmp_path) as procs:
         procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "mode:=lockstep"])
@@ -44,20 +47,25 @@ def _record_lockstep_led(tmp_path, ticks: int = TICKS) -> dict[int, tuple[float,
         def on_led(m: PointStamped) -> None:
             got.setdefault(tick_of(m.header.stamp), (m.point.x, m.point.y, m.point.z))
 
+        frames: set[int] = set()  # frame ticks observed and not yet acknowledged
+
         node.create_subscription(PointStamped, "/sim/led", on_led, qos)
         node.create_subscription(TrackerObservation, "/tracker/observation",
-                                 lambda m: ack.publish(LockstepAck(tick=tick_of(m.header.stamp), participant="recorder")),
-                                 qos)
+                                 lambda m: frames.add(tick_of(m.header.stamp)), qos)
         try:
             deadline = time.monotonic() + 90.0
             while not all(k in got for k in range(ticks)) and time.monotonic() < deadline:
                 rclpy.spin_once(node, timeout_sec=0.05)
+                for frame in sorted(k for k in frames if k in got):
+                    ack.publish(LockstepAck(tick=frame, participant="recorder"))
+                    frames.discard(frame)
         finally:
             node.destroy_node()
             rclpy.try_shutdown()
         for name in ("sim_bridge", "cpg_node", "tracker_node"):
             assert procs.alive(name), procs.log(name)
-    assert all(k in got for k in range(ticks)), f"recorded {len(got)} ticks"
+    missing = [k for k in range(ticks) if k not in got]
+    assert not missing, f"recorded {len(got)} ticks; missing {len(missing)} of 0..{ticks - 1}, first {missing[:10]}"
     return {k: got[k] for k in range(ticks)}
 
 
