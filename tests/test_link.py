@@ -86,14 +86,20 @@ def test_lockstep_latency_delays_the_apply_time_in_sim_time(tmp_path):
         try:
             spin_until(node, lambda: clock and clock[-1] > NS, 60.0, "1 s of sim time", procs)
             spin_until(node, lambda: pub.get_subscription_count() > 0, 10.0, "the CPG's /gait", procs)
-            apply_at = (clock[-1] // NS + 5) * NS  # ahead of the free-running sim by a few seconds
+            # Ahead of the free-running sim (about 15 s of sim per wall second) by 50 s of sim, a few wall
+            # seconds (the default max_gait_lead_s is 60 s). 5 s was not enough on a loaded CI machine:
+            # the gait arrived 7 s of sim late.
+            apply_at = (clock[-1] // NS + 50) * NS
             msg = gait_to_msg(GaitParams.straight(1.0, math.radians(40.0), 0.6, 0.7), apply_at)
             pub.publish(msg)
             spin_until(node, lambda: acks, 10.0, "the acknowledgement", procs)
+            acked_at = clock[-1]
             assert acks == [msg]
             spin_until(node, lambda: any(g.phase_lag_cycles == 0.6 for g in gaits), 60.0, "the gait running", procs)
             [running] = [g for g in gaits if g.phase_lag_cycles == 0.6]
-            assert running.header.stamp.sec * NS + running.header.stamp.nanosec == apply_at + 50_000_000
+            runs_at = running.header.stamp.sec * NS + running.header.stamp.nanosec
+            assert runs_at == apply_at + 50_000_000, (
+                f"stamped {apply_at / NS} s, runs from {runs_at / NS} s; sim at {acked_at / NS} s at the acknowledgement")
         finally:
             node.destroy_node()
             rclpy.try_shutdown()
