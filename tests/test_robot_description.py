@@ -73,9 +73,12 @@ def test_lockstep_camera_tracker_tracks_the_bridges_model(tmp_path):
         node.create_subscription(PointStamped, "/sim/led", lambda m: leds.__setitem__(ns(m.header.stamp),
                                                                                        (m.point.x, m.point.y)), reliable)
         node.create_subscription(TrackerObservation, "/tracker/observation", frames.append, reliable)
+        def with_led() -> int:  # frames whose tick's LED this probe has: none before /sim/led is matched
+            return sum(ns(f.header.stamp) in leds for f in frames)
+
         try:
             deadline = time.monotonic() + 90.0
-            while (len(frames) < 30 or not description) and time.monotonic() < deadline:
+            while (with_led() < 30 or not description) and time.monotonic() < deadline:
                 rclpy.spin_once(node, timeout_sec=0.05)
         finally:
             node.destroy_node()
@@ -95,4 +98,4 @@ def test_lockstep_camera_tracker_tracks_the_bridges_model(tmp_path):
         assert frame.source == TrackerObservation.SOURCE_CAMERA and frame.visible
         assert math.hypot(frame.position.x - led[0], frame.position.y - led[1]) < 0.02
         compared += 1
-    assert compared >= 20
+    assert compared >= 30, f"{compared} of {len(frames)} frames have the LED of their tick"
