@@ -73,6 +73,7 @@ def test_lockstep_camera_tracker_tracks_the_bridges_model(tmp_path):
         node.create_subscription(PointStamped, "/sim/led", lambda m: leds.__setitem__(ns(m.header.stamp),
                                                                                        (m.point.x, m.point.y)), reliable)
         node.create_subscription(TrackerObservation, "/tracker/observation", frames.append, reliable)
+
         def with_led() -> int:  # frames whose tick's LED this probe has: none before /sim/led is matched
             return sum(ns(f.header.stamp) in leds for f in frames)
 
