@@ -8,7 +8,9 @@ time. Only the nodes' ``node.py`` files (and the entry script) import it.
 
 from __future__ import annotations
 
+import math
 import os
+import re
 import signal
 import sys
 from collections.abc import Callable
@@ -17,11 +19,7 @@ import numpy as np
 import rclpy
 from amphibot_msgs.msg import GaitParameters, SetpointBatch
 from builtin_interfaces.msg import Time
-from rclpy.exceptions import (
-    InvalidParameterTypeException,
-    InvalidParameterValueException,
-    ParameterUninitializedException,
-)
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -29,7 +27,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from lab_core.gait import GaitParams
-from lab_core.lockstep import Batch
+from lab_core.lockstep import Batch, report_key
 from lab_core.robot import JOINT_NAMES, N_JOINTS, NS_PER_S, TICK_NS
 
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -60,6 +58,11 @@ def gait_from_msg(msg: GaitParameters) -> GaitParams:
         phase_lag_cycles=msg.phase_lag_cycles,
         amplitude_gain=msg.amplitude_gain,
     )
+
+
+def report_key_of(msg: GaitParameters) -> int:
+    """:func:`lab_core.lockstep.report_key` of a ``/cpg/gait`` report message (its stamp, gait, restart flag)."""
+    return report_key(ns_from_time(msg.header.stamp), msg, msg.restart)
 
 
 def gait_to_msg(gait: GaitParams, stamp_ns: int = 0, restart: bool = False) -> GaitParameters:
@@ -113,19 +116,103 @@ def executor_kind() -> str:
     return kind
 
 
-CONFIGURATION_ERRORS = (ValueError, KeyError, OSError, InvalidParameterTypeException, InvalidParameterValueException,
-                        ParameterUninitializedException)
-"""What a node's constructor raises for a bad parameter or environment (OSError: e.g. a TCP port in use):
+CONFIGURATION_ERRORS = (ValueError, KeyError, OSError, ParameterException)
+"""What a node's constructor raises for a bad parameter or environment (OSError: e.g. a TCP port in use;
+ParameterException: rclpy's wrong type, out of a descriptor's range, undeclared, uninitialized):
 the node stops with one line."""
 
 EXIT_CONFIGURATION = 2
 """Exit status of a node that refused its configuration (a parameter's value); 0 after SIGINT/SIGTERM."""
 
+_TYPE_NAMES = {"BOOL": "a bool", "INTEGER": "an integer", "DOUBLE": "a number", "STRING": "a string",
+               "BYTE_ARRAY": "a byte array", "BOOL_ARRAY": "a bool array", "INTEGER_ARRAY": "an integer array",
+               "DOUBLE_ARRAY": "a number array", "STRING_ARRAY": "a string array", "NOT_SET": "no value"}
+# rclpy's parameter exceptions carry their facts in the text only; these read them back
+# (anything else is printed as rclpy wrote it).
+_WRONG_TYPE = re.compile(r"Trying to set parameter '(?P<name>.+?)' to '(?P<value>.*)' of type '(?P<got>\w+)', "
+                         r"expecting type '(?:Type\.)?(?P<want>\w+)': .*", re.S)
+_BAD_VALUE = re.compile(r"Invalid parameter value \((?P<value>.*)\) for parameter\. Reason: (?P<reason>.*): "
+                        r"(?P<name>[^:]+)", re.S)
+_OUT_OF_RANGE = re.compile(r"Parameter \S+ out of range\.? Min: (?P<lo>\S+), Max: (?P<hi>\S+), value: .*", re.S)
 
-def configuration_message(program: str, exc: BaseException) -> str:
+
+def _number(value: float | str) -> str:
+    """A range's edge as typed: ``2``, ``1000000``, ``80.2141``."""
+    value = float(value)
+    return f"{value:.0f}" if value.is_integer() else f"{value:g}"
+
+
+def _parameter_text(exc: ParameterException) -> str:
+    """rclpy's text of a refused parameter as ``name = value: the rule``."""
+    text = str(exc)
+    if m := _WRONG_TYPE.fullmatch(text):
+        got, want = (_TYPE_NAMES.get(m[k], m[k]) for k in ("got", "want"))
+        return f"{m['name']} = {m['value']} is {got}, expected {want}"
+    if m := _BAD_VALUE.fullmatch(text):
+        if r := _OUT_OF_RANGE.fullmatch(m["reason"]):
+            return f"{m['name']} = {m['value']} is out of range, allowed {_number(r['lo'])}..{_number(r['hi'])}"
+        return f"{m['name']} = {m['value']}: {m['reason']}"
+    return text
+
+
+def range_violation(node: Node) -> str | None:
+    """The first declared parameter whose value its descriptor's range refuses, as ``name = value: rule``.
+
+    rclpy checks a descriptor's ``floating_point_range`` / ``integer_range`` only against a value of
+    the range's type, so a dynamically typed parameter (one that takes ``40`` as well as ``40.0``) is
+    declared with a string, a bool or an integer out of its range unchecked. None: every ranged
+    parameter holds a number inside its range (the edges with rclpy's tolerance).
+    """
+    try:
+        parameters = node.get_parameters_by_prefix("")
+    except AttributeError:  # a node whose Node.__init__ itself failed has none
+        return None
+    for name, parameter in parameters.items():
+        descriptor = node.describe_parameter(name)
+        ranges = descriptor.floating_point_range or descriptor.integer_range
+        if not ranges:
+            continue
+        integer = not descriptor.floating_point_range
+        lo, hi = sorted((ranges[0].from_value, ranges[0].to_value))
+        value = parameter.value
+        number = not isinstance(value, bool) and isinstance(value, int if integer else (int, float))
+        if number and math.isfinite(value) and (lo <= value <= hi or math.isclose(value, lo, rel_tol=Node.PARAM_REL_TOL)
+                                                 or math.isclose(value, hi, rel_tol=Node.PARAM_REL_TOL)):
+            continue
+        what = "an integer" if integer else "a number"
+        span = f"{_number(lo)}..{_number(hi)}"
+        about = descriptor.description.removesuffix(f", {lo:g}..{hi:g}").removesuffix(f", {span}")  # its units
+        about = f" ({about})" if about else ""
+        return f"{name} = {value!r}, allowed {what} {span}{about}"
+    return None
+
+
+def configuration_message(program: str, exc: BaseException | str) -> str:
     """The one line a node prints when its configuration is refused: the program, the parameter, the rule."""
-    text = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+    if isinstance(exc, ParameterException):
+        text = _parameter_text(exc)
+    else:
+        text = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
     return f"[{program}] error: {text} -- not started"
+
+
+def _build(make_node: Callable[[], Node]) -> tuple[Node | None, Exception | None]:
+    """``(node, None)``, or ``(the node as far as it got, the exception)`` when building it raised.
+
+    A Node subclass is built in two steps (``__new__``, then ``__init__``) so that the parameters it
+    declared before it raised can still be read: the cause may be a value its descriptor refuses.
+    """
+    if isinstance(make_node, type) and issubclass(make_node, Node):
+        node = make_node.__new__(make_node)
+        try:
+            node.__init__()
+        except Exception as exc:  # noqa: BLE001 - judged by the caller
+            return node, exc
+        return node, None
+    try:
+        return make_node(), None
+    except Exception as exc:  # noqa: BLE001 - judged by the caller
+        return None, exc
 
 
 def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> None:
@@ -137,9 +224,12 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> N
     with it, a signal ends the loop within 0.1 s.
 
     A parameter the node refuses while it is built (an unknown ``mode``, a value out of its
-    range, a wrong type: :data:`CONFIGURATION_ERRORS`) stops it with one line on stderr that
-    names the parameter and what is allowed, and exit status :data:`EXIT_CONFIGURATION`; no
-    traceback. Errors while spinning are bugs and keep their traceback.
+    range, a wrong type: :data:`CONFIGURATION_ERRORS`), or a declared value its descriptor's range
+    refuses (:func:`range_violation`, checked whether or not building raised, and first: it is
+    the cause of whatever the node's own code then did with it), stops it before it spins with
+    one line on stderr that names the node, the parameter and what is allowed, and exit status
+    :data:`EXIT_CONFIGURATION`; no traceback. Other errors while building it, and every error
+    while spinning, are bugs and keep their traceback.
     """
     stop: list[int] = []
 
@@ -151,13 +241,18 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> N
         signal.signal(sig, request_stop)
     node = None
     executor = None
-    refused: BaseException | None = None
+    refused: BaseException | str | None = None
     try:
-        try:
-            node = make_node()
-        except CONFIGURATION_ERRORS as exc:
-            refused = exc
+        built, failure = _build(make_node)
+        if failure is None:
+            node = built
+        refused = range_violation(built) if built is not None else None
+        if refused is None and isinstance(failure, CONFIGURATION_ERRORS):
+            refused = failure
+        if refused is not None:
             return
+        if failure is not None:
+            raise failure
         executor = EventsExecutor() if executor_kind() == "events" else SingleThreadedExecutor()
         executor.add_node(node)
         while rclpy.ok() and not stop:
