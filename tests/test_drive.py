@@ -40,7 +40,7 @@ def _screen_until(socket: str, pattern: str, timeout_s: float) -> re.Match:
 @pytest.mark.skipif(shutil.which("tmux") is None, reason="tmux is not installed (ros_ws/test.sh installs it)")
 def test_drive_steers_the_robot_from_the_keyboard(tmp_path):
     library = tmp_path / "library.sqlite"
-    with GaitLibrary(library) as lib:
+    with GaitLibrary(library, mode="c") as lib:
         for g in gaits_from_reproduce(REPO / "docs" / "reproduce", None, "test"):
             if g.environment in ("flat", "water"):
                 lib.add(g)

@@ -29,7 +29,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 def _library(tmp_path: Path) -> Path:
     path = tmp_path / "library.sqlite"
-    with GaitLibrary(path) as lib:
+    with GaitLibrary(path, mode="c") as lib:
         for g in gaits_from_reproduce(REPO / "docs" / "reproduce", None, "test"):
             lib.add(g)
     return path

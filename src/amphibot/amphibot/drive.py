@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import curses
 import json
+import math
 import sys
 import time
 from datetime import datetime, timezone
@@ -203,14 +204,16 @@ def _headless(teleop: Teleop, args: argparse.Namespace, check) -> int:
 def run_drive(args: argparse.Namespace) -> int:
     from amphibot.graph import Graph, NodeSpec, graph_specs
     from lab_core.lockstep import OPTIMIZER, TRACKER
+    from optimizer_node.interface import InterfaceFunctions
     from optimizer_node.library import GaitLibrary
 
     library = Path(args.library)
-    if not library.is_file():
-        raise ValueError(f"--library {args.library!r}: no such file (fill it with `amphibot library build`)")
-    with GaitLibrary(library) as lib:
+    with GaitLibrary(library) as lib:  # read-only: a missing, foreign or damaged file is refused here
         environments = lib.environments()
-        lib.require(args.environment)
+        top = InterfaceFunctions(lib.require(args.environment)).max_speed_mps
+    if not (math.isfinite(args.speed) and 0.0 <= args.speed <= top):
+        raise ValueError(f"--speed {args.speed:g} m/s is out of range, allowed 0 <= --speed <= {top:.3f} m/s "
+                         f"(the top speed of environment {args.environment!r} in {library})")
     graph = None
     if not args.attach:
         folder = Path(args.out) / datetime.now(timezone.utc).strftime(f"drive-%Y%m%d-%H%M%S-{args.world}")
@@ -252,7 +255,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mode", choices=("realtime", "lockstep"), default="realtime",
                    help="realtime: paced to the wall clock; lockstep: as fast as the graph goes")
     p.add_argument("--attach", action="store_true", help="drive a running graph with an operator node")
-    p.add_argument("--speed", type=float, default=0.0, help="wanted speed at the start [m/s]")
+    p.add_argument("--speed", type=float, default=0.0, help="wanted speed at the start [m/s], 0 .. the environment's top speed in the library")
     p.add_argument("--speed-step", type=float, default=0.05, help="speed change per key [m/s]")
     p.add_argument("--turn-step", type=float, default=0.25, help="turning input change per key (of -1..1)")
     p.add_argument("--turn-full-scale", type=float, default=1.0, help="angular.z of a full turning input [rad/s]")

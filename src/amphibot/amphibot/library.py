@@ -18,7 +18,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from optimizer_node.library import GaitLibrary, LibraryGait, code_version
+from optimizer_node.library import GaitLibrary, LibraryGait, check_library, code_version
 
 DEFAULT_LIBRARY = "runs/gait_library.sqlite"
 DEFAULT_FREQUENCIES = "0.2,0.5,0.8,1.1,1.4"
@@ -28,41 +28,64 @@ DEFAULT_FREQUENCIES = "0.2,0.5,0.8,1.1,1.4"
 
 
 def gaits_from_run_folder(folder: Path, environment: str | None, version: str) -> list[LibraryGait]:
-    """The best gait of an ``amphibot optimize`` run folder (its summary.json)."""
-    s = json.loads((folder / "summary.json").read_text())
+    """The best gait of an ``amphibot optimize`` run folder (its summary.json).
+
+    Raises ValueError naming summary.json (and the field) when it is unreadable, truncated or incomplete."""
+    path = folder / "summary.json"
+    try:
+        s = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read the run summary ({exc})") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not a valid run summary (truncated or not JSON: {exc})") from None
+    if not isinstance(s, dict):
+        raise ValueError(f"{path}: not a run summary (a JSON {type(s).__name__}, expected an object)")
     best = s.get("best")
     if best is None:
-        raise ValueError(f"{folder}: the run has no valid evaluation (summary.json best = null)")
-    return [LibraryGait(environment=environment or s["world"], frequency_hz=float(s["frequency_hz"]),
-                        amplitude_rad=math.radians(best["amplitude_deg"]), phase_lag_cycles=best["phase_lag"],
-                        amplitude_gain=best["amplitude_gain"], speed_mps=best["speed_mps"], world=s["world"],
-                        optimizer=s.get("optimizer", ""), protocol=s.get("protocol", ""), preset=s.get("mode", ""),
-                        run_id=s.get("run_id", ""), source=str(folder.resolve()), evaluations=s.get("evaluations"),
-                        code_version=version)]
+        raise ValueError(f"{path}: the run has no valid evaluation (best = null)")
+    try:
+        return [LibraryGait(environment=environment or s["world"], frequency_hz=float(s["frequency_hz"]),
+                            amplitude_rad=math.radians(best["amplitude_deg"]), phase_lag_cycles=best["phase_lag"],
+                            amplitude_gain=best["amplitude_gain"], speed_mps=best["speed_mps"], world=s["world"],
+                            optimizer=s.get("optimizer", ""), protocol=s.get("protocol", ""), preset=s.get("mode", ""),
+                            run_id=s.get("run_id", ""), source=str(folder.resolve()), evaluations=s.get("evaluations"),
+                            code_version=version)]
+    except KeyError as exc:
+        raise ValueError(f"{path}: not a complete run summary (no field {exc.args[0]!r})") from None
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{path}: {exc}") from None
 
 
 def gaits_from_reproduce(folder: Path, environment: str | None, version: str) -> list[LibraryGait]:
     """Per condition of an ``amphibot reproduce`` report (results.csv), its fastest optimizer run."""
     from amphibot.conditions import CONDITIONS
 
-    with open(folder / "results.csv", newline="") as fh:
-        rows = [r for r in csv.DictReader(fh) if r["source"] != "grid_max" and r["speed_mps"]]
-    best: dict[str, dict] = {}
-    for r in rows:
-        if r["condition"] not in best or float(r["speed_mps"]) > float(best[r["condition"]]["speed_mps"]):
-            best[r["condition"]] = r
-    out = []
-    for name, r in sorted(best.items()):
-        if name not in CONDITIONS:
-            raise ValueError(f"{folder}/results.csv: unknown condition {name!r}")
-        c = CONDITIONS[name]
-        out.append(LibraryGait(environment=environment or c.world, frequency_hz=c.frequency_hz,
-                               amplitude_rad=math.radians(float(r["amplitude_deg"])),
-                               phase_lag_cycles=float(r["phase_lag"]), amplitude_gain=float(r["amplitude_gain"]),
-                               speed_mps=float(r["speed_mps"]), world=c.world, optimizer="powell",
-                               protocol=c.protocol, preset=name, run_id=r["source"], source=str(folder.resolve()),
-                               evaluations=int(r["evaluations"]) if r["evaluations"] else None,
-                               code_version=version))
+    path = folder / "results.csv"
+    try:
+        with open(path, newline="") as fh:
+            rows = [r for r in csv.DictReader(fh) if r["source"] != "grid_max" and r["speed_mps"]]
+        best: dict[str, dict] = {}
+        for r in rows:
+            if r["condition"] not in best or float(r["speed_mps"]) > float(best[r["condition"]]["speed_mps"]):
+                best[r["condition"]] = r
+        out = []
+        for name, r in sorted(best.items()):
+            if name not in CONDITIONS:
+                raise ValueError(f"unknown condition {name!r}")
+            c = CONDITIONS[name]
+            out.append(LibraryGait(environment=environment or c.world, frequency_hz=c.frequency_hz,
+                                   amplitude_rad=math.radians(float(r["amplitude_deg"])),
+                                   phase_lag_cycles=float(r["phase_lag"]), amplitude_gain=float(r["amplitude_gain"]),
+                                   speed_mps=float(r["speed_mps"]), world=c.world, optimizer="powell",
+                                   protocol=c.protocol, preset=name, run_id=r["source"], source=str(folder.resolve()),
+                                   evaluations=int(r["evaluations"]) if r["evaluations"] else None,
+                                   code_version=version))
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise ValueError(f"{path}: cannot read the reproduce results ({exc})") from None
+    except KeyError as exc:
+        raise ValueError(f"{path}: not a complete reproduce report (no column {exc.args[0]!r})") from None
+    except (TypeError, ValueError) as exc:  # a short row gives None fields; a cut number fails float()
+        raise ValueError(f"{path}: {exc}") from None
     return out
 
 
@@ -116,6 +139,7 @@ def run_build(args: argparse.Namespace) -> int:
     from rich.progress import Progress
 
     environment = args.environment or args.world
+    check_library(args.library, "c")  # a foreign or damaged library is refused before the build, not after
     stamp = time.strftime("%Y%m%d-%H%M%S")
     folder = Path(args.runs_dir) / f"library-{stamp}-{environment}"
     folder.mkdir(parents=True, exist_ok=True)
@@ -132,7 +156,7 @@ def run_build(args: argparse.Namespace) -> int:
             results.append(fut.result())
             bar.advance(task)
     added = []
-    with GaitLibrary(args.library) as lib:
+    with GaitLibrary(args.library, mode="c") as lib:
         for r in results:
             if r["best_x"] is None:
                 continue
@@ -174,7 +198,7 @@ def _line(g: LibraryGait) -> str:
 def run_add(args: argparse.Namespace) -> int:
     version = code_version()
     gaits = [g for p in args.paths for g in gaits_from_path(Path(p), args.environment, version)]
-    with GaitLibrary(args.library) as lib:
+    with GaitLibrary(args.library, mode="c") as lib:
         for g in gaits:
             print("added " + _line(lib.add(g)))
     return 0

@@ -26,6 +26,17 @@ Schema (``PRAGMA user_version`` = :data:`SCHEMA_VERSION`)::
 
 A frequency is matched to 1e-6 Hz (the key is the rounded value). Writes are one
 transaction each; WAL, so a reader (the operator node) never blocks a writer (a build).
+
+Safety: the library is opened in one of three modes (``dbm``'s letters): ``"r"`` reads an
+existing library through a read-only connection (``file:...?mode=ro``; nothing is created,
+not even a ``-wal``/``-shm`` beside the file), ``"w"`` adds to an existing library, ``"c"`` adds
+and creates a missing (or 0-byte) file with the schema. Before anything is written, an existing
+file must say it is a gait library of this schema: SQLite's header, ``PRAGMA application_id``
+(:data:`APPLICATION_ID`, or 0 in libraries written before it was set), ``PRAGMA user_version``
+= :data:`SCHEMA_VERSION`, the ``gaits`` table with its columns and the ``best`` view, and a clean
+``PRAGMA quick_check``. Anything else (a missing file, a run store, another SQLite file, a damaged
+or truncated file, a newer schema) raises :class:`LibraryError` naming the file, and the file is
+left as it was.
 """
 
 from __future__ import annotations
@@ -36,10 +47,15 @@ import sqlite3
 import subprocess
 from dataclasses import asdict, dataclass, field
 from datetime import datetime, timezone
+from pathlib import Path
 
 from lab_core.gait import AMPLITUDE_GAIN_MAX, AMPLITUDE_SIDE_MAX_RAD, PHASE_LAG_MAX_CYCLES, GaitParams
 
 SCHEMA_VERSION = 1
+APPLICATION_ID = 0x41424C47
+"""``PRAGMA application_id`` of a gait library ('ABLG'), set when the file is created."""
+MODES = ("r", "w", "c")
+"""``"r"``: read an existing library; ``"w"``: add to an existing one; ``"c"``: add, creating it if missing."""
 FREQUENCY_DIGITS = 6
 """Frequencies are keys rounded to this many decimals [Hz]."""
 
@@ -145,20 +161,130 @@ _COLUMNS = ("environment", "frequency_hz", "amplitude_rad", "phase_lag_cycles", 
             "created_utc")
 
 
-class GaitLibrary:
-    """The library file at ``path`` (created with its schema if missing). Use as a context manager."""
+class LibraryError(ValueError):
+    """The library file is missing, empty, damaged, of another schema or not a gait library; names the file."""
 
-    def __init__(self, path: str | os.PathLike[str]) -> None:
+
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def _read_only(path: str) -> sqlite3.Connection:
+    """A read-only connection that creates no file: a WAL file without its ``-wal`` (no connection has
+    it open) is read as immutable, since SQLite would otherwise leave a ``-wal`` and ``-shm`` beside it."""
+    with open(path, "rb") as fh:
+        header = fh.read(100)
+    if not header.startswith(_SQLITE_MAGIC):
+        raise LibraryError(f"{path}: not a gait library (not an SQLite database)")
+    immutable = header[18:20] == b"\x02\x02" and not os.path.exists(path + "-wal")
+    uri = Path(path).resolve().as_uri() + "?mode=ro" + ("&immutable=1" if immutable else "")
+    db = sqlite3.connect(uri, uri=True, isolation_level=None)
+    db.execute("PRAGMA busy_timeout = 5000")
+    return db
+
+
+def _check(path: str, db: sqlite3.Connection) -> None:
+    """Raise LibraryError unless the open database ``db`` is a gait library of :data:`SCHEMA_VERSION`."""
+    app_id = db.execute("PRAGMA application_id").fetchone()[0]
+    if app_id not in (0, APPLICATION_ID):
+        raise LibraryError(f"{path}: not a gait library (SQLite application_id {app_id:#x}, "
+                           f"a gait library has {APPLICATION_ID:#x})")
+    objects = {(r[0], r[1]) for r in db.execute("SELECT type, name FROM sqlite_master")}
+    tables = sorted(name for kind, name in objects if kind == "table")
+    if ("table", "gaits") not in objects:
+        held = f"tables {', '.join(tables)}" if tables else "no tables"
+        raise LibraryError(f"{path}: not a gait library (it holds {held}; a gait library holds the table gaits)")
+    version = db.execute("PRAGMA user_version").fetchone()[0]
+    if version > SCHEMA_VERSION:
+        raise LibraryError(f"{path}: gait library schema version {version} is newer than this program's "
+                           f"{SCHEMA_VERSION} (update amphibot to read it)")
+    columns = {r[1] for r in db.execute("PRAGMA table_info(gaits)")}
+    missing = [c for c in ("id", *_COLUMNS) if c not in columns]
+    if missing:
+        more = ", ..." if len(missing) > 4 else ""
+        raise LibraryError(f"{path}: not a gait library (its table gaits lacks the columns "
+                           f"{', '.join(missing[:4])}{more})")
+    if ("view", "best") not in objects:
+        raise LibraryError(f"{path}: not a gait library (no view best)")
+    if version != SCHEMA_VERSION:
+        raise LibraryError(f"{path}: not a gait library of this program (schema version {version}, "
+                           f"expected {SCHEMA_VERSION})")
+    problems = [r[0] for r in db.execute("PRAGMA quick_check")]
+    if problems != ["ok"]:
+        raise LibraryError(f"{path}: the gait library is damaged ({'; '.join(problems[:3])})")
+
+
+def _vet(path: str, mode: str) -> sqlite3.Connection | None:
+    """The checks of :class:`GaitLibrary` before it opens ``path`` in ``mode``: a checked read-only
+    connection to the existing library, or None where mode ``"c"`` is to create it."""
+    if mode not in MODES:
+        raise ValueError(f"mode = {mode!r}, allowed: {', '.join(MODES)}")
+    if not os.path.exists(path):
+        if mode != "c":
+            raise LibraryError(f"{path}: no such gait library (fill one with `amphibot library build` or "
+                               f"`amphibot library add`)")
+        folder = os.path.dirname(os.path.abspath(path))
+        if not os.path.isdir(folder):
+            raise LibraryError(f"{path}: cannot create the gait library, the folder {folder} does not exist")
+        return None
+    if not os.path.isfile(path):
+        raise LibraryError(f"{path}: not a gait library (not a regular file)")
+    if os.path.getsize(path) == 0:
+        if mode != "c":
+            raise LibraryError(f"{path}: the gait library file is empty (0 bytes)")
+        return None
+    try:
+        db = _read_only(path)
+    except OSError as exc:
+        raise LibraryError(f"{path}: cannot read the gait library ({exc.strerror or exc})") from None
+    except sqlite3.Error as exc:
+        raise LibraryError(f"{path}: not a usable gait library ({exc})") from None
+    try:
+        _check(path, db)
+    except sqlite3.Error as exc:
+        db.close()
+        raise LibraryError(f"{path}: not a usable gait library ({exc})") from None
+    except BaseException:
+        db.close()
+        raise
+    return db
+
+
+def check_library(path: str | os.PathLike[str], mode: str = "r") -> None:
+    """Raise :class:`LibraryError` if ``GaitLibrary(path, mode=mode)`` would refuse the file, without
+    creating or writing anything (e.g. before a long build that ends by adding to it)."""
+    db = _vet(os.fspath(path), mode)
+    if db is not None:
+        db.close()
+
+
+class GaitLibrary:
+    """The library file at ``path`` in ``mode`` "r" (read), "w" (add) or "c" (add, create if missing);
+    see the module docstring. Raises :class:`LibraryError` naming the file. Use as a context manager."""
+
+    def __init__(self, path: str | os.PathLike[str], *, mode: str = "r") -> None:
         self.path = os.fspath(path)
-        self._db = sqlite3.connect(self.path, isolation_level=None)
-        self._db.row_factory = sqlite3.Row
-        self._db.execute("PRAGMA busy_timeout = 5000")
-        self._db.execute("PRAGMA journal_mode = WAL")
-        version = self._db.execute("PRAGMA user_version").fetchone()[0]
-        if version not in (0, SCHEMA_VERSION):
-            raise RuntimeError(f"{self.path}: gait library schema version {version}, expected {SCHEMA_VERSION}")
-        self._db.executescript(_SCHEMA)
-        self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+        self.mode = mode
+        checked = _vet(self.path, mode)
+        if mode == "r":
+            self._db = checked
+            self._db.row_factory = sqlite3.Row
+            return
+        if checked is not None:
+            checked.close()
+        db = None
+        try:
+            db = sqlite3.connect(self.path, isolation_level=None)
+            db.row_factory = sqlite3.Row
+            db.execute("PRAGMA busy_timeout = 5000")
+            db.execute("PRAGMA journal_mode = WAL")
+            if checked is None:  # a new library (vetted: nothing was there): schema and identity at once
+                db.executescript(f"BEGIN IMMEDIATE; {_SCHEMA} PRAGMA application_id = {APPLICATION_ID}; "
+                                 f"PRAGMA user_version = {SCHEMA_VERSION}; COMMIT;")
+        except sqlite3.Error as exc:
+            if db is not None:
+                db.close()
+            raise LibraryError(f"{self.path}: cannot open the gait library for writing ({exc})") from None
+        self._db = db
 
     def close(self) -> None:
         self._db.close()
@@ -171,38 +297,54 @@ class GaitLibrary:
 
     def add(self, gait: LibraryGait) -> LibraryGait:
         """Insert ``gait`` (one transaction); returns it with its row id."""
+        if self.mode == "r":
+            raise ValueError(f"{self.path}: the gait library is open for reading (mode 'r'), not for adding")
         values = [getattr(gait, c) for c in _COLUMNS]
-        with self._db:
-            cur = self._db.execute(
-                f"INSERT INTO gaits ({', '.join(_COLUMNS)}) VALUES ({', '.join('?' * len(_COLUMNS))})", values)
+        try:
+            with self._db:
+                cur = self._db.execute(
+                    f"INSERT INTO gaits ({', '.join(_COLUMNS)}) VALUES ({', '.join('?' * len(_COLUMNS))})", values)
+        except sqlite3.Error as exc:
+            raise LibraryError(f"{self.path}: cannot add to the gait library ({exc})") from None
         return LibraryGait(**{**asdict(gait), "id": cur.lastrowid})
 
-    @staticmethod
-    def _row(r: sqlite3.Row) -> LibraryGait:
-        return LibraryGait(**{k: r[k] for k in r.keys()})  # noqa: SIM118 (sqlite3.Row has no __iter__ of keys)
+    def _select(self, sql: str, args: tuple = ()) -> list[sqlite3.Row]:
+        try:
+            return self._db.execute(sql, args).fetchall()
+        except sqlite3.Error as exc:  # damage quick_check did not see, or the file changed under us
+            raise LibraryError(f"{self.path}: cannot read the gait library ({exc})") from None
+
+    def _gaits(self, sql: str, args: tuple = ()) -> list[LibraryGait]:
+        out = []
+        for r in self._select(sql, args):
+            try:
+                out.append(LibraryGait(**{k: r[k] for k in r.keys()}))  # noqa: SIM118 (sqlite3.Row: no key iterator)
+            except (TypeError, ValueError) as exc:
+                raise LibraryError(f"{self.path}: the gait library's row id {r['id']} is invalid ({exc})") from None
+        return out
 
     def entries(self, environment: str | None = None) -> list[LibraryGait]:
         """Every row (the history), by environment, frequency, id."""
         sql, args = "SELECT * FROM gaits", ()
         if environment is not None:
             sql, args = sql + " WHERE environment = ?", (environment,)
-        return [self._row(r) for r in self._db.execute(sql + " ORDER BY environment, frequency_hz, id", args)]
+        return self._gaits(sql + " ORDER BY environment, frequency_hz, id", args)
 
     def best(self, environment: str | None = None) -> list[LibraryGait]:
         """The gait in use per (environment, frequency): the fastest row, by environment and frequency."""
         sql, args = "SELECT * FROM best", ()
         if environment is not None:
             sql, args = sql + " WHERE environment = ?", (environment,)
-        return [self._row(r) for r in self._db.execute(sql + " ORDER BY environment, frequency_hz", args)]
+        return self._gaits(sql + " ORDER BY environment, frequency_hz", args)
 
     def lookup(self, environment: str, frequency_hz: float) -> LibraryGait | None:
         """The gait in use at exactly this (environment, frequency), or None."""
-        r = self._db.execute("SELECT * FROM best WHERE environment = ? AND frequency_hz = ?",
-                             (environment, round(float(frequency_hz), FREQUENCY_DIGITS))).fetchone()
-        return None if r is None else self._row(r)
+        rows = self._gaits("SELECT * FROM best WHERE environment = ? AND frequency_hz = ?",
+                           (environment, round(float(frequency_hz), FREQUENCY_DIGITS)))
+        return rows[0] if rows else None
 
     def environments(self) -> list[str]:
-        return [r[0] for r in self._db.execute("SELECT DISTINCT environment FROM gaits ORDER BY environment")]
+        return [r[0] for r in self._select("SELECT DISTINCT environment FROM gaits ORDER BY environment")]
 
     def require(self, environment: str) -> list[LibraryGait]:
         """``best(environment)``; raises ValueError naming the known environments if it has none."""

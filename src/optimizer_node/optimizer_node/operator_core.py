@@ -18,6 +18,7 @@ While ``paused`` (a re-optimization owns the CPG) nothing is sent and nothing ju
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 from lab_core.gait import GaitParams
@@ -31,6 +32,15 @@ from optimizer_node.interface import (
     SpeedEstimator,
     command_from_twist,
 )
+from optimizer_node.library import GaitLibrary
+
+
+def environment_functions(library_path: str | os.PathLike[str], environment: str) -> InterfaceFunctions:
+    """What the operator drives by: ``environment``'s interface functions from the library at ``library_path``,
+    opened read-only and checked first (``GaitLibrary`` mode "r": nothing is created or written). Raises
+    ValueError naming the file (a missing, foreign, damaged or newer library) or the environment."""
+    with GaitLibrary(library_path) as lib:
+        return InterfaceFunctions(lib.require(environment))
 
 
 @dataclass(frozen=True)

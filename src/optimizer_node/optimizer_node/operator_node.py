@@ -15,6 +15,7 @@ from rclpy.action import ActionClient
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
@@ -22,11 +23,17 @@ from lab_core.robot import NS_PER_S, TICK_NS
 from lab_core.ros import RELIABLE, gait_from_msg, gait_to_msg, ns_from_time, spin_node
 from optimizer_node.campaign import Request, gait_of
 from optimizer_node.interface import InterfaceFunctions
-from optimizer_node.library import GaitLibrary, LibraryGait, code_version
-from optimizer_node.operator_core import OperatorCore, OperatorSettings
+from optimizer_node.library import GaitLibrary, LibraryError, LibraryGait, code_version
+from optimizer_node.operator_core import OperatorCore, OperatorSettings, environment_functions
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
 from optimizer_node.space import SEED_START
+
+SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+"""/operator/reoptimize: a burst of up to 1000 calls is queued and each answered (the default request
+queue keeps 10), as /sim/reposition's."""
+REFUSAL_EVERY_S = 2.0
+"""A refused message's error line: at most one per this many seconds per topic [s]."""
 
 _CORE_PARAMS = ("turn_full_scale_rad_s", "accel_mps2", "turn_rate_per_s", "speed_window_s", "drop_ratio",
                 "drop_window_s", "settle_s")
@@ -38,7 +45,8 @@ class OperatorNode(Node):
     Subscribes:
         /operator/command (geometry_msgs/Twist): linear.x = wanted forward speed [m/s], clipped to
             0 .. the library's top speed in the environment; angular.z [rad/s] / turn_full_scale_rad_s
-            = turning input u in [-1, 1] (> 0: left), turn = (A_L - A_R)/(A_L + A_R) = u.
+            = turning input u in [-1, 1] (> 0: left), turn = (A_L - A_R)/(A_L + A_R) = u. A non-finite
+            field is refused with an error line, at most one per REFUSAL_EVERY_S.
         /tracker/observation (amphibot_msgs/TrackerObservation): the measured motion.
         /cpg/gait_ack: the CPG's radio acknowledgement (a gait not acknowledged goes out again).
     Publishes:
@@ -51,12 +59,15 @@ class OperatorNode(Node):
             measured speed, heading, state (driving | speed_drop | reoptimizing), the last drop
             and the last re-optimization (before/after speeds).
     Services:
-        /operator/reoptimize (std_srvs/Trigger): start the Optimize action from the library's gait.
+        /operator/reoptimize (std_srvs/Trigger): start the Optimize action from the library's gait
+            (SERVICE_QOS: a burst of calls is each answered).
     Clients:
         /sim/reposition (amphibot_msgs/srv/Reposition): after a re-optimization (reposition_after).
     Action client:
         /optimize (amphibot_msgs/action/Optimize).
-    Parameters (read-only): library_path, world (the world the sim runs, for the Optimize goal), lockstep
+    Parameters (read-only): library_path (opened for reading at start and on an environment switch; a missing,
+        foreign, damaged or newer file stops the node at start with one line naming it; a re-optimized
+        gait is added to it), world (the world the sim runs, for the Optimize goal), lockstep
         (false; true: a lockstep participant named 'operator', acknowledging each frame once the CPG
         has the gait it sent for it, so that the graph waits for it).
     Parameters (settable, validated): environment (a library key with gaits), auto_reoptimize,
@@ -84,8 +95,6 @@ class OperatorNode(Node):
         self._world = ro("world", "flat", "the world the sim runs (the Optimize goal's world)")
         self._lockstep = ro("lockstep", False, "acknowledge every observation on /lockstep/ack as participant "
                             "'operator' (list it in the CPG's lockstep_participants)")
-        if not self._library_path.is_file():
-            raise ValueError(f"library_path = {str(self._library_path)!r}: no such file (amphibot library build)")
         environment = rw("environment", "flat", "library key whose interface functions drive the robot")
         rw("auto_reoptimize", False, "start the re-optimization on a speed drop without being asked")
         rw("reoptimize_budget", 12, "evaluations of a re-optimization", 1, 200)
@@ -126,7 +135,7 @@ class OperatorNode(Node):
         self.create_subscription(Twist, "/operator/command", self._on_command, RELIABLE)
         self.create_subscription(TrackerObservation, "/tracker/observation", self._on_observation, RELIABLE)
         self.create_subscription(GaitParameters, "/cpg/gait_ack", self._on_ack, RELIABLE)
-        self.create_service(Trigger, "/operator/reoptimize", self._on_reoptimize)
+        self.create_service(Trigger, "/operator/reoptimize", self._on_reoptimize, qos_profile=SERVICE_QOS)
         self._optimize = ActionClient(self, Optimize, "/optimize")
         self._reposition = self.create_client(Reposition, "/sim/reposition")
         self.create_timer(0.5, self._resend, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -135,8 +144,9 @@ class OperatorNode(Node):
 
     # --- parameters ------------------------------------------------------------------
     def _functions(self, environment: str) -> InterfaceFunctions:
-        with GaitLibrary(self._library_path) as lib:
-            return InterfaceFunctions(lib.require(environment))
+        """The environment's interface functions from the library, read-only (raises ValueError naming the file
+        or the environment: at start-up the node then stops with that one line)."""
+        return environment_functions(self._library_path, environment)
 
     def _validate(self, params: list[Parameter]) -> SetParametersResult:
         values = {n: getattr(self._core.settings, n) for n in _CORE_PARAMS}
@@ -177,10 +187,10 @@ class OperatorNode(Node):
         try:
             notes = self._core.on_twist(msg.linear.x, msg.angular.z)
         except ValueError as exc:
-            self.get_logger().error(f"/operator/command ignored: {exc}")
+            self.get_logger().error(f"/operator/command ignored: {exc}", throttle_duration_sec=REFUSAL_EVERY_S)
             return
         for note in notes:
-            self.get_logger().warning(f"/operator/command: {note}", throttle_duration_sec=2.0)
+            self.get_logger().warning(f"/operator/command: {note}", throttle_duration_sec=REFUSAL_EVERY_S)
 
     def _on_observation(self, msg: TrackerObservation) -> None:
         t = ns_from_time(msg.header.stamp) / NS_PER_S
@@ -333,8 +343,14 @@ class OperatorNode(Node):
                               optimizer=self.get_parameter("reoptimize_optimizer").value, protocol=info["protocol"],
                               preset="operator", run_id=result.run_id, source="optimizer_node /optimize",
                               evaluations=len(valid), code_version=code_version())
-            with GaitLibrary(self._library_path) as lib:
-                lib.add(row)
+            try:
+                with GaitLibrary(self._library_path, mode="w") as lib:
+                    lib.add(row)
+            except LibraryError as exc:  # the file changed since start-up: keep driving, say why nothing was stored
+                self.get_logger().error(f"re-optimization {result.run_id}: best gait not stored: {exc}")
+                info.update(success=False, message=str(exc), ended_s=self._last_t)
+                self._end_reoptimization()
+                return
             # The first evaluation is the start point, the library's gait: the protocol's own before/after.
             info["first_evaluation_mps"] = float(valid[0].speed_mps)
             info.update(success=result.success, message=result.message, run_id=result.run_id, new_environment=new_env,

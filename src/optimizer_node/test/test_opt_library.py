@@ -34,7 +34,7 @@ FLAT = [_gait(f=0.2, a_deg=42, phi=0.28, gain=0.5, speed=0.13), _gait(f=0.5, a_d
 
 def test_best_per_frequency_keeps_the_history(tmp_path):
     path = tmp_path / "lib.sqlite"
-    with GaitLibrary(path) as lib:
+    with GaitLibrary(path, mode="c") as lib:
         lib.add(_gait(speed=0.40, run_id="a"))
         lib.add(_gait(speed=0.45, run_id="b"))
         lib.add(_gait(speed=0.42, run_id="c"))
@@ -56,7 +56,7 @@ def test_best_per_frequency_keeps_the_history(tmp_path):
 
 
 def test_require_names_the_known_environments(tmp_path):
-    with GaitLibrary(tmp_path / "lib.sqlite") as lib:
+    with GaitLibrary(tmp_path / "lib.sqlite", mode="c") as lib:
         lib.add(_gait())
         with pytest.raises(ValueError, match=r"'ice' has no gait .*known: flat"):
             lib.require("ice")
