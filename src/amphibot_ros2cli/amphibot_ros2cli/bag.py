@@ -24,8 +24,10 @@ Play: publishes each message's bytes at its recorded time offset divided by --ra
 with the recorded QoS (rosbag2's adapt_offer_to_recorded_offers); --clock publishes
 /clock at a fixed rate from the bag's time.
 
-rclpy and rosbags are imported by the verbs that use them: `ros2 bag info` reads
-metadata.yaml only.
+info and play read a bag only through bag_files.py, which checks that it is what it
+claims (metadata, storage files, every message for play) and refuses it with one line
+before any node starts. rclpy and rosbags are imported by the verbs that use them:
+`ros2 bag info` reads metadata.yaml and the ends of the storage files only.
 """
 
 from __future__ import annotations
@@ -42,13 +44,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
-from amphibot_ros2cli import CliError
+from amphibot_ros2cli.bag_files import STORAGES, error, open_checked, read_metadata
 
-STORAGES = ("mcap", "sqlite3")
 DEFAULT_POLLING_MS = 100
+WORKSPACE_DISTRO = "jazzy"
+"""The ROS 2 distribution this workspace is built for (ros_ws/bootstrap.sh), recorded where ROS_DISTRO is unset."""
 DEFAULT_CLOCK_HZ = 40.0
 PLAYBACK_DEPTH = 1000
 """History depth of the playback publishers (rosbag2 uses 10; a Python subscriber may lag further)."""
@@ -67,11 +69,6 @@ PRIMITIVE_TYPES = frozenset(
 PACKAGE_TYPENAME_RE = re.compile(r"^([a-zA-Z0-9_]+)/(?:msg/|srv/)?([a-zA-Z0-9_]+)$")
 MSG_FIELD_TYPE_RE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
 IDL_FIELD_TYPE_RE = re.compile(r"(?:^|\n)#include\s+(?:\"|<)([a-zA-Z0-9_/]+)\.idl(?:\"|>)")
-
-
-def error(text: str) -> CliError:
-    """A failure worded like ros2bag's print_error."""
-    return CliError(f"[ERROR] [ros2bag]: {text}")
 
 
 # --- info ---------------------------------------------------------------------------
@@ -156,27 +153,6 @@ def format_bag_metadata(info: dict[str, Any], bag_size: int) -> str:
     if service_lines:
         text += listed(service_lines, pad + "  ")
     return text
-
-
-def read_metadata(bag: Path, storage: str = "") -> dict[str, Any]:
-    """The `rosbag2_bagfile_information` of a bag folder's metadata.yaml.
-
-    :raises CliError: if the path does not exist, is not a bag folder, or its storage is
-        not ``storage`` (when given).
-    """
-    if not bag.exists():
-        raise error(f"Bag path {bag} does not exist.")
-    if not bag.is_dir():
-        raise error(f"{bag} is not a bag folder: only rosbag2's directory format (metadata.yaml) is read here")
-    path = bag / "metadata.yaml"
-    if not path.is_file():
-        raise error(f"Could not find metadata in bag directory {bag}")
-    with path.open() as f:
-        info = yaml.safe_load(f)["rosbag2_bagfile_information"]
-    if storage and info.get("storage_identifier") != storage:
-        raise error(f"No storage could be initialized from the inputs: {bag} is a "
-                    f"{info.get('storage_identifier')} bag, not {storage}")
-    return info
 
 
 def directory_size(bag: Path) -> int:
@@ -546,16 +522,50 @@ class Recorder:
 
 
 def _open_writer(path: Path, storage: str, custom_data: dict[str, str]) -> Any:
-    from rosbags.rosbag2 import StoragePlugin, Writer
+    """A rosbags Writer of a new bag folder ``path``; close it with :func:`_close_writer`.
+
+    :raises CliError: if ``path`` exists (a bag is never overwritten) or cannot be created.
+    """
+    from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
     from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
-    writer = Writer(path, version=9, storage_plugin=StoragePlugin[storage.upper()])
-    if storage == "mcap":
-        writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-    for key, value in custom_data.items():
-        writer.set_custom_data(key, value)
-    writer.open()
+    try:
+        writer = Writer(path, version=9, storage_plugin=StoragePlugin[storage.upper()])
+        if storage == "mcap":
+            writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        for key, value in custom_data.items():
+            writer.set_custom_data(key, value)
+        writer.open()
+    except WriterError as e:  # the folder appeared after _record looked, or rosbags refused an option
+        raise error(f"Output folder '{path}' already exists." if path.exists() else f"{path}: {e}") from None
+    except OSError as e:
+        raise error(f"Output folder '{path}' cannot be created: {e.strerror}") from None
     return writer
+
+
+def recorded_distro() -> str:
+    """The ROS distribution a recorded bag names: ROS_DISTRO where a ROS 2 is sourced, else the workspace's."""
+    return os.environ.get("ROS_DISTRO") or WORKSPACE_DISTRO
+
+
+def _with_distro(metadata: str) -> str:
+    return re.sub(r"^(\s*ros_distro:) rosbags$", lambda m: f"{m.group(1)} {recorded_distro()}", metadata,
+                  flags=re.MULTILINE)
+
+
+def _close_writer(writer: Any) -> None:
+    """Close the bag: the storage's summary, then metadata.yaml, both naming :func:`recorded_distro`.
+
+    rosbags' Writer writes its own name as the distribution, into metadata.yaml and into
+    the copy of the metadata inside the storage file; both texts pass through here.
+    """
+    storage_close = writer.storage.close
+    writer.storage.close = lambda version, metadata: storage_close(version, _with_distro(metadata))
+    writer.close()
+    metadata = writer.metapath
+    staged = metadata.with_suffix(".yaml.tmp")
+    staged.write_text(_with_distro(metadata.read_text()))
+    staged.replace(metadata)
 
 
 def _custom_data(pairs: list[str] | None) -> dict[str, str]:
@@ -620,12 +630,12 @@ def _record(args: argparse.Namespace) -> None:
             if recorder.received != seen:
                 idle_since, seen = time.monotonic(), recorder.received
         executor.shutdown(timeout_sec=1.0)
-        writer.close()
+        _close_writer(writer)
         writer = None
         log.info("Recording stopped")
     finally:
         if writer is not None:
-            writer.close()
+            _close_writer(writer)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
@@ -718,10 +728,12 @@ class Player:
 
 
 def _play(args: argparse.Namespace) -> None:
-    from rosbags.rosbag2 import Reader
+    with open_checked(Path(args.bag_path), args.storage) as reader:
+        _play_checked(reader, args)
 
-    bag = Path(args.bag_path)
-    read_metadata(bag, args.storage)
+
+def _play_checked(reader: Any, args: argparse.Namespace) -> None:
+    """Play an open bag that passed bag_files' checks: the node starts only now."""
     import rclpy
     from rclpy.duration import Duration
     from rclpy.qos import ReliabilityPolicy
@@ -730,28 +742,27 @@ def _play(args: argparse.Namespace) -> None:
     _init_rclpy()
     node = None
     try:
-        with Reader(bag) as reader:
-            node = rclpy.create_node("rosbag2_player", start_parameter_services=False)
-            player = Player(node, reader, args, stop)
-            log = node.get_logger()
-            if args.rate != 1.0:
-                log.info(f"Set rate to {args.rate:g}")
-            log.info("Playback until timestamp: -1")
-            while not stop:
-                if args.delay > 0:
-                    log.info(f"Sleep {round(args.delay * 1e9)} ns")
-                    deadline = time.monotonic() + args.delay
-                    while not stop and time.monotonic() < deadline:
-                        time.sleep(min(0.1, deadline - time.monotonic()))
-                player.play_once()
-                if not args.loop:
-                    break
-            if args.wait_for_all_acked >= 0 and not stop:
-                for topic, publisher in player.publishers.items():
-                    if publisher.qos_profile.reliability == ReliabilityPolicy.RELIABLE and not publisher.wait_for_all_acked(
-                        Duration(nanoseconds=args.wait_for_all_acked * 1_000_000)
-                    ):
-                        log.error(f"Timed out while waiting for all published messages to be acknowledged for topic {topic}")
+        node = rclpy.create_node("rosbag2_player", start_parameter_services=False)
+        player = Player(node, reader, args, stop)
+        log = node.get_logger()
+        if args.rate != 1.0:
+            log.info(f"Set rate to {args.rate:g}")
+        log.info("Playback until timestamp: -1")
+        while not stop:
+            if args.delay > 0:
+                log.info(f"Sleep {round(args.delay * 1e9)} ns")
+                deadline = time.monotonic() + args.delay
+                while not stop and time.monotonic() < deadline:
+                    time.sleep(min(0.1, deadline - time.monotonic()))
+            player.play_once()
+            if not args.loop:
+                break
+        if args.wait_for_all_acked >= 0 and not stop:
+            for topic, publisher in player.publishers.items():
+                if publisher.qos_profile.reliability == ReliabilityPolicy.RELIABLE and not publisher.wait_for_all_acked(
+                    Duration(nanoseconds=args.wait_for_all_acked * 1_000_000)
+                ):
+                    log.error(f"Timed out while waiting for all published messages to be acknowledged for topic {topic}")
     finally:
         if node is not None:
             node.destroy_node()
@@ -775,12 +786,6 @@ def _non_negative_float(text: str) -> float:
     return value
 
 
-def _existing_path(text: str) -> str:
-    if not os.path.exists(text):
-        raise argparse.ArgumentTypeError(f"Bag path '{text}' does not exist!")
-    return text
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the bag verbs."""
     verbs = parser.add_subparsers(title="Commands", metavar="<verb>", required=True)
@@ -789,7 +794,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         return verbs.add_parser(name, help=summary, description=summary)
 
     p = verb("info", "Print information about a bag to the screen")
-    p.add_argument("bag_path", type=_existing_path, help="Bag to open")
+    p.add_argument("bag_path", help="Bag to open")
     p.add_argument("-s", "--storage", choices=STORAGES, default="",
                    help="Storage implementation of bag. By default attempts to detect automatically")
     p.add_argument("-t", "--topic-name", action="store_true", help="Only display topic names.")
@@ -821,7 +826,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.set_defaults(main=_record)
 
     p = verb("play", "Play back ROS data from a bag")
-    p.add_argument("bag_path", type=_existing_path, help="Bag to open")
+    p.add_argument("bag_path", help="Bag to open")
     p.add_argument("-s", "--storage", choices=STORAGES, default="",
                    help="Storage implementation of bag. By default attempts to detect automatically")
     p.add_argument("-r", "--rate", type=_positive_float, default=1.0,

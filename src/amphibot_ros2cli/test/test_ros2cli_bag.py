@@ -228,7 +228,7 @@ def test_recorder_writes_a_bag_that_info_and_rosbags_read(tmp_path, capsys):
         c.clock.sec = i
         node.subscriptions["/clock"][1](serialize_message(c))
     node.subscriptions["/robot_description"][1](serialize_message(String(data="<mujoco/>")))
-    writer.close()
+    bag._close_writer(writer)
 
     with Reader(path) as reader:
         types = {c.topic: c for c in reader.connections}
