@@ -224,6 +224,11 @@ def test_the_library_modes_and_read_only_add(tmp_path):
     path = _library(tmp_path / "lib.sqlite")
     with GaitLibrary(path) as lib, pytest.raises(ValueError, match="open for reading"):
         lib.add(lib.entries()[0])
+    with GaitLibrary(path, mode="w") as lib:  # what the operator stores a re-optimized gait with
+        lib.add(LibraryGait(environment="flat+reoptimized", frequency_hz=1.0, amplitude_rad=0.6,
+                            phase_lag_cycles=0.7, amplitude_gain=1.0, speed_mps=0.45, world="flat"))
+    with GaitLibrary(path) as lib:
+        assert lib.environments() == ["flat", "flat+reoptimized"]
     with pytest.raises(ValueError, match="mode = 'x'"):
         GaitLibrary(path, mode="x")
     with pytest.raises(ValueError, match="no such gait library"):
