@@ -54,7 +54,7 @@ def test_reproduce_list_and_bad_input(tmp_path):
     assert run.returncode == 0 and len(run.stdout.splitlines()) == 10 and "sim_down_0.4" in run.stdout
     bad = subprocess.run([sys.executable, "-m", "amphibot.cli", "reproduce", "--runs", "0", "--out", str(tmp_path)],
                          capture_output=True, text=True)
-    assert bad.returncode == 2 and "--runs = 0, allowed 1..100" in bad.stderr
+    assert bad.returncode == 2 and "--runs '0': expected a whole number 1..100" in bad.stderr
 
 
 @pytest.fixture(scope="module")

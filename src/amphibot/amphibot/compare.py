@@ -16,7 +16,9 @@ maximum (median and quartiles over the seeds; a run that never reaches it counts
 never, and a median that is "never" is reported as not reached), the final best as a
 fraction of the grid maximum, and the evaluations used. Written to
 ``<out>/compare.md``, ``compare.json``, ``runs.csv`` and ``best_so_far.png`` (median and
-quartile band per optimizer).
+quartile band per optimizer). The folder resumes like ``amphibot reproduce``'s
+(``amphibot.study_folder``): run again with the same ``--out`` and settings, a stopped
+comparison measures only its missing units.
 """
 
 from __future__ import annotations
@@ -30,7 +32,16 @@ import statistics
 import time
 from pathlib import Path
 
-from amphibot.reproduce import DEFAULT_BUDGET, DEFAULT_NOISE_STD_M, Unit, add_grid_arguments, execute, grid_units
+from amphibot.reproduce import (
+    Unit,
+    Workers,
+    add_grid_arguments,
+    add_study_arguments,
+    add_worker_arguments,
+    grid_units,
+    number,
+)
+from amphibot.study_folder import open_study, read_units
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
 
@@ -48,16 +59,17 @@ TARGET_FRACTION = 0.95
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``amphibot compare`` options."""
     p.add_argument("--world", choices=tuple(WORLD_PROTOCOLS), default="flat")
-    p.add_argument("--frequency", type=float, default=1.0, help="CPG frequency [Hz]")
+    p.add_argument("--frequency", type=number("--frequency", 0.0, 3.0, " Hz", above_lo=True), default=1.0,
+                   help="CPG frequency [Hz]")
     p.add_argument("--optimizers", default=",".join(DEFAULT_OPTIMIZERS), help="comma-separated optimizer names")
-    p.add_argument("--seeds", type=int, default=5, help="runs per optimizer (noise and optimizer seeds 0..N-1)")
-    p.add_argument("--budget", type=int, default=DEFAULT_BUDGET, help="max valid evaluations per run")
-    p.add_argument("--noise", type=float, default=DEFAULT_NOISE_STD_M, help="tracker noise per axis [m]")
+    p.add_argument("--seeds", type=number("--seeds", 1, 100, integer=True), default=5,
+                   help="runs per optimizer (noise and optimizer seeds 0..N-1), 1..100")
+    add_study_arguments(p)
     p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None, help="override the world's protocol")
-    p.add_argument("--jobs", type=int, default=0, help="parallel worker processes (0: one per core)")
-    p.add_argument("--scheduler", default=None, metavar="ADDR|local", help="Dask scheduler (see amphibot reproduce)")
+    add_worker_arguments(p)
     add_grid_arguments(p)
-    p.add_argument("--out", default="", help="output folder (default: runs/compare-<time>-<world>)")
+    p.add_argument("--out", default="", help="output folder (default: runs/compare-<time>-<world>); a comparison "
+                   "stopped there resumes when run again with the same settings")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--rebuild", default=None, metavar="DIR",
                    help="rewrite the tables and figure of an earlier comparison from DIR/units.jsonl (no simulation)")
@@ -127,30 +139,35 @@ def run_compare(args: argparse.Namespace) -> int:
     if args.rebuild:
         return _rebuild(Path(args.rebuild), args)
     optimizers = _optimizer_list(args.optimizers)
-    if not 1 <= args.seeds <= 100:
-        raise ValueError(f"--seeds = {args.seeds}, allowed 1..100")
-    if not (math.isfinite(args.frequency) and 0.0 < args.frequency <= 3.0):
-        raise ValueError(f"--frequency = {args.frequency}, allowed 0 < frequency <= 3 Hz")
     protocol = args.protocol or WORLD_PROTOCOLS[args.world]
     jobs = args.jobs or os.cpu_count() or 1
     label = f"{args.world}_{args.frequency:g}"
     out = Path(args.out or time.strftime(f"runs/compare-%Y%m%d-%H%M%S-{label}"))
     stores = out / "stores"
-    stores.mkdir(parents=True, exist_ok=True)
     units = grid_units(label, args.world, args.frequency, protocol, args.grid_amplitudes, args.grid_phase_lags) + [
         Unit(label, args.world, args.frequency, protocol, "run", optimizer=o, run=k, noise_std_m=args.noise, seed=k,
              budget=args.budget, store_dir=str(stores)) for o in optimizers for k in range(args.seeds)]
     units.sort(key=lambda u: -u.cost)
+    settings = {"--world": args.world, "--frequency": args.frequency, "--optimizers": ",".join(optimizers),
+                "--seeds": args.seeds, "--budget": args.budget, "--noise": args.noise, "--protocol": protocol,
+                "--grid-amplitudes": list(args.grid_amplitudes), "--grid-phase-lags": list(args.grid_phase_lags)}
     t0 = time.monotonic()
-    results = []
-    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=Console(stderr=True)) as bar, open(out / "units.jsonl", "w") as log:
-        task = bar.add_task(f"compare on {label} ({protocol})", total=len(units))
-        for result in execute(units, jobs, args.scheduler):
-            results.append(result)
-            log.write(json.dumps(result) + "\n")
-            log.flush()
-            bar.advance(task)
+    console = Console(stderr=True)
+    # The scheduler first: a comparison that cannot run leaves no folder behind.
+    with Workers(jobs, args.scheduler, args.scheduler_timeout) as workers, \
+            open_study(out, "compare", settings, [u.key for u in units]) as study:
+        stores.mkdir(exist_ok=True)
+        todo = study.missing(units)
+        if study.resumed:
+            console.print(f"resuming {out}: {study.resumed} of {len(units)} units from its units.jsonl, "
+                          f"measuring {len(todo)}", soft_wrap=True, markup=False, highlight=False)
+        with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                      console=console) as bar:
+            task = bar.add_task(f"compare on {label} ({protocol})", total=len(units), completed=study.resumed)
+            for result in workers.run(todo):
+                study.record(result)
+                bar.advance(task)
+        results = study.results(units)
     meta = {"world": args.world, "frequency_hz": args.frequency, "protocol": protocol, "seeds": args.seeds,
             "budget": args.budget, "noise_std_m": args.noise, "wall_s": time.monotonic() - t0,
             "grid_cells": sum(u.kind == "grid" for u in units)}
@@ -160,9 +177,12 @@ def run_compare(args: argparse.Namespace) -> int:
 def _rebuild(folder: Path, args: argparse.Namespace) -> int:
     """The tables and figure of an earlier comparison, from the results it logged as they arrived."""
     log, previous = folder / "units.jsonl", folder / "compare.json"
+    if log.is_file() and not previous.is_file() and (folder / "study.json").is_file():
+        raise ValueError(f"--rebuild {folder}: the comparison there did not finish (no compare.json); run "
+                         f"`amphibot compare --out {folder}` with its settings (study.json) to resume it")
     if not (log.is_file() and previous.is_file()):
         raise ValueError(f"--rebuild {folder}: units.jsonl and compare.json must both be there")
-    results = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
+    results, _ = read_units(log)
     keys = ("world", "frequency_hz", "protocol", "seeds", "budget", "noise_std_m", "wall_s", "grid_cells")
     meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in keys}
     optimizers = list(dict.fromkeys(r["optimizer"] for r in results if r["kind"] == "run"))

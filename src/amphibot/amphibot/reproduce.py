@@ -19,7 +19,14 @@ Work units (grid cells, Powell runs) run in a process pool over the local cores
 through the four-node lockstep graph instead of the in-process runner (one graph after
 the other; same numbers bit for bit); the grid cells stay in process (the Optimize
 action has no goal for a single cell). Every Powell run's store is kept in
-``<report>/stores/`` and every unit's result in ``<report>/units.jsonl`` as it arrives.
+``<report>/stores/`` and every unit's result in ``<report>/units.jsonl`` as it arrives
+(``amphibot.study_folder``): a study stopped by a crash or a kill resumes when the
+same command runs again with the same ``--out``, measuring only the units that have no
+line yet. A Powell run that was under way when the study stopped starts again from
+scratch (its store is deleted first); its numbers do not depend on that, the noise and
+the optimizer being seeded. Pool workers die with the command (``PR_SET_PDEATHSIG``).
+A Dask scheduler is reached first (``--scheduler-timeout``, 10 s), before anything is
+written to ``--out``.
 """
 
 from __future__ import annotations
@@ -29,19 +36,31 @@ import itertools
 import json
 import math
 import os
+import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 from amphibot.conditions import CONDITIONS, get_conditions
+from amphibot.study_folder import open_study, read_units
 from amphibot.sweep import GRID_AMPLITUDES_DEG, GRID_PHASE_LAGS
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER
 
 DEFAULT_NOISE_STD_M = 0.01
 """Default tracker noise per axis [m] (see the module docstring)."""
 
 DEFAULT_BUDGET = 40
 """Powell's evaluation budget per run (the issue's bound; the seed used 9 to 37)."""
+
+MAX_BUDGET = 10_000
+"""The largest ``--budget`` (``optimizer_node.campaign.Request``'s bound)."""
+
+SCHEDULER_TIMEOUT_S = 10.0
+"""Default wait for a Dask scheduler to answer [s]."""
+
+PROJECT_PACKAGES = ("amphibot", "optimizer_node", "lab_core", "sim_bridge", "tracker_node", "cpg_node")
+"""The workspace's packages a Dask scheduler and its workers must import to run a unit."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +87,13 @@ class Unit:
     mode: str = "inprocess"
 
     @property
+    def key(self) -> str:
+        """The unit's name in ``units.jsonl``: unique within a study, independent of the folder."""
+        if self.kind == "grid":
+            return f"{self.label}/grid/{self.amplitude_deg!r}/{self.phase_lag!r}"
+        return f"{self.label}/{self.optimizer}/run{self.run}"
+
+    @property
     def cost(self) -> float:
         """Rough sim seconds, to start the longest units first."""
         per_eval = {"simulation": 30.0, "online": 13.0, "reset": 30.0, "swim": 10.0}[self.protocol]
@@ -79,6 +105,7 @@ def run_unit(unit: Unit) -> dict:
     t0 = time.monotonic()
     out = _grid_cell(unit) if unit.kind == "grid" else _run(unit)
     out["wall_s"] = time.monotonic() - t0
+    out["unit"] = unit.key
     return out
 
 
@@ -103,7 +130,7 @@ def _run(unit: Unit) -> dict:
                       protocol=unit.protocol, budget=unit.budget, run_id=run_id, extra_settings=extra)
     store_path = Path(unit.store_dir) / f"{run_id}.sqlite"
     for stale in store_path.parent.glob(store_path.name + "*"):
-        stale.unlink()  # a fresh run: the report folder is rewritten as a whole
+        stale.unlink()  # a run cut short by a kill starts again: same seeds, same numbers
     if unit.mode == "lockstep":
         from amphibot.optimize import optimize_graph
 
@@ -146,51 +173,167 @@ def plan(conditions: list, runs: int, noise_std_m: float, seed: int, budget: int
     return sorted(units, key=lambda u: -u.cost)
 
 
-def execute(units: list[Unit], jobs: int, scheduler: str | None) -> Iterator[dict]:
-    """Run ``units`` in parallel and yield their results as they complete.
+def _die_with_parent(parent_pid: int) -> None:
+    """Pool-worker initializer: the kernel kills this worker when the command dies, even by SIGKILL.
 
-    ``scheduler``: None for a local process pool of ``jobs`` workers; ``local`` for a
-    Dask LocalCluster of ``jobs`` single-threaded worker processes; ``tcp://HOST:PORT``
-    for an existing Dask scheduler.
+    ``PR_SET_PDEATHSIG`` (Linux prctl) fires when the thread that forked the worker
+    exits; the pool forks from the command's main thread. A parent that died before the
+    prctl took effect is caught by the parent pid check.
     """
-    if not units:
-        return
-    if scheduler is None:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+    if sys.platform == "linux":
+        import ctypes
+        import signal
 
-        with ProcessPoolExecutor(jobs) as pool:
-            for future in as_completed([pool.submit(run_unit, u) for u in units]):
-                yield future.result()
-        return
-    from dask.distributed import Client, LocalCluster, as_completed
-
-    cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None) \
-        if scheduler == "local" else None
-    try:
-        with Client(cluster if cluster is not None else scheduler) as client:
-            # pure=False: two equal units (never planned, but cheap to allow) must both run.
-            for future in as_completed([client.submit(run_unit, u, pure=False) for u in units]):
-                yield future.result()
-    finally:
-        if cluster is not None:
-            cluster.close()
+        pr_set_pdeathsig = 1
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(pr_set_pdeathsig, signal.SIGKILL, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
+    if os.getppid() != parent_pid:
+        os._exit(1)
 
 
-def _floats(text: str) -> tuple[float, ...]:
-    try:
-        values = tuple(float(v) for v in text.split(",") if v.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated numbers") from None
-    if not values:
-        raise argparse.ArgumentTypeError("expected at least one number")
-    return values
+def environment_error(exc: BaseException, scheduler: str) -> ValueError | None:
+    """The one-line error for a Dask scheduler or worker that cannot load the project's code, else None."""
+    missing = isinstance(exc, ImportError) and (exc.name or "").split(".")[0] in PROJECT_PACKAGES
+    if missing or (isinstance(exc, RuntimeError) and "Error during deserialization" in str(exc)):
+        first = next((line.strip() for line in str(exc).splitlines() if line.strip()), type(exc).__name__)
+        return ValueError(f"the Dask scheduler at {scheduler} or its workers cannot load the study's code ({first}): "
+                          "start `dask scheduler` and `dask worker` with the workspace sourced "
+                          "(`source ros_ws/install/setup.bash`)")
+    return None
+
+
+class Workers:
+    """Where units run: a local process pool of ``jobs`` workers (``scheduler`` None), a Dask
+    LocalCluster of ``jobs`` single-threaded worker processes (``local``), or an existing Dask
+    scheduler (``tcp://HOST:PORT``), reached on entry within ``timeout_s`` [s].
+
+    Entering raises ``ValueError`` (one line) when the scheduler does not answer, so a
+    command can reach it before it writes anything.
+    """
+
+    def __init__(self, jobs: int, scheduler: str | None, timeout_s: float = SCHEDULER_TIMEOUT_S) -> None:
+        self.jobs, self.scheduler, self.timeout_s = jobs, scheduler, timeout_s
+        self._client = self._cluster = None
+
+    def __enter__(self) -> Workers:
+        if self.scheduler is None:
+            return self
+        from dask.distributed import Client, LocalCluster
+
+        if self.scheduler == "local":
+            self._cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
+                                         dashboard_address=None)
+            self._client = Client(self._cluster)
+            return self
+        try:
+            self._client = Client(self.scheduler, timeout=self.timeout_s)
+        except OSError as exc:
+            reason = " ".join(str(exc).split()) or type(exc).__name__
+            raise ValueError(f"cannot reach the Dask scheduler at {self.scheduler}: {reason} "
+                             "(is `dask scheduler` running with the workspace sourced?)") from None
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._client is not None:
+            self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+    def run(self, units: list[Unit]) -> Iterator[dict]:
+        """Run ``units`` in parallel and yield their results as they complete."""
+        if not units:
+            return
+        if self._client is None:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+
+            # fork: the workers' parent is this process, which _die_with_parent checks.
+            with ProcessPoolExecutor(self.jobs, mp_context=multiprocessing.get_context("fork"),
+                                     initializer=_die_with_parent, initargs=(os.getpid(),)) as pool:
+                for future in as_completed([pool.submit(run_unit, u) for u in units]):
+                    yield future.result()
+            return
+        from dask.distributed import as_completed
+
+        # pure=False: two equal units (never planned, but cheap to allow) must both run.
+        for future in as_completed([self._client.submit(run_unit, u, pure=False) for u in units]):
+            try:
+                result = future.result()
+            except (RuntimeError, ImportError) as exc:
+                mapped = environment_error(exc, self.scheduler)
+                if mapped is None:
+                    raise
+                raise mapped from None
+            yield result
+
+
+def number(flag: str, lo: float, hi: float, unit: str = "", integer: bool = False,
+           above_lo: bool = False) -> Callable[[str], float]:
+    """An argparse type: a number in lo..hi (above lo only, with ``above_lo``); NaN and text are refused."""
+    def parse(text: str) -> float:
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            value = math.nan
+        if not (lo < value <= hi if above_lo else lo <= value <= hi):  # NaN fails too
+            kind = "a whole number" if integer else "a number"
+            fmt = "d" if integer else "g"
+            span = f"above {lo:{fmt}} up to {hi:{fmt}}" if above_lo else f"{lo:{fmt}}..{hi:{fmt}}"
+            raise argparse.ArgumentTypeError(f"{flag} {text!r}: expected {kind} {span}{unit}")
+        return value
+
+    return parse
+
+
+def scheduler_address(text: str) -> str:
+    """An argparse type: ``tcp://HOST:PORT`` or ``local``."""
+    if text != "local" and not text.startswith("tcp://"):
+        raise argparse.ArgumentTypeError(f"--scheduler {text!r}: expected tcp://HOST:PORT or local")
+    return text
+
+
+def add_worker_arguments(p: argparse.ArgumentParser) -> None:
+    """--jobs, --scheduler, --scheduler-timeout (``amphibot reproduce`` and ``compare``)."""
+    p.add_argument("--jobs", type=number("--jobs", 0, 1024, integer=True), default=0,
+                   help="parallel worker processes (0: one per core)")
+    p.add_argument("--scheduler", type=scheduler_address, default=None, metavar="ADDR|local",
+                   help="run on a Dask cluster: tcp://HOST:PORT, or 'local' for a LocalCluster")
+    p.add_argument("--scheduler-timeout", type=number("--scheduler-timeout", 0, 600, " s", above_lo=True),
+                   default=SCHEDULER_TIMEOUT_S, metavar="S",
+                   help=f"wait this long for the Dask scheduler to answer (default {SCHEDULER_TIMEOUT_S:g} s)")
+
+
+def add_study_arguments(p: argparse.ArgumentParser) -> None:
+    """--budget and --noise (``amphibot reproduce`` and ``compare``)."""
+    p.add_argument("--budget", type=number("--budget", 1, MAX_BUDGET, integer=True), default=DEFAULT_BUDGET,
+                   help=f"max valid evaluations per run (1..{MAX_BUDGET})")
+    p.add_argument("--noise", type=number("--noise", 0.0, 1.0, " m"), default=DEFAULT_NOISE_STD_M,
+                   help="tracker noise per axis [m]")
+
+
+def _floats(flag: str, lo: float, hi: float, unit: str) -> Callable[[str], tuple[float, ...]]:
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(",") if v.strip())
+        except ValueError:
+            values = ()
+        if not values or not all(lo <= v <= hi for v in values):  # NaN fails too
+            raise argparse.ArgumentTypeError(f"{flag} {text!r}: expected comma-separated numbers {lo:g}..{hi:g}{unit}")
+        return values
+
+    return parse
 
 
 def add_grid_arguments(p: argparse.ArgumentParser) -> None:
-    """--grid-amplitudes and --grid-phase-lags: the grid's cells (``amphibot reproduce`` and ``compare``)."""
-    p.add_argument("--grid-amplitudes", type=_floats, default=GRID_AMPLITUDES_DEG, metavar="DEG,...",
+    """--grid-amplitudes and --grid-phase-lags: the grid's cells, inside the search box (``reproduce``, ``compare``)."""
+    a_lo, a_hi = math.degrees(DEFAULT_LOWER[0]), math.degrees(DEFAULT_UPPER[0])
+    p.add_argument("--grid-amplitudes", type=_floats("--grid-amplitudes", a_lo, a_hi, " deg"),
+                   default=GRID_AMPLITUDES_DEG, metavar="DEG,...",
                    help="grid amplitudes [deg] (default: the seed's 10..60)")
-    p.add_argument("--grid-phase-lags", type=_floats, default=GRID_PHASE_LAGS, metavar="PHI,...",
+    p.add_argument("--grid-phase-lags", type=_floats("--grid-phase-lags", DEFAULT_LOWER[1], DEFAULT_UPPER[1],
+                                                     " cycles"),
+                   default=GRID_PHASE_LAGS, metavar="PHI,...",
                    help="grid total phase lags [cycles] (default: the seed's 0.25..1.5)")
 
 
@@ -198,22 +341,29 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``amphibot reproduce`` options."""
     p.add_argument("--list", action="store_true", help="list the conditions and exit")
     p.add_argument("--conditions", default="", help="comma-separated condition names (default: all ten)")
-    p.add_argument("--runs", type=int, default=5, help="Powell runs per condition (differing by noise seed)")
-    p.add_argument("--budget", type=int, default=DEFAULT_BUDGET, help="max valid evaluations per Powell run")
-    p.add_argument("--noise", type=float, default=DEFAULT_NOISE_STD_M, help="tracker noise per axis [m]")
-    p.add_argument("--seed", type=int, default=0, help="noise seed of run 0 (run k: seed + k)")
-    p.add_argument("--jobs", type=int, default=0, help="parallel worker processes (0: one per core)")
-    p.add_argument("--scheduler", default=None, metavar="ADDR|local",
-                   help="run on a Dask cluster: tcp://HOST:PORT, or 'local' for a LocalCluster")
+    p.add_argument("--runs", type=number("--runs", 1, 100, integer=True), default=5,
+                   help="Powell runs per condition (differing by noise seed), 1..100")
+    add_study_arguments(p)
+    p.add_argument("--seed", type=number("--seed", 0, 2**31 - 1, integer=True), default=0,
+                   help="noise seed of run 0 (run k: seed + k)")
+    add_worker_arguments(p)
     p.add_argument("--mode", choices=("inprocess", "lockstep"), default="inprocess",
                    help="lockstep: the Powell runs go through the four-node lockstep graph")
     add_grid_arguments(p)
-    p.add_argument("--out", default="", help="report folder (default: runs/reproduce-<time>)")
+    p.add_argument("--out", default="", help="report folder (default: runs/reproduce-<time>); a study stopped "
+                   "there resumes when run again with the same settings")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--rebuild", default=None, metavar="DIR",
                    help="rewrite the report of an earlier study from its DIR/units.jsonl (no simulation)")
     p.add_argument("--readme", default=None, metavar="README.md",
                    help="also rewrite the measured block of this README (between its reproduce markers)")
+
+
+def study_settings(conditions: list, args: argparse.Namespace) -> dict:
+    """What decides a reproduce study's units and numbers, by flag (``study.json``; a resume must match it)."""
+    return {"--conditions": ",".join(c.name for c in conditions), "--runs": args.runs, "--budget": args.budget,
+            "--noise": args.noise, "--seed": args.seed, "--mode": args.mode,
+            "--grid-amplitudes": list(args.grid_amplitudes), "--grid-phase-lags": list(args.grid_phase_lags)}
 
 
 def run_reproduce(args: argparse.Namespace) -> int:
@@ -228,14 +378,6 @@ def run_reproduce(args: argparse.Namespace) -> int:
                   f"seed fig. {c.seed_figure}: {c.description}")
         return 0
     conditions = get_conditions(args.conditions)
-    if not 1 <= args.runs <= 100:
-        raise ValueError(f"--runs = {args.runs}, allowed 1..100")
-    if not (math.isfinite(args.noise) and 0.0 <= args.noise <= 1.0):
-        raise ValueError(f"--noise = {args.noise} m, allowed 0..1 m")
-    if args.jobs < 0:
-        raise ValueError(f"--jobs = {args.jobs}, allowed 0 (one per core) or more")
-    if args.scheduler is not None and args.scheduler != "local" and not args.scheduler.startswith("tcp://"):
-        raise ValueError(f"--scheduler = {args.scheduler!r}: expected tcp://HOST:PORT or local")
     if args.readme:
         split_readme(Path(args.readme))  # fail now, not after the study
     if args.rebuild:
@@ -243,29 +385,33 @@ def run_reproduce(args: argparse.Namespace) -> int:
     jobs = args.jobs or os.cpu_count() or 1
     out = Path(args.out or time.strftime("runs/reproduce-%Y%m%d-%H%M%S"))
     store_dir = out / "stores"
-    store_dir.mkdir(parents=True, exist_ok=True)
     units = plan(conditions, args.runs, args.noise, args.seed, args.budget, store_dir,
                  args.grid_amplitudes, args.grid_phase_lags)
-    pooled = [u for u in units if u.kind == "grid" or args.mode == "inprocess"]
-    graphed = [replace(u, mode="lockstep") for u in units if u not in pooled]
     t0 = time.monotonic()
-    results: list[dict] = []
     console = Console(stderr=True)
-    # Each result is appended to units.jsonl as it arrives: a crash later loses nothing measured.
-    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  TextColumn("{task.fields[last]}"), TimeElapsedColumn(), console=console) as bar, \
-            open(out / "units.jsonl", "w") as log:
-        task = bar.add_task(f"reproduce: {len(conditions)} conditions", total=len(units), last="")
-        for result in itertools.chain(execute(pooled, jobs, args.scheduler), map(run_unit, graphed)):
-            results.append(result)
-            log.write(json.dumps(result) + "\n")
-            log.flush()
-            bar.update(task, advance=1, last=_describe(result))
+    # The scheduler first: a study that cannot run leaves no folder behind.
+    with Workers(jobs, args.scheduler, args.scheduler_timeout) as workers, \
+            open_study(out, "reproduce", study_settings(conditions, args), [u.key for u in units]) as study:
+        store_dir.mkdir(exist_ok=True)
+        todo = study.missing(units)
+        if study.resumed:
+            console.print(f"resuming {out}: {study.resumed} of {len(units)} units from its units.jsonl, "
+                          f"measuring {len(todo)}", soft_wrap=True, markup=False, highlight=False)
+        pooled = [u for u in todo if u.kind == "grid" or args.mode == "inprocess"]
+        graphed = [replace(u, mode="lockstep") for u in todo if u not in pooled]
+        with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                      TextColumn("{task.fields[last]}"), TimeElapsedColumn(), console=console) as bar:
+            task = bar.add_task(f"reproduce: {len(conditions)} conditions", total=len(units),
+                                completed=study.resumed, last="")
+            for result in itertools.chain(workers.run(pooled), map(run_unit, graphed)):
+                study.record(result)
+                bar.update(task, advance=1, last=_describe(result))
+        results = study.results(units)
     wall_s = time.monotonic() - t0
     summary = write_report(out, conditions, results, {
         "wall_s": wall_s, "jobs": jobs, "scheduler": args.scheduler or "process pool", "mode": args.mode,
         "runs": args.runs, "budget": args.budget, "noise_std_m": args.noise, "seed": args.seed})
-    return _finish(summary, args, len(results), out)
+    return _finish(summary, args, len(results), out, study.resumed)
 
 
 def _rebuild(folder: Path, conditions: list, args: argparse.Namespace) -> int:
@@ -275,7 +421,10 @@ def _rebuild(folder: Path, conditions: list, args: argparse.Namespace) -> int:
     log, previous = folder / "units.jsonl", folder / "summary.json"
     if not log.is_file():
         raise ValueError(f"--rebuild {folder}: no units.jsonl there")
-    results = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
+    if not previous.is_file() and (folder / "study.json").is_file():
+        raise ValueError(f"--rebuild {folder}: the study there did not finish (no summary.json); run "
+                         f"`amphibot reproduce --out {folder}` with its settings (study.json) to resume it")
+    results, _ = read_units(log)
     meta_keys = ("wall_s", "jobs", "scheduler", "mode", "runs", "budget", "noise_std_m", "seed")
     meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in meta_keys} if previous.is_file() else {}
     if set(meta) != set(meta_keys):
@@ -285,7 +434,7 @@ def _rebuild(folder: Path, conditions: list, args: argparse.Namespace) -> int:
     return _finish(summary, args, len(results), folder)
 
 
-def _finish(summary: dict, args: argparse.Namespace, units: int, out: Path) -> int:
+def _finish(summary: dict, args: argparse.Namespace, units: int, out: Path, resumed: int = 0) -> int:
     from amphibot.reproduce_report import update_readme
 
     wall_s = summary["wall_s"]
@@ -296,7 +445,8 @@ def _finish(summary: dict, args: argparse.Namespace, units: int, out: Path) -> i
     else:
         for c in summary["conditions"]:
             print(_condition_line(c))
-        print(f"{units} units in {wall_s:.0f} s wall; report {out / 'report.md'}")
+        earlier = f" ({resumed} of them from an earlier command's units.jsonl)" if resumed else ""
+        print(f"{units} units{earlier} in {wall_s:.0f} s wall; report {out / 'report.md'}")
     return 0 if all(r["status"] != "FAILED" for c in summary["conditions"] for r in c["runs"]) else 1
 
 
