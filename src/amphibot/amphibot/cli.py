@@ -23,46 +23,142 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 import time
 from pathlib import Path
 
 from amphibot.graph import MODES, TRACKERS, Graph, graph_specs, supervise
+from lab_core.gait import AMPLITUDE_GAIN_MAX, AMPLITUDE_SIDE_MAX_RAD, FREQUENCY_MAX_HZ, PHASE_LAG_MAX_CYCLES
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER
 
 WORLDS = ("flat", "slope_up", "slope_down", "water", "ground_to_water", "friction_change")
+SEED_MAX = 2**31 - 1
+"""Largest --seed (numpy's seeds are non-negative; this one fits every integer the seed passes through)."""
+
+GAIT_BOX = ((0.0, 2 * AMPLITUDE_SIDE_MAX_RAD), (-PHASE_LAG_MAX_CYCLES, PHASE_LAG_MAX_CYCLES), (0.0, AMPLITUDE_GAIN_MAX))
+"""What a straight gait (A rad, Phi cycles, alpha_1) may be (lab_core.gait.GaitParams: A = A_L + A_R)."""
+SEARCH_BOX = tuple(zip(DEFAULT_LOWER, DEFAULT_UPPER, strict=True))
+"""The optimizers' search box (A rad, Phi cycles, alpha_1): where a start point must lie."""
+_POINT = (("A", " deg"), ("Phi", " cycles"), ("alpha_1", ""))
 
 
-def _start_point(text: str) -> tuple[float, float, float]:
-    """'A_DEG,PHI,ALPHA1' -> (A rad, Phi cycles, alpha_1)."""
-    try:
-        a_deg, phi, gain = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--start {text!r}: expected A_DEG,PHI,ALPHA1, e.g. 30,0.75,0.5") from None
-    return (math.radians(a_deg), phi, gain)
+class _Parser(argparse.ArgumentParser):
+    """argparse whose errors are one line, ``amphibot: error: ...``, the usage a ``-h`` away."""
+
+    def error(self, message: str):
+        message = re.sub(r"^argument [^:]+: (?=-)", "", message)  # the types' messages start with their flag
+        self.exit(2, f"amphibot: error: {message} (usage: {self.prog} -h)\n")
 
 
-def _bounded(flag: str, lo: float, hi: float, unit: str = ""):
+def _point(flag: str, example: str, box, where: str):
+    """An argparse type: 'A_DEG,PHI,ALPHA1' -> (A rad, Phi cycles, alpha_1), each inside ``box`` (rad, cycles, 1)."""
+    def parse(text: str) -> tuple[float, float, float]:
+        try:
+            a_deg, phi, gain = (float(v) for v in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} {text!r}: expected A_DEG,PHI,ALPHA1, e.g. {example}") from None
+        point = (math.radians(a_deg), phi, gain)
+        for (name, unit), typed, value, (lo, hi) in zip(_POINT, (a_deg, phi, gain), point, box, strict=True):
+            if not lo <= value <= hi:  # NaN fails too
+                shown = (_degrees(lo, upper=False), _degrees(hi, upper=True)) if name == "A" else (f"{lo:g}", f"{hi:g}")
+                raise argparse.ArgumentTypeError(f"{flag} {text!r}: {name} = {typed:g}{unit} is outside {where} "
+                                                 f"{shown[0]}..{shown[1]}{unit}")
+        return point
+
+    return parse
+
+
+def _degrees(edge_rad: float, *, upper: bool) -> str:
+    """A box's edge [rad] in degrees to 6 digits, rounded into the box: typed back, it is accepted."""
+    deg = math.degrees(edge_rad)
+    text = f"{deg:g}"
+    outside = math.radians(float(text)) > edge_rad if upper else math.radians(float(text)) < edge_rad
+    if outside and deg:
+        step = 10.0 ** (math.floor(math.log10(abs(deg))) - 5)
+        text = f"{deg - step if upper else deg + step:g}"
+    return text
+
+
+_start_point = _point("--start", "30,0.75,0.5", SEARCH_BOX, "the search box")
+_gait = _point("--gait", "33,0.75,0.88", GAIT_BOX, "a gait's range")
+
+
+def _bounded(flag: str, lo: float, hi: float, unit: str = "", *, integer: bool = False, above_lo: bool = False,
+             below_hi: bool = False, symbol: str = "x", why: str = ""):
+    """An argparse type: a number in lo..hi (an end left out with ``above_lo`` / ``below_hi``); NaN and text refused.
+
+    The error names the flag and the range in the flag's units, e.g. ``--fps '0': expected a number 1..120``.
+    """
     def parse(text: str) -> float:
         try:
-            value = float(text)
+            value = int(text) if integer else float(text)
         except ValueError:
             value = math.nan
-        if not lo <= value <= hi:  # NaN fails too
-            raise argparse.ArgumentTypeError(f"{flag} {text!r}: expected a number {lo:g}..{hi:g}{unit}")
+        if not ((lo < value if above_lo else lo <= value) and (value < hi if below_hi else value <= hi)):
+            kind = "a whole number" if integer else "a number"
+            low, high = (f"{lo}", f"{hi}") if integer else (f"{lo:g}", f"{hi:g}")
+            if above_lo or below_hi:
+                span = f"{low} {'<' if above_lo else '<='} {symbol} {'<' if below_hi else '<='} {high}{unit}"
+            else:
+                span = f"{low}..{high}{unit}"
+            raise argparse.ArgumentTypeError(f"{flag} {text!r}: expected {kind} {span}{why}")
         return value
 
     return parse
 
 
-def _add_link_arguments(p: argparse.ArgumentParser) -> None:
-    """The emulated PC <-> robot radio link of the CPG node (lab_core.link.RadioLink)."""
+_frequency = _bounded("--frequency", 0.0, FREQUENCY_MAX_HZ, " Hz", above_lo=True, symbol="F")
+"""--frequency: the CPG frequency of a gait, 0 < F <= 3 Hz (lab_core.gait.GaitParams)."""
+
+
+def _image_size(flag: str):
+    """An argparse type: an even number of pixels in video.IMAGE_RANGE_PX."""
+    from amphibot.video import IMAGE_RANGE_PX
+
+    bounded = _bounded(flag, *IMAGE_RANGE_PX, " px", integer=True)
+
+    def parse(text: str) -> int:
+        value = bounded(text)
+        if value % 2:
+            raise argparse.ArgumentTypeError(f"{flag} {text!r}: expected an even number of pixels "
+                                             f"(yuv420p halves it), {IMAGE_RANGE_PX[0]}..{IMAGE_RANGE_PX[1]} px")
+        return value
+
+    return parse
+
+
+def _output(suffixes: tuple[str, ...]):
+    """An argparse type: -o FILE whose folder exists and that can be written (amphibot.video.output_problem)."""
+    from amphibot.video import output_problem
+
+    def parse(text: str) -> str:
+        if (problem := output_problem(Path(text), suffixes)) is not None:
+            raise argparse.ArgumentTypeError(f"-o {text!r}: {problem}")
+        return text
+
+    return parse
+
+
+def _add_link_arguments(p: argparse.ArgumentParser, *, radio_needed: bool) -> None:
+    """The emulated PC <-> robot radio link of the CPG node (lab_core.link.RadioLink).
+
+    ``radio_needed``: the command needs gaits to reach the robot (an optimization), so a link
+    that loses every copy is refused; ``amphibot launch`` allows it, a fault experiment.
+    """
     from lab_core.link import LATENCY_MAX_S
 
     ms = LATENCY_MAX_S * 1e3
-    p.add_argument("--link-loss", type=_bounded("--link-loss", 0.0, 1.0), default=0.0, metavar="P",
-                   help="radio link: probability that one copy of a gait or of its acknowledgement is lost (0..1)")
+    if radio_needed:
+        loss = _bounded("--link-loss", 0.0, 1.0, below_hi=True, symbol="P",
+                        why=": at 1 every copy is lost and no gait ever reaches the robot")
+    else:
+        loss = _bounded("--link-loss", 0.0, 1.0)
+    p.add_argument("--link-loss", type=loss, default=0.0, metavar="P",
+                   help="radio link: probability that one copy of a gait or of its acknowledgement is lost "
+                        + ("(0 <= P < 1)" if radio_needed else "(0..1; 1: the radio is dead, no gait gets through)"))
     p.add_argument("--link-latency-ms", type=_bounded("--link-latency-ms", 0.0, ms, " ms"), default=0.0, metavar="L",
                    help="radio link: one-way latency [ms]; in lockstep the gait applies that much sim time later")
     p.add_argument("--link-jitter-ms", type=_bounded("--link-jitter-ms", 0.0, ms, " ms"), default=0.0, metavar="J",
@@ -165,24 +261,25 @@ def _port(text: str) -> int:
     return port
 
 
-def _gait(text: str) -> tuple[float, float, float]:
-    try:
-        return _start_point(text)
-    except argparse.ArgumentTypeError:
-        raise argparse.ArgumentTypeError(f"--gait {text!r}: expected A_DEG,PHI,ALPHA1, e.g. 33,0.75,0.88") from None
+def _add_gait_arguments(p: argparse.ArgumentParser, settle_s: float, suffixes: tuple[str, ...],
+                        size: tuple[int, int]) -> None:
+    from amphibot.video import SECONDS_MAX_S
 
-
-def _add_gait_arguments(p: argparse.ArgumentParser, settle_s: float) -> None:
     p.add_argument("--world", choices=WORLDS, default="flat")
-    p.add_argument("--frequency", type=float, default=1.0, help="CPG frequency [Hz]")
+    p.add_argument("--frequency", type=_frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--gait", type=_gait, required=True, metavar="A_DEG,PHI,ALPHA1",
                    help="the gait: amplitude A [deg], phase lag Phi [cycles], head amplitude gain alpha_1")
-    p.add_argument("--settle", type=float, default=settle_s, help=f"sim time before the first frame [s] (default {settle_s:g})")
-    p.add_argument("-o", "--output", required=True)
+    p.add_argument("--settle", type=_bounded("--settle", 0.0, SECONDS_MAX_S, " s"), default=settle_s,
+                   help=f"sim time before the first frame [s] (default {settle_s:g})")
+    p.add_argument("-o", "--output", type=_output(suffixes), required=True,
+                   help=f"the {'/'.join(suffixes)} file, in a folder that exists (an existing file is replaced)")
+    p.add_argument("--width", type=_image_size("--width"), default=size[0], help=f"image width [px], even (default {size[0]})")
+    p.add_argument("--height", type=_image_size("--height"), default=size[1],
+                   help=f"image height [px], even (default {size[1]})")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="amphibot", description="AmphiBot II emulator: graph, optimization, sweeps, benchmark.")
+    ap = _Parser(prog="amphibot", description="AmphiBot II emulator: graph, optimization, sweeps, benchmark.")
     sub = ap.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("launch", help="start the four nodes (Ctrl-C stops them all)")
@@ -197,12 +294,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--record", metavar="DIR", help="record every topic into the rosbag2 bag DIR (`ros2 bag record -a`)")
     p.add_argument("--log-dir", metavar="DIR", default="",
                    help="each node's output also goes to DIR/<node>.log, appended (default: runs/launch-<time>/logs)")
-    _add_link_arguments(p)
+    _add_link_arguments(p, radio_needed=False)
     p.set_defaults(func=_launch)
 
     p = sub.add_parser("optimize", help="run one online gait optimization")
     p.add_argument("--world", choices=WORLDS, default="flat")
-    p.add_argument("--frequency", type=float, default=1.0, help="CPG frequency [Hz]")
+    p.add_argument("--frequency", type=_frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--optimizer", choices=OPTIMIZER_NAMES, default="powell")
     p.add_argument("--mode", choices=("lockstep", "realtime", "inprocess"), default="lockstep")
     p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None,
@@ -214,8 +311,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--protocol-settings", default="", metavar="NAME=NUMBER,...",
                    help="protocol settings over the world's defaults for a new run, e.g. settle_s=2,measure_s=4 "
                         "(a resumed run keeps its stored ones)")
-    p.add_argument("--seed", type=int, default=0, help="tracker noise seed")
-    p.add_argument("--noise", type=float, default=0.0, help="tracker noise per axis [m]")
+    p.add_argument("--seed", type=_bounded("--seed", 0, SEED_MAX, integer=True), default=0, help="tracker noise seed")
+    p.add_argument("--noise", type=_bounded("--noise", 0.0, 1.0, " m"), default=0.0,
+                   help="tracker noise per axis [m], 0..1")
     p.add_argument("--tracker", choices=TRACKERS, default="head")
     p.add_argument("--attach", action="store_true", help="drive a graph started by `amphibot launch`")
     p.add_argument("--run-id", default="", help="resume this run (or name a new one)")
@@ -226,14 +324,15 @@ def build_parser() -> argparse.ArgumentParser:
                         "the goal is sent once the recorder has subscribed to all of the graph's topics")
     p.add_argument("--no-video", action="store_true",
                    help="skip the best gait's clip and snapshot strip (best.mp4, best_snapshots.png)")
-    _add_link_arguments(p)
+    _add_link_arguments(p, radio_needed=True)
     p.set_defaults(func=_optimize)
 
     p = sub.add_parser("sweep", help="the seed's systematic grid through the in-process runner")
     p.add_argument("--world", choices=WORLDS, default="flat")
-    p.add_argument("--frequency", type=float, default=1.0)
+    p.add_argument("--frequency", type=_frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None)
-    p.add_argument("--jobs", type=int, default=0, help="parallel processes (0: one per core)")
+    p.add_argument("--jobs", type=_bounded("--jobs", 0, 1024, integer=True), default=0,
+                   help="parallel processes (0: one per core)")
     p.add_argument("--overlay", default=None, help="run folder whose evaluations are drawn on the heatmap")
     p.add_argument("--out", default="runs", help="folder for the sweep folder")
     p.add_argument("--json", action="store_true")
@@ -253,7 +352,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="speed and accuracy ratios measured side by side")
     p.add_argument("--json", action="store_true")
-    p.add_argument("--seconds", type=float, default=60.0, help="length of the realtime and fixed-point runs [s]")
+    p.add_argument("--seconds", type=_bounded("--seconds", 0.0, 3600.0, " s", above_lo=True, symbol="S"), default=60.0,
+                   help="length of the realtime and fixed-point runs [s]")
     p.set_defaults(func=_bench)
 
     p = sub.add_parser("oscillators", help="seed 001's oscillator models fitted by its GA (table 4.4), crawl, jumps")
@@ -274,24 +374,33 @@ def build_parser() -> argparse.ArgumentParser:
     add_drive_arguments(p)
     p.set_defaults(func=_drive)
 
-    from amphibot.video import CAMERAS, SNAPSHOT_CAMERAS, SNAPSHOT_EVERY_S
+    from amphibot.video import (
+        CAMERAS,
+        EVERY_RANGE_S,
+        FPS_RANGE,
+        SECONDS_MAX_S,
+        SNAPSHOT_CAMERAS,
+        SNAPSHOT_EVERY_S,
+        SNAPSHOT_SPAN_MAX_S,
+        SNAPSHOT_SUFFIXES,
+        VIDEO_SUFFIXES,
+    )
 
     p = sub.add_parser("video", help="render a gait to an MP4 (headless MuJoCo, libx264)")
-    _add_gait_arguments(p, settle_s=0.0)
-    p.add_argument("--seconds", type=float, default=10.0, help="length of the clip [s of sim time]")
+    _add_gait_arguments(p, settle_s=0.0, suffixes=VIDEO_SUFFIXES, size=(640, 480))
+    p.add_argument("--seconds", type=_bounded("--seconds", 0.0, SECONDS_MAX_S, " s", above_lo=True, symbol="S"),
+                   default=10.0, help="length of the clip [s of sim time]")
     p.add_argument("--camera", choices=CAMERAS, default="follow")
-    p.add_argument("--fps", type=float, default=30.0, help="frames per second of sim time")
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=480)
+    p.add_argument("--fps", type=_bounded("--fps", *FPS_RANGE), default=30.0, help="frames per second of sim time")
     p.set_defaults(func=_video)
 
     p = sub.add_parser("snapshots", help="the body every 0.12 s on one image (seed fig. 7 style), a PNG")
-    _add_gait_arguments(p, settle_s=2.0)
-    p.add_argument("--seconds", type=float, default=None, help="span of the snapshots [s] (default: one gait period)")
-    p.add_argument("--every", type=float, default=SNAPSHOT_EVERY_S, help="time between snapshots [s]")
+    _add_gait_arguments(p, settle_s=2.0, suffixes=SNAPSHOT_SUFFIXES, size=(1200, 400))
+    p.add_argument("--seconds", type=_bounded("--seconds", 0.0, SNAPSHOT_SPAN_MAX_S, " s"), default=None,
+                   help="span of the snapshots [s] (default: one gait period)")
+    p.add_argument("--every", type=_bounded("--every", *EVERY_RANGE_S, " s"), default=SNAPSHOT_EVERY_S,
+                   help="time between snapshots [s]")
     p.add_argument("--camera", choices=SNAPSHOT_CAMERAS, default="top")
-    p.add_argument("--width", type=int, default=1200)
-    p.add_argument("--height", type=int, default=400)
     p.set_defaults(func=_snapshots)
     return ap
 

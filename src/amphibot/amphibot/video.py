@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,6 +53,19 @@ CAMERAS = ("top", "side", "follow")
 SNAPSHOT_CAMERAS = ("top", "side")
 SNAPSHOT_EVERY_S = 0.12
 """Time between the seed's snapshots (figs. 7, 9, 12) [s]."""
+VIDEO_SUFFIXES = (".mp4", ".mkv", ".mov")
+"""Containers the bundled ffmpeg writes H.264 into, chosen by the output's suffix."""
+SNAPSHOT_SUFFIXES = (".png",)
+SECONDS_MAX_S = 3600.0
+"""Longest clip and longest settle before the first frame [s of sim time]."""
+SNAPSHOT_SPAN_MAX_S = 600.0
+"""Longest span of a snapshot strip [s of sim time]."""
+FPS_RANGE = (1.0, 120.0)
+"""Frames per second of sim time a clip may have."""
+EVERY_RANGE_S = (0.01, 60.0)
+"""Time between snapshots [s]: from one control tick up to a minute."""
+IMAGE_RANGE_PX = (16, 4096)
+"""Width and height of an image [px] (even: yuv420p halves both); 4096: a reasonable offscreen buffer."""
 OLDEST_ALPHA = 0.5
 """Opacity of the oldest snapshot; it rises linearly to 1 for the newest."""
 
@@ -69,6 +83,50 @@ class Recording:
     mjcf: str
     times_s: NDArray[np.float64]
     qpos: NDArray[np.float64]
+
+
+def output_problem(path: Path, suffixes: Sequence[str]) -> str | None:
+    """Why ``path`` cannot take an output file with one of ``suffixes``, or None.
+
+    Its folder must already exist (nothing is created on the way), and ``path`` be a file that
+    can be written: a new one, or an existing regular file, which is then replaced (as
+    ``ffmpeg -y`` does). The check opens it as the writer will (a new file is removed again; an
+    existing one is opened to append nothing), so a read-only disk or a root-owned folder is
+    found before the simulation, not after it.
+    """
+    if path.is_dir():
+        return "is a folder, expected a file name"
+    if path.suffix.lower() not in suffixes:
+        return f"expected a {'/'.join(suffixes)} file"
+    if path.exists() and not path.is_file():
+        return "exists and is not a regular file"
+    folder = path.parent
+    if not folder.exists():
+        return f"no folder {folder} (create it first)"
+    if not folder.is_dir():
+        return f"{folder} is not a folder"
+    try:
+        if path.exists():
+            with open(path, "ab"):
+                pass
+        else:
+            with open(path, "xb"):
+                pass
+            os.unlink(path)
+    except OSError as exc:
+        return f"cannot be written ({exc.strerror})"
+    return None
+
+
+def _check_output(path: Path, suffixes: Sequence[str]) -> None:
+    if (problem := output_problem(path, suffixes)) is not None:
+        raise ValueError(f"output {str(path)!r}: {problem}")
+
+
+def _check_size(width: int, height: int) -> None:
+    lo, hi = IMAGE_RANGE_PX
+    if not all(isinstance(v, int) and lo <= v <= hi and v % 2 == 0 for v in (width, height)):
+        raise ValueError(f"image size {width} x {height}: both must be even, {lo}..{hi} pixels")
 
 
 def gait_of(amplitude_rad: float, phase_lag_cycles: float, amplitude_gain: float, frequency_hz: float) -> GaitParams:
@@ -98,8 +156,7 @@ class Stage:
     """A renderer of a model posed from qpos (``width`` x ``height`` pixels); ``close()`` frees the GL context."""
 
     def __init__(self, mjcf: str, width: int, height: int) -> None:
-        if width < 16 or height < 16 or width % 2 or height % 2:
-            raise ValueError(f"image size {width} x {height}: both must be even and >= 16 pixels")
+        _check_size(width, height)
         self.model = mujoco.MjModel.from_xml_string(mjcf)
         m = self.model
         # An offscreen buffer of exactly the image: OSMesa reads back the whole buffer's worth of work.
@@ -176,10 +233,14 @@ def write_video(path: Path, world: str, gait: GaitParams, *, seconds: float = 10
 
     if camera not in CAMERAS:
         raise ValueError(f"camera = {camera!r}, allowed: {', '.join(CAMERAS)}")
-    if not (0.0 < seconds <= 3600.0 and 1.0 <= fps <= 120.0 and 0.0 <= settle_s <= 3600.0):
-        raise ValueError(f"seconds = {seconds!r} (0..3600 s), fps = {fps!r} (1..120), settle = {settle_s!r} (0..3600 s)")
+    if not (0.0 < seconds <= SECONDS_MAX_S and FPS_RANGE[0] <= fps <= FPS_RANGE[1]
+            and 0.0 <= settle_s <= SECONDS_MAX_S):
+        raise ValueError(f"seconds = {seconds!r} (above 0 up to {SECONDS_MAX_S:g} s), fps = {fps!r} "
+                         f"({FPS_RANGE[0]:g}..{FPS_RANGE[1]:g}), settle = {settle_s!r} (0..{SECONDS_MAX_S:g} s)")
+    _check_size(width, height)
     n = max(1, round(seconds * fps))
-    path.parent.mkdir(parents=True, exist_ok=True)
+    path.parent.mkdir(parents=True, exist_ok=True)  # a run folder's own subfolders; the CLI checked -o's folder
+    _check_output(path, VIDEO_SUFFIXES)
     with _progress(console) as progress:
         rec = record(world, gait, [settle_s + i / fps for i in range(n)], progress)
         stage = Stage(rec.mjcf, width, height)
@@ -244,11 +305,14 @@ def write_snapshots(path: Path, world: str, gait: GaitParams, *, seconds: float 
         seconds = math.ceil(1.0 / gait.frequency_hz / every_s - 1e-9) * every_s if gait.frequency_hz > 0 else 1.2
     if camera not in SNAPSHOT_CAMERAS:
         raise ValueError(f"camera = {camera!r}, allowed: {', '.join(SNAPSHOT_CAMERAS)}")
-    if not (0.0 <= seconds <= 600.0 and 0.01 <= every_s <= 60.0 and 0.0 <= settle_s <= 3600.0):
-        raise ValueError(f"seconds = {seconds!r} (0..600 s), every = {every_s!r} (0.01..60 s), "
-                         f"settle = {settle_s!r} (0..3600 s)")
+    if not (0.0 <= seconds <= SNAPSHOT_SPAN_MAX_S and EVERY_RANGE_S[0] <= every_s <= EVERY_RANGE_S[1]
+            and 0.0 <= settle_s <= SECONDS_MAX_S):
+        raise ValueError(f"seconds = {seconds!r} (0..{SNAPSHOT_SPAN_MAX_S:g} s), every = {every_s!r} "
+                         f"({EVERY_RANGE_S[0]:g}..{EVERY_RANGE_S[1]:g} s), settle = {settle_s!r} (0..{SECONDS_MAX_S:g} s)")
+    _check_size(width, height)
     n = math.floor(seconds / every_s + 1e-9) + 1
-    path.parent.mkdir(parents=True, exist_ok=True)
+    path.parent.mkdir(parents=True, exist_ok=True)  # a report's snapshots/ folder; the CLI checked -o's folder
+    _check_output(path, SNAPSHOT_SUFFIXES)
     with _progress(console) as progress:
         rec = record(world, gait, [settle_s + i * every_s for i in range(n)], progress)
         stage = Stage(rec.mjcf, width, height)
