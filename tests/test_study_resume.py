@@ -7,6 +7,7 @@ uninterrupted run's, wall times and the folder's name aside.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import random
@@ -20,7 +21,7 @@ from pathlib import Path
 import psutil
 import pytest
 
-from amphibot.reproduce import environment_error
+from amphibot.reproduce import add_grid_arguments, environment_error
 from amphibot.study_folder import open_study, read_units
 
 CLI = [sys.executable, "-m", "amphibot.cli"]
@@ -51,6 +52,13 @@ def test_a_torn_last_line_is_dropped_and_the_complete_ones_kept(tmp_path):
         assert study.resumed == 1 and [u.key for u in study.missing(map(_Unit, keys))] == ["b", "c"]
         study.record({"unit": "b", "value": 2.0})
     assert log.read_text() == _line("a", 1.0) + _line("b", 2.0)
+
+
+def test_a_study_has_one_writer_at_a_time(tmp_path):
+    with open_study(tmp_path / "s", "reproduce", {}, ["a"]):
+        with pytest.raises(ValueError, match="another command is running this study now"):
+            open_study(tmp_path / "s", "reproduce", {}, ["a"])
+    open_study(tmp_path / "s", "reproduce", {}, ["a"]).close()
 
 
 def test_a_damaged_line_or_a_unit_of_another_study_is_refused(tmp_path):
@@ -141,13 +149,28 @@ def test_a_scheduler_started_without_the_workspace_is_one_line(tmp_path):
     ("--grid-phase-lags", "2", "expected comma-separated numbers 0..1.5 cycles"),
 ])
 @pytest.mark.parametrize("command", ["reproduce", "compare"])
-def test_bad_numbers_are_refused_before_work_starts(tmp_path, command, flag, value, allowed):
+def test_bad_numbers_are_refused_before_work_starts(capsys, command, flag, value, allowed):
+    from amphibot.cli import build_parser
+
     if command == "compare" and flag == "--seed":
         flag, allowed = "--seeds", "expected a whole number 1..100"
-    proc = subprocess.run([*CLI, command, f"{flag}={value}", "--out", str(tmp_path / "x")], capture_output=True,
+    with pytest.raises(SystemExit) as exit_:
+        build_parser().parse_args([command, f"{flag}={value}"])
+    assert exit_.value.code == 2 and f"{flag} {value!r}: {allowed}" in capsys.readouterr().err.splitlines()[-1]
+
+
+def test_compare_budget_0_is_one_line_and_no_folder(tmp_path):
+    proc = subprocess.run([*CLI, "compare", "--budget", "0", "--out", str(tmp_path / "x")], capture_output=True,
                           text=True, timeout=60)
-    assert proc.returncode == 2 and f"{flag} {value!r}: {allowed}" in proc.stderr.splitlines()[-1], proc.stderr
+    assert proc.returncode == 2 and "--budget '0': expected a whole number 1..10000" in proc.stderr.splitlines()[-1]
     assert not (tmp_path / "x").exists()
+
+
+def test_the_search_box_edges_are_allowed_grid_cells():
+    p = argparse.ArgumentParser()
+    add_grid_arguments(p)
+    args = p.parse_args(["--grid-amplitudes", "0,60", "--grid-phase-lags", "0,1.5"])
+    assert args.grid_amplitudes == (0.0, 60.0) and args.grid_phase_lags == (0.0, 1.5)
 
 
 def _comparable(folder: Path) -> dict[str, object]:

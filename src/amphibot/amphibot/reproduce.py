@@ -327,7 +327,8 @@ def _floats(flag: str, lo: float, hi: float, unit: str) -> Callable[[str], tuple
 
 def add_grid_arguments(p: argparse.ArgumentParser) -> None:
     """--grid-amplitudes and --grid-phase-lags: the grid's cells, inside the search box (``reproduce``, ``compare``)."""
-    a_lo, a_hi = math.degrees(DEFAULT_LOWER[0]), math.degrees(DEFAULT_UPPER[0])
+    # Rounded: the box is in rad, and degrees(radians(60)) is 59.99999999999999.
+    a_lo, a_hi = (round(math.degrees(v), 9) for v in (DEFAULT_LOWER[0], DEFAULT_UPPER[0]))
     p.add_argument("--grid-amplitudes", type=_floats("--grid-amplitudes", a_lo, a_hi, " deg"),
                    default=GRID_AMPLITUDES_DEG, metavar="DEG,...",
                    help="grid amplitudes [deg] (default: the seed's 10..60)")

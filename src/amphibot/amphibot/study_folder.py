@@ -11,11 +11,13 @@ every complete line is kept as it is.
 
 The folder is the program's only when it says so: a folder with other files and no
 ``study.json``, or a ``study.json`` of another command or with other settings, is
-refused with one line naming it, and nothing is written there.
+refused with one line naming it, and nothing is written there; so is a second command
+on a study that one is running (a lock on ``units.jsonl``, released by any exit).
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 from collections.abc import Iterable
@@ -140,6 +142,12 @@ def open_study(path: Path, command: str, settings: dict[str, Any], keys: Iterabl
                              "pick another --out")
         done.setdefault(key, result)
     fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+    try:
+        # Held until the command ends (a kill included): two commands never append to one study.
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise ValueError(f"{where}: another command is running this study now") from None
     # Drop the torn tail a kill left (not a result) so the next line starts on a line of its own.
     os.ftruncate(fd, complete)
     return Study(path, done, fd)
