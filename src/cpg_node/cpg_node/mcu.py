@@ -15,6 +15,7 @@ of ticks between two gait changes.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -47,6 +48,17 @@ def check_apply_time(stamp_ns: int, nanosec: int, clock_ns: int, max_lead_ns: in
         raise ValueError(f"header.stamp = {stamp_ns / NS_PER_S:.3f} s is {(stamp_ns - clock_ns) / NS_PER_S:.3f} s ahead "
                          f"of the MCU's clock ({clock_ns / NS_PER_S:.3f} s), allowed at most "
                          f"{max_lead_ns / NS_PER_S:g} s ahead (max_gait_lead_s)")
+
+
+@dataclass(frozen=True)
+class Change:
+    """A gait change ahead: from control tick ``tick`` the MCU runs ``gait`` (``restart``: oscillators reset
+    first); ``next_tick``: the tick of the change after it, or the end of the range asked about."""
+
+    tick: int
+    gait: GaitParams
+    restart: bool
+    next_tick: int
 
 
 class HeadMcu:
@@ -108,6 +120,23 @@ class HeadMcu:
         self._inbox.append((not_before_ns, gait, bool(restart)))
         if not_before_ns < self._next_due:
             self._next_due = not_before_ns
+
+    def next_change(self, first_tick: int, n_ticks: int) -> Change | None:
+        """The first gait change :meth:`step_ticks` ``(first_tick, n_ticks)`` would make, without making it.
+
+        A change is what :attr:`on_apply` reports: the power-on at the first tick, or a received gait
+        becoming due. Lockstep uses it to report a change before computing past it.
+        """
+        stop = first_tick + n_ticks
+        due = {max(first_tick, -(-t // TICK_NS)) for t, _, _ in self._inbox}  # ceil: the first tick at/after
+        ticks = sorted(t for t in due | ({first_tick} if not self._booted else set()) if t < stop)
+        if not ticks:
+            return None
+        tick = ticks[0]
+        applied = [(g, r) for t, g, r in self._inbox if t <= tick * TICK_NS]
+        gait = applied[-1][0] if applied else self._cpg.params
+        restart = not self._booted or any(r for _, r in applied)
+        return Change(tick, gait, restart, ticks[1] if len(ticks) > 1 else stop)
 
     def step(self, now_ns: int) -> np.ndarray:
         """Apply the gaits that are due at sim time ``now_ns``, integrate 10 ms, return setpoints [rad]."""

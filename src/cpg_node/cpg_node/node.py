@@ -19,6 +19,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
+from cpg_node.lockstep_mcu import GaitReport, LockstepMcu
 from cpg_node.mcu import INTEGRATORS, HeadMcu, check_apply_time
 from cpg_node.oscillators import OSCILLATOR_NAMES, validate_oscillator
 from lab_core.gait import (
@@ -30,7 +31,7 @@ from lab_core.gait import (
     GaitParams,
 )
 from lab_core.link import DOWNLINK, LATENCY_MAX_S, UPLINK, RadioLink
-from lab_core.lockstep import TRACKER, Batch, CpgGate
+from lab_core.lockstep import TRACKER, CpgGate
 from lab_core.robot import JOINT_NAMES, NS_PER_S, TICK_NS
 from lab_core.ros import (
     LATCHED,
@@ -92,7 +93,9 @@ class CpgNode(Node):
             ticks the lockstep gate releases (lab_core.lockstep.CpgGate).
         /cpg/gait (amphibot_msgs/GaitParameters, latched): the gait that runs, published when it
             starts running, stamped with the sim time of its first tick; restart = true for the
-            power-on gait (a started or restarted MCU) and for gaits sent with restart.
+            power-on gait (a started or restarted MCU) and for gaits sent with restart. Lockstep with
+            the optimizer in the barrier: published before the change is computed, which happens only
+            once the optimizer names the report on /lockstep/ack (gait_report; cpg_node.lockstep_mcu).
         /cpg/gait_ack (amphibot_msgs/GaitParameters): the radio acknowledgement, an echo of every
             gait accepted from /gait (stamp: the time it was asked to apply from); it may be queued.
     Subscribes:
@@ -213,7 +216,10 @@ class CpgNode(Node):
         self._pub = self.create_publisher(JointState, "/cpg/setpoints", RELIABLE)
         self._gait_pub = self.create_publisher(GaitParameters, "/cpg/gait", LATCHED)
         self._ack_pub = self.create_publisher(GaitParameters, "/cpg/gait_ack", RELIABLE)
-        self._mcu.on_apply = self._on_apply
+        if mode == "lockstep":
+            self._stepper = LockstepMcu(self._mcu, self._gate)  # owns the MCU's reports in lockstep
+        else:
+            self._mcu.on_apply = self._on_apply
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_subscription(GaitParameters, "/gait", self._on_gait, RELIABLE)
         if mode == "lockstep":
@@ -245,7 +251,7 @@ class CpgNode(Node):
             self._mcu.receive(gait, not_before_ns, restart)
 
     def _on_apply(self, tick_ns: int, gait: GaitParams, restart: bool) -> None:
-        """The MCU started running ``gait`` at sim time ``tick_ns`` (called inside a step)."""
+        """Realtime: the MCU started running ``gait`` at sim time ``tick_ns`` (called inside a step)."""
         self._gait_pub.publish(gait_to_msg(gait, tick_ns, restart))
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
@@ -270,7 +276,7 @@ class CpgNode(Node):
     def _clock_ns(self) -> int:
         """The MCU's sim time now [ns]: lockstep, the next tick it computes; realtime, the node's clock."""
         if self._lockstep:
-            return (self._gate.computed_through + 1) * TICK_NS
+            return self._stepper.clock_tick * TICK_NS
         return self.get_clock().now().nanoseconds
 
     def _remember(self, table: OrderedDict, key: bytes, value) -> None:
@@ -428,7 +434,7 @@ class CpgNode(Node):
             return
         if self._tracker_paces and msg.participant == TRACKER:
             self._on_wait(msg.tick)
-        self._gate.on_ack(msg.participant, msg.tick, msg.next_tick)
+        self._gate.on_ack(msg.participant, msg.tick, msg.next_tick, msg.gait_report)
         self._release()
 
     def _on_stall_timer(self) -> None:
@@ -437,7 +443,10 @@ class CpgNode(Node):
         if silent_s < STALL_REPORT_S or not self._gate.participants:
             return
         waiting = self._gate.waiting_for()
-        if waiting:
+        if waiting and self._gate.pending_report is not None:
+            who = (f"{', '.join(waiting)} to acknowledge the /cpg/gait report of tick {self._gate.pending_report[0]} "
+                   f"(gait_report on /lockstep/ack)")
+        elif waiting:
             who = f"/lockstep/ack from {', '.join(waiting)}"
             if TRACKER in waiting:
                 who += f" (is {TRACKER} running? it frames where the sim bridge waits, on /sim/tick)"
@@ -447,19 +456,18 @@ class CpgNode(Node):
                                   f"waiting for {who}", throttle_duration_sec=STALL_REPORT_S)
 
     def _release(self) -> None:
-        """Compute and send every tick the gate releases, in one batch."""
-        ticks = self._gate.releasable()
-        if not ticks:
-            return
+        """Compute and send every tick the gate releases (a gait change reported first: LockstepMcu)."""
         with self._lock:
-            rows = self._mcu.step_ticks(ticks.start, len(ticks))
-        batch = Batch(ticks.start, rows)
-        self._gate.sent(batch)
-        self._progress_at = time.monotonic()
-        self._batch_pub.publish(batch_to_msg(batch))
-        if self._pub.get_subscription_count():  # someone watches /cpg/setpoints: one message per tick
-            for tick, row in zip(ticks, rows, strict=True):
-                self._publish(tick * TICK_NS, row)
+            actions = self._stepper.release()
+        for action in actions:
+            if isinstance(action, GaitReport):
+                self._gait_pub.publish(gait_to_msg(action.gait, action.tick * TICK_NS, action.restart))
+                continue
+            self._progress_at = time.monotonic()
+            self._batch_pub.publish(batch_to_msg(action))
+            if self._pub.get_subscription_count():  # someone watches /cpg/setpoints: one message per tick
+                for tick, row in zip(action.ticks, action.rows, strict=True):
+                    self._publish(tick * TICK_NS, row)
 
 
 def main(args: list[str] | None = None) -> None:

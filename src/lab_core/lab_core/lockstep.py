@@ -18,7 +18,16 @@ tick k goes through the same five steps, in this order:
    :class:`CpgGate` releases ticks k .. (next frame tick - 1): no gait can
    arrive for them (a gait from frame k applies from k + 1 and is in the MCU's
    inbox before the optimizer acknowledges). The MCU computes them in one batch
-   and sends them (``/lockstep/setpoints``);
+   and sends them (``/lockstep/setpoints``). If the MCU would start running
+   another gait in them (a switch, a restart: a ``/cpg/gait`` report), it first
+   reports the change and computes nothing until every participant that reads
+   the reports (:data:`REPORT_READERS`, the optimizer) has acknowledged that
+   report (:func:`report_key`, :meth:`CpgGate.may_run_change`): so what the
+   robot runs is known to the optimizer before any frame after the change is
+   measured, by construction and whatever the DDS delays (a restarted CPG's
+   report can reach the optimizer seconds late, while discovery matches the new
+   publisher), and a gait that arrives meanwhile (the optimizer's reset after it
+   voided) still applies where it was asked to;
 5. **step** — the bridge's :class:`SetpointBuffer` holds them; the sim steps
    through every tick it has setpoints for and waits again (step 1) at the next
    frame tick.
@@ -32,17 +41,22 @@ the gate re-sends what it already computed (:meth:`CpgGate.on_wait`).
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 
+from lab_core.gait import GaitParams
 from lab_core.robot import N_JOINTS
 
 TRACKER = "tracker_node"
 """The participant that takes frames and announces the next frame tick."""
 OPTIMIZER = "optimizer_node"
 """The participant that reacts to each observation."""
+
+REPORT_READERS = frozenset({OPTIMIZER})
+"""Participants that must have handled the CPG's report of a gait change before the sim steps past it."""
 
 LOOKAHEAD_TICKS = 10
 """Without participants nobody sends gaits: how many ticks the CPG computes per announcement."""
@@ -51,6 +65,20 @@ MAX_FRAME_GAP_TICKS = 6000
 """Largest step from a frame tick to the next one an acknowledgement may name (60 s of sim time:
 a tracker at 1/60 Hz); more would have the CPG compute (and the bridge buffer) a run of ticks
 nobody asked for."""
+
+
+def report_key(tick_ns: int, gait: GaitParams, restart: bool) -> int:
+    """The identity of one ``/cpg/gait`` report [0 .. 2**63): a hash of its sim time [ns], gait and restart flag.
+
+    ``gait``: a :class:`GaitParams` or anything with its five fields (a GaitParameters message).
+    The CPG and the optimizer compute it from the same fields (the message carries them exactly),
+    so an acknowledgement names one report; a restarted CPG's report at the same tick with its
+    power-on gait has another key.
+    """
+    fields = (int(tick_ns), *(float(v) for v in (gait.frequency_hz, gait.amplitude_left_rad, gait.amplitude_right_rad,
+                                                 gait.phase_lag_cycles, gait.amplitude_gain)), bool(restart))
+    digest = hashlib.blake2b(repr(fields).encode(), digest_size=8).digest()
+    return int.from_bytes(digest, "little") >> 1
 
 
 @dataclass(frozen=True)
@@ -72,10 +100,16 @@ class CpgGate:
     acknowledgement also names the next frame tick. The first frame is at tick 0
     (a tracker's frame index 0 is due at sim time 0). Without participants the
     gate releases :data:`LOOKAHEAD_TICKS` ticks whenever the bridge waits.
+
+    Reports: the MCU computes ticks in which it starts running another gait only once every
+    participant of :data:`REPORT_READERS` has named that change's report (its :func:`report_key`)
+    in an acknowledgement (:meth:`may_run_change`).
     """
 
     def __init__(self, participants: Iterable[str], lookahead_ticks: int = LOOKAHEAD_TICKS) -> None:
         self.participants = frozenset(p for p in participants if p)
+        self.report_readers = self.participants & REPORT_READERS
+        """Participants that must acknowledge a gait change's report before the MCU computes past it."""
         if lookahead_ticks < 1:
             raise ValueError(f"lookahead_ticks = {lookahead_ticks!r}, allowed >= 1")
         self.lookahead_ticks = lookahead_ticks
@@ -87,6 +121,9 @@ class CpgGate:
         self._acked: dict[str, int] = {}
         self._sent: list[Batch] = []  # what the bridge may still ask again: ticks >= its waiting tick
         self._bridge_tick: int | None = None
+        self.pending_report: tuple[int, int] | None = None
+        """(tick, :func:`report_key`) of the reported gait change the gate waits to hear acknowledged."""
+        self._reports_handled: dict[str, int] = {}  # reader -> the report key it named last
         self.restarted = False
         """The last :meth:`on_wait` found the sim somewhere the gate did not expect it (restart, jump)."""
 
@@ -107,10 +144,15 @@ class CpgGate:
             raise ValueError(f"tick = {tick} from {participant!r}, allowed at most {self.frame_tick + MAX_FRAME_GAP_TICKS} "
                              f"(the gate waits at frame tick {self.frame_tick})")
 
-    def on_ack(self, participant: str, tick: int, next_tick: int = 0) -> None:
-        """A participant finished frame ``tick``; the tracker says its next frame is at ``next_tick``."""
+    def on_ack(self, participant: str, tick: int, next_tick: int = 0, gait_report: int = -1) -> None:
+        """A participant finished frame ``tick``; the tracker says its next frame is at ``next_tick``.
+
+        ``gait_report``: a report reader's latest handled gait report (its :func:`report_key`; -1 none).
+        """
         if participant not in self.participants:
             return
+        if participant in self.report_readers and gait_report >= 0:
+            self._reports_handled[participant] = gait_report
         self._acked[participant] = max(self._acked.get(participant, -1), tick)
         if tick == self.frame_tick and next_tick > tick:
             self._next_frame_tick = next_tick
@@ -130,13 +172,16 @@ class CpgGate:
         if self.restarted:
             self.computed_through, self._sent = tick - 1, []
             self.frame_tick, self._next_frame_tick, self._acked = tick, None, {}
+            self.pending_report = None
         if not covered:
             return ()
         return tuple(Batch(max(b.first_tick, tick), b.rows[max(0, tick - b.first_tick):]) for b in self._sent)
 
     # --- decisions -------------------------------------------------------------------
     def releasable(self) -> range:
-        """Ticks the MCU may compute now; empty while waiting for acknowledgements (or the bridge)."""
+        """Ticks the MCU may compute now; empty while waiting for acknowledgements (or the bridge).
+
+        Where the MCU would start another gait in them, ask :meth:`may_run_change` first."""
         first = self.computed_through + 1
         if not self.participants:
             if self._bridge_tick is None or self._bridge_tick < first:
@@ -146,15 +191,29 @@ class CpgGate:
             self.frame_tick, self._next_frame_tick = self._next_frame_tick, None
         return range(first, max(first, self.frame_tick))
 
+    def may_run_change(self, tick: int, key: int) -> bool:
+        """The MCU would start running another gait at ``tick`` (its report's :func:`report_key`: ``key``).
+
+        True when every report reader has named that report (compute on); False: wait, the
+        report is :attr:`pending_report` until its acknowledgement comes (:meth:`on_ack`).
+        """
+        if all(self._reports_handled.get(p) == key for p in self.report_readers):
+            self.pending_report = None
+            return True
+        self.pending_report = (tick, key)
+        return False
+
     def sent(self, batch: Batch) -> None:
-        """The MCU computed ``batch`` (the range :meth:`releasable` gave) and it went out."""
+        """The MCU computed ``batch`` (the range :meth:`releasable` gave, or its start) and it went out."""
         if batch.first_tick != self.computed_through + 1:
             raise ValueError(f"batch starts at tick {batch.first_tick}, expected {self.computed_through + 1}")
         self.computed_through = batch.ticks.stop - 1
         self._sent.append(batch)
 
     def waiting_for(self) -> list[str]:
-        """Participants that have not acknowledged the frame the gate waits at (for logs)."""
+        """Participants that have not acknowledged the frame the gate waits at, or its pending report (for logs)."""
+        if self.pending_report is not None:
+            return sorted(p for p in self.report_readers if self._reports_handled.get(p) != self.pending_report[1])
         return sorted(p for p in self.participants if self._acked.get(p, -1) < self.frame_tick)
 
     def _frame_acknowledged(self) -> bool:

@@ -197,6 +197,7 @@ class EvaluationDriver:
         self._t_sent = 0.0
         self._placed_at: float | None = None  # sim time [s] of the reposition this driver asked for
         self._gait_since: float | None = None  # sim time [s] from which the CPG reported the evaluated gait
+        self._restart_asked = False  # the gait under evaluation went out with a restart not yet reported
 
     @classmethod
     def create(
@@ -333,9 +334,17 @@ class EvaluationDriver:
         ``x`` is None for a gait that is no search point of this run (another frequency, a turn).
         Voids the evaluation under way if, after its gait went out, another gait runs or the
         MCU restarted without being asked to (a restarted cpg_node comes back with its start-up gait).
-        Reports stamped before the gait went out are history and change nothing.
+        Reports stamped before the gait went out are history and change nothing. The first restart
+        report of the evaluated gait after a gait sent with ``restart`` is the requested reset,
+        whenever it runs (a radio link's latency delays it past the send time).
         """
         if self._state is not _State.MEASURING or t_s < self._t_sent:
+            return []
+        if restart and x == self._x and self._restart_asked:
+            # the reset this driver sent, however late the radio delivered it (link latency)
+            self._restart_asked = False
+            if self._gait_since is None:
+                self._gait_since = float(t_s)
             return []
         if t_s == self._t_sent:
             # The send tick itself still belongs to what ran before (the gait applies from the next
@@ -424,6 +433,7 @@ class EvaluationDriver:
         self._state = _State.MEASURING
         self._t_sent = float(t_s)
         self._gait_since = None
+        self._restart_asked = restart
         if not restart:
             return [SendGait(self._x, self._index, self._attempt)]
         # the restart gait, reported running from the reposition tick itself

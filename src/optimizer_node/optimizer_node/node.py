@@ -36,7 +36,16 @@ from std_msgs.msg import Header
 
 from lab_core.lockstep import OPTIMIZER
 from lab_core.robot import BODY_LENGTH_M, NS_PER_S, TICK_NS
-from lab_core.ros import LATCHED, RELIABLE, gait_from_msg, gait_to_msg, ns_from_time, spin_node, time_from_ns
+from lab_core.ros import (
+    LATCHED,
+    RELIABLE,
+    gait_from_msg,
+    gait_to_msg,
+    ns_from_time,
+    report_key_of,
+    spin_node,
+    time_from_ns,
+)
 from optimizer_node.ask_tell import Status
 from optimizer_node.campaign import Request, gait_of, in_arena, open_driver, parse_protocol_overrides, point_of
 from optimizer_node.driver import EvaluationDriver, Finished, Report, Reposition, SendGait
@@ -71,7 +80,9 @@ class OptimizerNode(Node):
         /gait (amphibot_msgs/GaitParameters): the radio link to the CPG, stamped with the tick
             it applies from; /optimizer/evaluations (amphibot_msgs/EvaluationRecord): every
             evaluation, voided ones included, after it is in the store;
-        /lockstep/ack (amphibot_msgs/LockstepAck): lockstep only, after each observation is handled.
+        /lockstep/ack (amphibot_msgs/LockstepAck): lockstep only, after each observation is handled, and
+            after each /cpg/gait report is handled (naming it in gait_report: the CPG computes no tick
+            of a gait change before that, so no frame after it is measured before the report is here).
     Subscribes:
         /tracker/observation (amphibot_msgs/TrackerObservation), /cpg/gait_ack (the CPG's radio acknowledgement),
         /cpg/gait (GaitParameters, latched: the gait that runs, from when; integrity of the evaluations),
@@ -123,6 +134,8 @@ class OptimizerNode(Node):
         self._awaited_gait: GaitParameters | None = None
         self._ack_tick: int | None = None  # observation tick to acknowledge once the queue is empty
         self._acked_tick: int | None = None
+        self._gait_report = -1  # lab_core.lockstep.report_key of the last /cpg/gait report handled
+        self._report_tick: int | None = None  # its tick, while its acknowledgement is still to go out
         self._last_obs: TrackerObservation | None = None
         self._records: list[EvaluationMsg] = []
         self._start_pending = False
@@ -301,8 +314,10 @@ class OptimizerNode(Node):
             elif isinstance(command, Finished):
                 self._finish(command)
         if not self._queue and self._blocked is None and self._ack_tick is not None:
-            self._ack_pub.publish(LockstepAck(tick=self._ack_tick, participant=OPTIMIZER))
+            self._ack(self._ack_tick)
             self._acked_tick, self._ack_tick = self._ack_tick, None
+        elif not self._queue and self._blocked is None and self._report_tick is not None:
+            self._ack(self._report_tick)
 
     def _apply_tick(self) -> int:
         """The gait goes out with the next tick after the observation being handled."""
@@ -345,15 +360,31 @@ class OptimizerNode(Node):
             self._queue.extend(self._driver.on_repositioned(ns_from_time(response.stamp) / NS_PER_S))
         self._pump()
 
+    def _ack(self, tick: int) -> None:
+        """Lockstep: frame ``tick`` is handled, and so is the last /cpg/gait report."""
+        self._ack_pub.publish(LockstepAck(tick=tick, participant=OPTIMIZER, gait_report=self._gait_report))
+        self._report_tick = None
+
     def _on_cpg_gait(self, msg: GaitParameters) -> None:
-        """The CPG reports the gait that runs: integrity of the evaluation under way."""
-        if self._driver is None:
+        """The CPG reports the gait that runs: integrity of the evaluation under way.
+
+        Lockstep: the report is acknowledged like a frame, once what the driver made of it is carried
+        out (a void's reposition and the reset gait included), so the CPG computes the change only
+        then, with the reset gait in its inbox if one came. The acknowledgement names the report's
+        own tick, which the CPG's gate has released already (no frame is acknowledged by it).
+        """
+        self._gait_report = report_key_of(msg)
+        if self._lockstep and self._driver is None and self._hold:
+            self._ack(ns_from_time(msg.header.stamp) // TICK_NS)  # the held frame stays unacknowledged
             return
-        try:
-            x = point_of(gait_from_msg(msg), self._frequency)
-        except ValueError:
-            x = None
-        self._queue.extend(self._driver.on_cpg_gait(ns_from_time(msg.header.stamp) / NS_PER_S, x, msg.restart))
+        if self._lockstep:
+            self._report_tick = ns_from_time(msg.header.stamp) // TICK_NS
+        if self._driver is not None:
+            try:
+                x = point_of(gait_from_msg(msg), self._frequency)
+            except ValueError:
+                x = None
+            self._queue.extend(self._driver.on_cpg_gait(ns_from_time(msg.header.stamp) / NS_PER_S, x, msg.restart))
         self._pump()
 
     def _on_sim_repositioned(self, msg: Header) -> None:
@@ -383,7 +414,7 @@ class OptimizerNode(Node):
         tick = ns_from_time(msg.header.stamp) // TICK_NS
         if self._last_obs is not None and msg.header.stamp == self._last_obs.header.stamp:
             if self._lockstep and self._acked_tick == tick:  # the sim re-announced a frame we finished
-                self._ack_pub.publish(LockstepAck(tick=tick, participant=OPTIMIZER))
+                self._ack(tick)
             return
         previous, self._last_obs = self._last_obs, msg
         self._obs_wall = time.monotonic()

@@ -366,3 +366,22 @@ def test_simulation_resets_wait_for_the_frame_pattern_and_restart_the_cpg_at_the
                 break
         else:
             pytest.fail(f"no reset after the evaluation that ended at frame {ended}")
+
+
+@pytest.mark.parametrize("latency_s", [0.0, 0.02, 0.5])
+def test_the_requested_reset_is_recognised_however_late_the_radio_delivers_it(tmp_path, latency_s):
+    """Regression (issue 22): with --link-latency-ms 20 every `simulation` evaluation was voided as an
+    unrequested restart, because the protocol's own reset ran 20 ms after the reposition tick."""
+    with RunStore(tmp_path / "s.sqlite") as store:
+        driver = new_driver(store, protocol="simulation", protocol_settings={"settle_s": 1.0, "measure_s": 1.0})
+        [reposition] = driver.start(0.0)
+        [send] = driver.on_repositioned(0.0)
+        assert send.restart
+        assert driver.on_cpg_gait(latency_s, send.x, True) == []  # the reset asked for
+        [report, *_] = _measure(driver, send.x, 0.1, 2.5)
+        assert not report.record.voided, report.record.reason
+        [resend] = driver.on_repositioned(report.record.sim_time_end_s)
+        t_sent = report.record.sim_time_end_s
+        assert driver.on_cpg_gait(t_sent + latency_s, resend.x, True) == []
+        [report] = driver.on_cpg_gait(t_sent + latency_s + 0.3, resend.x, True)  # a second one: nobody asked
+        assert report.record.voided and "unrequested restart" in report.record.reason
