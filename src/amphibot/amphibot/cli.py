@@ -30,11 +30,11 @@ from pathlib import Path
 
 from amphibot.graph import MODES, TRACKERS, Graph, graph_specs, supervise
 from lab_core.gait import AMPLITUDE_GAIN_MAX, AMPLITUDE_SIDE_MAX_RAD, FREQUENCY_MAX_HZ, PHASE_LAG_MAX_CYCLES
+from lab_core.worlds import WORLD_NAMES
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER
 
-WORLDS = ("flat", "slope_up", "slope_down", "water", "ground_to_water", "friction_change")
 SEED_MAX = 2**31 - 1
 """Largest --seed (numpy's seeds are non-negative; this one fits every integer the seed passes through)."""
 
@@ -265,7 +265,7 @@ def _add_gait_arguments(p: argparse.ArgumentParser, settle_s: float, suffixes: t
                         size: tuple[int, int]) -> None:
     from amphibot.video import SECONDS_MAX_S
 
-    p.add_argument("--world", choices=WORLDS, default="flat")
+    p.add_argument("--world", choices=WORLD_NAMES, default="flat")
     p.add_argument("--frequency", type=_frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--gait", type=_gait, required=True, metavar="A_DEG,PHI,ALPHA1",
                    help="the gait: amplitude A [deg], phase lag Phi [cycles], head amplitude gain alpha_1")
@@ -284,7 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("launch", help="start the four nodes (Ctrl-C stops them all)")
     p.add_argument("--mode", choices=MODES, default="realtime")
-    p.add_argument("--world", choices=WORLDS, default="flat")
+    p.add_argument("--world", choices=WORLD_NAMES, default="flat")
     p.add_argument("--tracker", choices=TRACKERS, default="head")
     p.add_argument("--no-optimizer", action="store_true", help="start only the sim bridge, CPG and tracker")
     p.add_argument("--viewer", action="store_true", help="start the viewer node too (/tf, /viewer/markers)")
@@ -298,7 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_launch)
 
     p = sub.add_parser("optimize", help="run one online gait optimization")
-    p.add_argument("--world", choices=WORLDS, default="flat")
+    p.add_argument("--world", choices=WORLD_NAMES, default="flat")
     p.add_argument("--frequency", type=_frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--optimizer", choices=OPTIMIZER_NAMES, default="powell")
     p.add_argument("--mode", choices=("lockstep", "realtime", "inprocess"), default="lockstep")
@@ -328,7 +328,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_optimize)
 
     p = sub.add_parser("sweep", help="the seed's systematic grid through the in-process runner")
-    p.add_argument("--world", choices=WORLDS, default="flat")
+    p.add_argument("--world", choices=WORLD_NAMES, default="flat")
     p.add_argument("--frequency", type=_frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None)
     p.add_argument("--jobs", type=_bounded("--jobs", 0, 1024, integer=True), default=0,

@@ -24,6 +24,8 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+from lab_core.worlds import WORLD_NAMES
+
 KEYS_HELP = ("w/up faster  s/down slower  a/left d/right turn  space straight\n"
              "x stop  e environment  r re-optimize  q quit")
 
@@ -248,8 +250,7 @@ def run_drive(args: argparse.Namespace) -> int:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--world", choices=("flat", "slope_up", "slope_down", "water", "ground_to_water", "friction_change"),
-                   default="flat", help="the world the sim runs")
+    p.add_argument("--world", choices=WORLD_NAMES, default="flat", help="the world the sim runs")
     p.add_argument("--environment", default="flat", help="the library environment to start with")
     p.add_argument("--library", default="runs/gait_library.sqlite", help="the gait library (amphibot library build)")
     p.add_argument("--mode", choices=("realtime", "lockstep"), default="realtime",

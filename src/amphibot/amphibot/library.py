@@ -18,6 +18,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from lab_core.worlds import WORLD_NAMES
 from optimizer_node.library import GaitLibrary, LibraryGait, check_library, code_version
 
 DEFAULT_LIBRARY = "runs/gait_library.sqlite"
@@ -324,7 +325,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from optimizer_node.optimizers import OPTIMIZER_NAMES
     from optimizer_node.protocols import PROTOCOL_NAMES
 
-    worlds = ("flat", "slope_up", "slope_down", "water", "ground_to_water", "friction_change")
     sub = p.add_subparsers(dest="library_command", required=True)
 
     def command(name: str, text: str, func):
@@ -349,7 +349,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     q.add_argument("--format", choices=("csv", "json"), default="csv")
     q.add_argument("-o", "--output", default=None, help="file (default stdout)")
     q = command("build", "fill the library by optimizing at several frequencies (parallel, in process)", run_build)
-    q.add_argument("--world", choices=worlds, default="flat")
+    q.add_argument("--world", choices=WORLD_NAMES, default="flat")
     q.add_argument("--environment", default=None, help="library key (default: the world)")
     q.add_argument("--frequencies", type=_frequencies, default=_frequencies(DEFAULT_FREQUENCIES),
                    help=f"comma-separated CPG frequencies [Hz] (default {DEFAULT_FREQUENCIES})")

@@ -106,8 +106,5 @@ class GaitParams:
         return self.amplitude_gain * (1.0 - t) + t
 
 
-DEFAULT_GAIT: GaitParams = GaitParams.straight(1.0, math.radians(30.0), 0.75, 0.5)
-"""The seed's optimization start point (A = 30°, Φ = 0.75, α_1 = 0.5) at ν = 1 Hz."""
-
 OPERATOR_GAIT: GaitParams = GaitParams.straight(1.0, math.radians(40.0), 0.75, 1.0)
 """The gait the CPG node starts with: ν = 1 Hz, A = 40°, Φ = 0.75, α_1 = 1 (a good crawl)."""

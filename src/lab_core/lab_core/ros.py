@@ -1,4 +1,4 @@
-"""The lab core's ROS side: message conversions, the lockstep topics' QoS, and the nodes' main loop.
+"""The lab core's ROS side: message conversions, the graph's QoS profiles, and the nodes' main loop.
 
 The one module of lab_core that imports ROS: where gait messages meet
 :class:`lab_core.gait.GaitParams`, setpoint batches meet
@@ -34,6 +34,11 @@ RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 """Every lockstep topic and the graph's data topics: nothing may be dropped between ticks."""
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 """Last value kept for late joiners: /cpg/gait, /robot_description."""
+SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+"""A service that must answer a burst (/sim/reposition, /operator/reoptimize): up to 1000 calls are queued
+and each answered (with the default depth of 10, 13 of 40 concurrent callers got an answer). Every client's
+reader sees every response and keeps its own, so a caller among many sizes its response queue too
+(``create_client(..., qos_profile=SERVICE_QOS)``)."""
 
 
 def time_from_ns(ns: int) -> Time:

@@ -245,6 +245,9 @@ WORLDS: dict[str, World] = {
 }
 """All worlds by name."""
 
+WORLD_NAMES: tuple[str, ...] = tuple(WORLDS)
+"""The worlds' names in their registry order (flat first): every ``--world`` / ``world`` choice."""
+
 
 def get_world(world: str | World) -> World:
     """The world named ``world`` (or ``world`` itself if already a World).

@@ -15,12 +15,11 @@ from rclpy.action import ActionClient
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from lab_core.robot import NS_PER_S, TICK_NS
-from lab_core.ros import RELIABLE, gait_from_msg, gait_to_msg, ns_from_time, spin_node
+from lab_core.ros import RELIABLE, SERVICE_QOS, gait_from_msg, gait_to_msg, ns_from_time, spin_node
 from optimizer_node.campaign import Request, gait_of
 from optimizer_node.interface import InterfaceFunctions
 from optimizer_node.library import GaitLibrary, LibraryError, LibraryGait, code_version
@@ -29,9 +28,6 @@ from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
 from optimizer_node.space import SEED_START
 
-SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-"""/operator/reoptimize: a burst of up to 1000 calls is queued and each answered (the default request
-queue keeps 10), as /sim/reposition's."""
 REFUSAL_EVERY_S = 2.0
 """A refused message's error line: at most one per this many seconds per topic [s]."""
 

@@ -20,15 +20,11 @@ from std_msgs.msg import Header, String
 
 from lab_core.lockstep import SetpointBuffer
 from lab_core.robot import JOINT_NAMES, NS_PER_S, TICK_NS
-from lab_core.ros import LATCHED, RELIABLE, SETPOINT_LIMIT_RAD, batch_from_msg, spin_node, time_from_ns
+from lab_core.ros import LATCHED, RELIABLE, SERVICE_QOS, SETPOINT_LIMIT_RAD, batch_from_msg, spin_node, time_from_ns
 from sim_bridge.robot import RobotSpec
 from sim_bridge.sim import Simulation
 
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
-SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-"""/sim/reposition: a burst of up to 1000 calls is queued and each answered (with the default depth of
-10, 13 of 40 concurrent callers got an answer). Every client's reader sees every response and keeps
-its own, so a caller among many sizes its response queue too (``create_client(..., qos_profile=)``)."""
 STALL_WARN_S = 5.0
 """Lockstep: after this much wall time without setpoints the re-announcements are logged as warnings [s]."""
 HOLD_REMIND_S = 10.0
