@@ -34,7 +34,7 @@ from optimizer_node.store import RunStore
 from sim_bridge.robot import RobotSpec
 from sim_bridge.sim import Simulation
 from tracker_node.head import HeadTracker
-from tracker_node.observation import ArenaBounds, Observation
+from tracker_node.observation import Observation
 
 
 class InProcessLab:
@@ -50,7 +50,7 @@ class InProcessLab:
         # Nobody renders this sim: the model without visual-only geoms (same dynamics, cheaper steps).
         self.sim = Simulation(w, spec or RobotSpec(), physics_dt_s=physics_dt_s, visuals=False)
         self.mcu = HeadMcu(gait, integrator, oscillator)  # type: ignore[arg-type]
-        bounds = None if follow else ArenaBounds(w.arena_x_m[0], w.arena_x_m[1], w.arena_y_m[0], w.arena_y_m[1])
+        bounds = None if follow else w.arena
         self.tracker = HeadTracker(frame_rate_hz, noise_std_m, seed, bounds)
         # In one process the reaction (step 3) is done before step 4 starts: the tracker is the
         # only participant that must acknowledge, as the optimizer's acknowledgement is implied.

@@ -14,10 +14,43 @@ All lengths m, angles rad unless the name says deg.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 GRAVITY_M_S2 = 9.81
 """Magnitude of gravity, m/s^2."""
+
+
+@dataclass(frozen=True)
+class Rect:
+    """An axis-aligned rectangle of the surface plane, m, borders included: a world's arena.
+
+    Every check of "inside the arena" (the sim's, the tracker's, the optimizer's) is
+    :meth:`contains` of the world's :attr:`World.arena`. All bounds finite,
+    ``x_min_m < x_max_m`` and ``y_min_m < y_max_m``.
+    """
+
+    x_min_m: float
+    x_max_m: float
+    y_min_m: float
+    y_max_m: float
+
+    def __post_init__(self) -> None:
+        for name in ("x_min_m", "x_max_m", "y_min_m", "y_max_m"):
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                raise ValueError(f"Rect.{name} must be finite, got {value!r}")
+        if not self.x_min_m < self.x_max_m:
+            raise ValueError(f"Rect.x_min_m ({self.x_min_m}) must be < x_max_m ({self.x_max_m})")
+        if not self.y_min_m < self.y_max_m:
+            raise ValueError(f"Rect.y_min_m ({self.y_min_m}) must be < y_max_m ({self.y_max_m})")
+
+    def contains(self, x_m: float, y_m: float, margin_m: float = 0.0) -> bool:
+        """True if plane point (x, y), m, lies inside, at least ``margin_m`` [m] from every edge (borders included).
+
+        NaN is never inside.
+        """
+        return (self.x_min_m + margin_m <= x_m <= self.x_max_m - margin_m
+                and self.y_min_m + margin_m <= y_m <= self.y_max_m - margin_m)
 
 
 @dataclass(frozen=True)
@@ -72,6 +105,7 @@ class World:
         slope_deg: inclination met when moving along +x, degrees; +15 climbs, -15 descends.
         arena_x_m, arena_y_m: (min, max) of the arena rectangle, m; the robot
             has left the arena when an element centre is outside it.
+        arena: the same rectangle as a :class:`Rect` (derived, not a constructor argument).
         start_pose: (x m, y m, yaw rad) of the head element's centre at reset;
             the body extends straight behind it.
         floor_contact: True if the robot stands on its passive wheels on a floor;
@@ -100,15 +134,17 @@ class World:
     end_line_x_m: float | None = None
     water_depth_m: float = 0.0
     friction_change: FrictionChange | None = None
+    arena: Rect = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.name:
             raise ValueError("World.name must be a non-empty string")
         if not (-45.0 < self.slope_deg < 45.0):
             raise ValueError(f"World.slope_deg must be in (-45, 45) deg, got {self.slope_deg!r}")
-        for field, (lo, hi) in (("arena_x_m", self.arena_x_m), ("arena_y_m", self.arena_y_m)):
+        for name, (lo, hi) in (("arena_x_m", self.arena_x_m), ("arena_y_m", self.arena_y_m)):
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-                raise ValueError(f"World.{field} must be a finite (min, max) with min < max, got {(lo, hi)!r}")
+                raise ValueError(f"World.{name} must be a finite (min, max) with min < max, got {(lo, hi)!r}")
+        object.__setattr__(self, "arena", Rect(*self.arena_x_m, *self.arena_y_m))  # frozen: set once, here
         x, y, yaw = self.start_pose
         if not (self.arena_x_m[0] < x < self.arena_x_m[1] and self.arena_y_m[0] < y < self.arena_y_m[1]):
             raise ValueError(
@@ -146,7 +182,7 @@ class World:
 
     def in_arena(self, x_m: float, y_m: float) -> bool:
         """True if surface point (x, y), m, lies inside the arena rectangle (borders included)."""
-        return self.arena_x_m[0] <= x_m <= self.arena_x_m[1] and self.arena_y_m[0] <= y_m <= self.arena_y_m[1]
+        return self.arena.contains(x_m, y_m)
 
 
 # The seed gives the aquarium (2.5 x 0.8 m) but not the linoleum surface; 10 x 7.5 m

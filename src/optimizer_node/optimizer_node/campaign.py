@@ -101,17 +101,14 @@ def exit_predictor(world_name: str, horizon_s: float) -> Callable[[EvaluationRec
     Extrapolates the tracked displacement of that evaluation (tracker data only), with
     a 30 % margin on the horizon, as an operator who puts the robot back in time would.
     """
-    world = get_world(world_name)
-    (x0, x1), (y0, y1) = world.arena_x_m, world.arena_y_m
+    arena = get_world(world_name).arena
 
     def would_leave(record: EvaluationRecord) -> bool:
         if record.start_xy_m is None or record.end_xy_m is None or not record.duration_s:
             return False
         (xs, ys), (xe, ye) = record.start_xy_m, record.end_xy_m
         k = 1.3 * horizon_s / record.duration_s
-        x, y = xe + k * (xe - xs), ye + k * (ye - ys)
-        m = EXIT_MARGIN_M
-        return not (x0 + m <= x <= x1 - m and y0 + m <= y <= y1 - m)
+        return not arena.contains(xe + k * (xe - xs), ye + k * (ye - ys), EXIT_MARGIN_M)
 
     return would_leave
 

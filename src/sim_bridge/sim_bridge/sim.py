@@ -368,9 +368,8 @@ class Simulation:
 
     def in_arena(self) -> bool:
         """True while every element centre is inside the arena rectangle."""
-        p = self._poses().xpos[self._bodies]
-        (x0, x1), (y0, y1) = self._world.arena_x_m, self._world.arena_y_m
-        return bool(np.all((p[:, 0] >= x0) & (p[:, 0] <= x1) & (p[:, 1] >= y0) & (p[:, 1] <= y1)))
+        arena = self._world.arena
+        return all(arena.contains(x, y) for x, y in self._poses().xpos[self._bodies, :2].tolist())
 
     def submerged_fraction(self) -> NDArray[np.float64]:
         """Per element (8, head first), the share of its length inside the water, from its centre's x; zeros when dry."""

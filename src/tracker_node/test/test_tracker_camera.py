@@ -14,9 +14,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from lab_core.worlds import Rect
 from tracker_node.camera import CameraTracker, rgb_to_grey
 from tracker_node.homography import apply_homography
-from tracker_node.observation import ArenaBounds
 from tracker_node.projection import Plane, camera_model, view_reference_points
 from tracker_node.spot import led_spot
 
@@ -119,7 +119,7 @@ def test_led_out_of_view_is_not_visible(world, trackers) -> None:
 
 def test_arena_bounds_void_the_spot(world) -> None:
     model, data = world
-    bounds = ArenaBounds(-0.5, 0.5, -0.4, 0.4)
+    bounds = Rect(-0.5, 0.5, -0.4, 0.4)
     with CameraTracker(model, camera="ortho", plane=PLANE, arena_bounds=bounds) as tracker:
         _place_led(model, data, 0.2, 0.1)
         assert tracker.observe(data).visible

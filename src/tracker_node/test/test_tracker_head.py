@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 
+from lab_core.worlds import Rect
 from tracker_node.frame_clock import FrameClock
 from tracker_node.head import HeadTracker
-from tracker_node.observation import ArenaBounds, Observation
+from tracker_node.observation import Observation
 
 
 @pytest.mark.parametrize("dt_s", [0.01, 0.001, 0.004])
@@ -74,7 +75,7 @@ def test_noise_is_seeded_and_has_the_given_std() -> None:
 
 
 def test_noise_sequence_does_not_depend_on_visibility() -> None:
-    bounds = ArenaBounds(-1.0, 1.0, -1.0, 1.0)
+    bounds = Rect(-1.0, 1.0, -1.0, 1.0)
     free = HeadTracker(noise_std_m=0.01, seed=1)
     bounded = HeadTracker(noise_std_m=0.01, seed=1, arena_bounds=bounds)
     xs = [0.0, 5.0, 0.0, 0.0]  # second observation is outside the arena
@@ -86,7 +87,7 @@ def test_noise_sequence_does_not_depend_on_visibility() -> None:
 
 
 def test_outside_arena_is_not_visible() -> None:
-    tracker = HeadTracker(arena_bounds=ArenaBounds(0.0, 2.5, -0.4, 0.4))
+    tracker = HeadTracker(arena_bounds=Rect(0.0, 2.5, -0.4, 0.4))
     inside = tracker.observe(1.0, 2.5, 0.4)  # bounds are inclusive
     outside = tracker.observe(1.0, 2.6, 0.0)
     assert inside.visible and (inside.x_m, inside.y_m) == (2.5, 0.4)
@@ -124,6 +125,6 @@ def test_observation_void_and_frozen() -> None:
 
 
 @pytest.mark.parametrize("bounds", [(1.0, 0.0, 0.0, 1.0), (0.0, 1.0, 0.0, 0.0), (0.0, math.inf, 0.0, 1.0)])
-def test_arena_bounds_validation(bounds: tuple) -> None:
+def test_arena_rect_validation(bounds: tuple) -> None:
     with pytest.raises(ValueError):
-        ArenaBounds(*bounds)
+        Rect(*bounds)

@@ -23,9 +23,11 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from lab_core.robot import CAMERA_NAME, TRACKER_RATE_HZ
+from lab_core.worlds import Rect
 from tracker_node.frame_clock import FrameClock
 from tracker_node.homography import apply_homography, solve_homography
-from tracker_node.observation import ArenaBounds, Observation
+from tracker_node.observation import Observation
 from tracker_node.projection import (
     CameraModel,
     Plane,
@@ -81,23 +83,23 @@ class CameraTracker:
     def __init__(
         self,
         model: mujoco.MjModel,
-        camera: int | str = "overhead",
+        camera: int | str = CAMERA_NAME,
         width: int = 800,
         height: int = 600,
         threshold: int = DEFAULT_THRESHOLD,
-        fps: float = 15.0,
+        fps: float = TRACKER_RATE_HZ,
         plane: Plane | None = None,
         reference_points_m: ArrayLike | None = None,
-        arena_bounds: ArenaBounds | None = None,
+        arena_bounds: Rect | None = None,
     ) -> None:
         """Calibrate and open the offscreen renderer.
 
         Args:
             model: the world's MjModel; must hold ``camera`` and a bright LED geom.
-            camera: camera name or id.
+            camera: camera name or id (the lab models': ``lab_core.robot.CAMERA_NAME``).
             width, height: image size, pixels (seed: 800 x 600).
             threshold: grey level (0..255) the spot's pixels must exceed (seed: 192).
-            fps: frame rate, Hz of sim time (seed: 15).
+            fps: frame rate, Hz of sim time (seed: 15, ``lab_core.robot.TRACKER_RATE_HZ``).
             plane: the tracked plane (the LED's height above the surface); the
                 world's z = 0 plane by default. Positions are reported in its
                 2D frame, m.

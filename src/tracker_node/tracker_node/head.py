@@ -13,8 +13,9 @@ import math
 import numpy as np
 
 from lab_core.robot import TRACKER_RATE_HZ
+from lab_core.worlds import Rect
 from tracker_node.frame_clock import FrameClock
-from tracker_node.observation import ArenaBounds, Observation
+from tracker_node.observation import Observation
 
 
 class HeadTracker:
@@ -31,7 +32,7 @@ class HeadTracker:
         rate_hz: float = TRACKER_RATE_HZ,
         noise_std_m: float = 0.0,
         seed: int = 0,
-        arena_bounds: ArenaBounds | None = None,
+        arena_bounds: Rect | None = None,
     ) -> None:
         """Create the tracker.
 

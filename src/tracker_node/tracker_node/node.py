@@ -16,7 +16,7 @@ from lab_core.robot import NS_PER_S, TICK_NS, TRACKER_RATE_HZ
 from lab_core.ros import LATCHED, RELIABLE, ns_from_time, spin_node
 from lab_core.worlds import get_world
 from tracker_node.head import HeadTracker
-from tracker_node.observation import ArenaBounds, Observation
+from tracker_node.observation import Observation
 from tracker_node.sim_camera import CameraFrontend
 from tracker_node.tcp_server import IDLE_TIMEOUT_S, ObservationServer
 
@@ -99,7 +99,7 @@ class TrackerNode(Node):
 
 
         world = get_world(world_name)
-        bounds = ArenaBounds(world.arena_x_m[0], world.arena_x_m[1], world.arena_y_m[0], world.arena_y_m[1])
+        bounds = world.arena
         self._pub = self.create_publisher(TrackerObservation, "/tracker/observation", RELIABLE)
         self._ack_pub = self.create_publisher(LockstepAck, "/lockstep/ack", RELIABLE)
         self._last: tuple[int, TrackerObservation, int] | None = None  # (stamp ns, msg, next tick)

@@ -1,4 +1,4 @@
-"""The tracker's measurement type and the arena it is valid in.
+"""The tracker's measurement type and the arena it is valid in (the world's :class:`lab_core.worlds.Rect`).
 
 Both tracking modes (rendered camera image, head position from the bridge)
 return the same frozen :class:`Observation`, so everything downstream (the
@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+from lab_core.worlds import Rect
 
 SOURCES = ("camera", "head")
 """Allowed values of :attr:`Observation.source`."""
@@ -55,28 +57,5 @@ class Observation:
         return cls(stamp_s, math.nan, math.nan, False, source)
 
 
-@dataclass(frozen=True)
-class ArenaBounds:
-    """Axis-aligned rectangle of the plane (m) where the LED counts as visible.
-
-    Bounds are inclusive; ``x_min_m < x_max_m`` and ``y_min_m < y_max_m``.
-    """
-
-    x_min_m: float
-    x_max_m: float
-    y_min_m: float
-    y_max_m: float
-
-    def __post_init__(self) -> None:
-        for name in ("x_min_m", "x_max_m", "y_min_m", "y_max_m"):
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                raise ValueError(f"{name} must be finite, got {value!r}")
-        if not self.x_min_m < self.x_max_m:
-            raise ValueError(f"x_min_m ({self.x_min_m}) must be < x_max_m ({self.x_max_m})")
-        if not self.y_min_m < self.y_max_m:
-            raise ValueError(f"y_min_m ({self.y_min_m}) must be < y_max_m ({self.y_max_m})")
-
-    def contains(self, x_m: float, y_m: float) -> bool:
-        """True when the plane point (x_m, y_m), m, lies inside the bounds."""
-        return self.x_min_m <= x_m <= self.x_max_m and self.y_min_m <= y_m <= self.y_max_m
+ArenaBounds = Rect
+"""The tracker's arena: the world's rectangle (:attr:`lab_core.worlds.World.arena`), where the LED counts as visible."""

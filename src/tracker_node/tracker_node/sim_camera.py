@@ -16,8 +16,9 @@ from collections.abc import Sequence
 import mujoco
 
 from lab_core.robot import CAMERA_NAME, LED_SITE, START_KEY, TRACKER_RATE_HZ
+from lab_core.worlds import Rect
 from tracker_node.camera import CameraTracker
-from tracker_node.observation import ArenaBounds, Observation
+from tracker_node.observation import Observation
 from tracker_node.projection import Plane
 
 
@@ -28,7 +29,7 @@ class CameraFrontend:
     """
 
     def __init__(self, mjcf: str, width: int = 800, height: int = 600, threshold: int = 192,
-                 rate_hz: float = TRACKER_RATE_HZ, bounds: ArenaBounds | None = None) -> None:
+                 rate_hz: float = TRACKER_RATE_HZ, bounds: Rect | None = None) -> None:
         self.model = mujoco.MjModel.from_xml_string(mjcf)
         self.data = mujoco.MjData(self.model)
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(START_KEY).id)
