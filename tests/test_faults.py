@@ -369,6 +369,55 @@ def test_kill_9_of_every_node_at_several_points_changes_nothing_in_the_result(un
     assert "evaluations in the store" in logs["optimizer_node"]
 
 
+REPORT_DELAY_S = 1.5
+"""Wall time the test holds every /cpg/gait report before the optimizer gets it (a slow DDS discovery)."""
+
+
+def test_a_restarted_cpg_whose_report_comes_seconds_late_never_gives_a_valid_record_of_another_gait(
+        undisturbed, tmp_path):
+    """Regression (issue 22): the CPG killed and restarted inside a lockstep window ran its power-on gait for
+    the rest of the window, and the record was stored VALID when its report reached the optimizer after the
+    window (seen 3 times in 4). Here every report reaches the optimizer 1.5 s of wall time late (its /cpg/gait
+    is remapped to a relay in the test), and the CPG is killed and restarted inside the windows of evaluations
+    1, 2 and 3: each is voided and repeated, and every valid record equals the undisturbed run's to the bit."""
+    store = tmp_path / "store.sqlite"
+    cmds = _node_cmds(store)
+    cmds["optimizer_node"] = [*cmds["optimizer_node"], "-r", "/cpg/gait:=/cpg/gait_delayed"]
+    with processes(tmp_path) as procs:
+        graph = Graph(procs, cmds)
+        for name in ("sim_bridge", "cpg_node", "tracker_node", "optimizer_node"):
+            graph.start(name)
+        client = _client(procs, "client_r", "r", tmp_path / "runs")
+        rclpy.init()
+        node = rclpy.create_node(SUITE)
+        try:
+            graph.listen(node)
+            relay = node.create_publisher(GaitParameters, "/cpg/gait_delayed", LATCHED)
+            held: list[tuple[float, GaitParameters]] = []
+            node.create_subscription(GaitParameters, "/cpg/gait",
+                                     lambda m: held.append((time.monotonic() + REPORT_DELAY_S, m)), LATCHED)
+
+            def forward() -> None:
+                while held and held[0][0] <= time.monotonic():
+                    relay.publish(held.pop(0)[1])
+
+            node.create_timer(0.02, forward)
+            for index in (1, 2, 3):
+                _spin_until(node, graph, _in_window(graph, store, "r", index, into_s=0.5), 180,
+                            f"evaluation {index} in its window")
+                graph.kill("cpg_node")
+                graph.start("cpg_node")
+            summary = _finish(client, procs, "client_r", node, graph)
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+    rows = _rows(store, "r")
+    _same_evaluations(rows, undisturbed["rows"])
+    assert summary["best"] == undisturbed["summary"]["best"], "best gait and speed to the bit"
+    voided = {r[0]: r[9] for r in rows if r[2]}
+    assert set(voided) == {1, 2, 3} and all("cpg_node" in reason for reason in voided.values()), rows
+
+
 def test_a_realtime_tracker_that_dies_voids_the_evaluation_and_the_bound_ends_the_run(tmp_path):
     """Regression (issue 10): a realtime optimization whose tracker died waited forever, with no record,
     no void and no message (the driver's sim-clock check was never called)."""
