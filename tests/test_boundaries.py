@@ -67,7 +67,7 @@ def graph(tmp_path_factory):
         procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge"])
         procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "use_sim_time:=true"])
         procs.start("tracker_node", ["ros2", "run", "tracker_node", "tracker_node", "--ros-args",
-                                     "-p", "use_sim_time:=true", "-p", "mode:=camera",
+                                     "-p", "use_sim_time:=true", "-p", "source:=camera",
                                      "-p", "width:=200", "-p", "height:=150", "-p", "rate_hz:=5.0"])
         rclpy.init()
         node = rclpy.create_node("boundary_probe")
@@ -176,7 +176,8 @@ BAD_PARAMETERS = [
     ("cpg_node", "link_loss:=1.5", ["link_loss", "0..1"]),
     ("cpg_node", "link_latency_ms:=abc", ["link_latency_ms", "0..10000"]),
     ("cpg_node", "amplitude_deg:=400.0", ["amplitude_deg"]),
-    ("tracker_node", "mode:=lidar", ["mode", "head, camera"]),
+    ("tracker_node", "source:=lidar", ["source", "head, camera"]),
+    ("tracker_node", "mode:=camera", ["parameter 'mode' is now 'source' (head|camera)"]),
     ("tracker_node", "tcp_idle_timeout_s:=-1.0", ["tcp_idle_timeout_s", "> 0"]),
     ("tracker_node", "rate_hz:=abc", ["rate_hz"]),
     ("viewer_node", "rate_hz:=0.0", ["rate_hz", "0.1..1000"]),

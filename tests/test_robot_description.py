@@ -57,7 +57,7 @@ def test_lockstep_camera_tracker_tracks_the_bridges_model(tmp_path):
         procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "mode:=lockstep",
                                  "-p", "lockstep_participants:=[tracker_node]"])
         procs.start("tracker_node", ["ros2", "run", "tracker_node", "tracker_node", "--ros-args",
-                                     "-p", "mode:=camera", "-p", "lockstep:=true"])
+                                     "-p", "source:=camera", "-p", "lockstep:=true"])
         rclpy.init()
         node = rclpy.create_node("description_probe")
         reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)

@@ -23,9 +23,11 @@ from pathlib import Path
 from typing import IO
 
 from lab_core.lockstep import OPTIMIZER, TRACKER
+from tracker_node.observation import SOURCES
 
 MODES = ("realtime", "lockstep")
-TRACKERS = ("head", "camera")
+TRACKERS = SOURCES
+"""The tracker node's ``source`` values: ``amphibot --tracker``."""
 
 @dataclass(frozen=True)
 class NodeSpec:
@@ -99,7 +101,7 @@ def graph_specs(
         NodeSpec("cpg_node", "cpg_node", {"mode": mode, "use_sim_time": not lockstep,
                                           **({"lockstep_participants": participants} if lockstep else {}),
                                           **(link or {})}),
-        NodeSpec("tracker_node", "tracker_node", {"mode": tracker, "world": world, "lockstep": lockstep,
+        NodeSpec("tracker_node", "tracker_node", {"source": tracker, "world": world, "lockstep": lockstep,
                                                   "use_sim_time": not lockstep}),
     ]
     if optimizer:

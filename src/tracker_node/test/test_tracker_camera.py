@@ -1,4 +1,4 @@
-"""Camera mode on an inline MJCF: projection, calibration, rendered tracking.
+"""The camera source on an inline MJCF: projection, calibration, rendered tracking.
 
 Needs an offscreen GL backend (MUJOCO_GL=osmesa with Debian's libosmesa6, or
 egl) set before mujoco is imported.

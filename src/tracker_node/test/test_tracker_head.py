@@ -1,4 +1,4 @@
-"""Frame clock, head-mode tracker and the Observation type."""
+"""Frame clock, head-source tracker and the Observation type."""
 
 import math
 

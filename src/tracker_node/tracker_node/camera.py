@@ -1,4 +1,4 @@
-"""Camera mode: the seed's video tracking on images rendered by MuJoCo.
+"""The camera source: the seed's video tracking on images rendered by MuJoCo.
 
 Pipeline per frame (seed sec. III-C): render the overhead camera offscreen at
 800 x 600, convert to 8-bit grey, take the mean pixel coordinate of the pixels

@@ -1,4 +1,4 @@
-"""Frame timing in sim time, shared by the camera and head tracking modes."""
+"""Frame timing in sim time, shared by the camera and head tracking sources."""
 
 from __future__ import annotations
 

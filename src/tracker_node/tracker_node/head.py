@@ -1,9 +1,9 @@
-"""Head mode: the cheap tracker that samples the simulator's LED position.
+"""The head source: the cheap tracker that samples the simulator's LED position.
 
 Instead of rendering and detecting the spot, it takes the LED (head) position
 the simulator reports, at the camera's frame rate of sim time, and adds
 optional Gaussian measurement noise, so evaluations see the same sampling as
-in camera mode at a fraction of the cost.
+with the camera source at a fraction of the cost.
 """
 
 from __future__ import annotations

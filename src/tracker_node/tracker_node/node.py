@@ -16,7 +16,7 @@ from lab_core.robot import NS_PER_S, TICK_NS, TRACKER_RATE_HZ
 from lab_core.ros import LATCHED, RELIABLE, ns_from_time, spin_node
 from lab_core.worlds import get_world
 from tracker_node.head import HeadTracker
-from tracker_node.observation import Observation
+from tracker_node.observation import SOURCES, Observation
 from tracker_node.sim_camera import CameraFrontend
 from tracker_node.tcp_server import IDLE_TIMEOUT_S, ObservationServer
 
@@ -58,15 +58,17 @@ class TrackerNode(Node):
             with the tick of the next frame.
     Subscribes:
         /sim/tick (amphibot_msgs/SimTick): lockstep, the state where the bridge waits (LED, qpos).
-        /sim/led (geometry_msgs/PointStamped): realtime head mode, the LED position from the bridge.
-        /sim/state (sensor_msgs/JointState, every dof of the model): realtime camera mode.
-        /robot_description (std_msgs/String, latched): camera mode, the model the bridge runs;
+        /sim/led (geometry_msgs/PointStamped): realtime head source, the LED position from the bridge.
+        /sim/state (sensor_msgs/JointState, every dof of the model): realtime camera source.
+        /robot_description (std_msgs/String, latched): camera source, the model the bridge runs;
             the tracker renders its own copy of exactly that model.
     Parameters:
-        mode (head|camera), world, rate_hz (15), noise_std_m (head mode, 0), seed (0),
-        width/height/threshold (camera: 800, 600, 192), tcp_port (-1 off, 0 ephemeral),
-        tcp_host (127.0.0.1), tcp_idle_timeout_s (10 s: idle TCP clients are dropped), lockstep (false),
-        follow (false: head mode, no arena edge).
+        source (head|camera: TrackerObservation's SOURCE_HEAD / SOURCE_CAMERA), world, rate_hz (15),
+        noise_std_m (head source, 0), seed (0), width/height/threshold (camera: 800, 600, 192),
+        tcp_port (-1 off, 0 ephemeral), tcp_host (127.0.0.1), tcp_idle_timeout_s (10 s: idle TCP
+        clients are dropped), lockstep (false), follow (false: head source, no arena edge).
+        The former name of ``source``, ``mode``, is refused with a hint (``mode`` is realtime|lockstep
+        in the sim bridge and the CPG node).
     Also serves the seed's TCP line protocol (tracker_node.tcp_server) when tcp_port >= 0.
     """
 
@@ -76,26 +78,31 @@ class TrackerNode(Node):
         def d(name, default, text):
             return self.declare_parameter(name, default, ParameterDescriptor(description=text, read_only=True)).value
 
-        mode = d("mode", "head", "head: LED position from the bridge; camera: rendered overhead camera")
+        renamed = self.declare_parameter("mode", None, ParameterDescriptor(
+            description="renamed to 'source' (head|camera); any value stops the node", dynamic_typing=True,
+            read_only=True)).value
+        if renamed is not None:
+            raise ValueError(f"parameter 'mode' is now 'source' ({'|'.join(SOURCES)})")
+        source = d("source", SOURCES[0], "head: LED position from the bridge; camera: rendered overhead camera")
         world_name = d("world", "flat", "world name (lab_core.worlds), for the arena and the camera")
         rate_hz = d("rate_hz", TRACKER_RATE_HZ, "frame rate [Hz of sim time]")
-        noise = d("noise_std_m", 0.0, "head mode: Gaussian noise per axis [m]")
-        seed = d("seed", 0, "head mode: noise seed")
-        width = d("width", 800, "camera mode: image width [px]")
-        height = d("height", 600, "camera mode: image height [px]")
-        threshold = d("threshold", 192, "camera mode: LED pixels are brighter than this grey level")
+        noise = d("noise_std_m", 0.0, "head source: Gaussian noise per axis [m]")
+        seed = d("seed", 0, "head source: noise seed")
+        width = d("width", 800, "camera source: image width [px]")
+        height = d("height", 600, "camera source: image height [px]")
+        threshold = d("threshold", 192, "camera source: LED pixels are brighter than this grey level")
         tcp_port = d("tcp_port", -1, "TCP server port; -1 off, 0 any free port")
         tcp_host = d("tcp_host", "127.0.0.1", "TCP server address (loopback by default)")
         tcp_idle_s = d("tcp_idle_timeout_s", IDLE_TIMEOUT_S,
                        "TCP server: drop a client that neither streams nor sends a command for this long [s], > 0")
         self._lockstep = d("lockstep", False, "acknowledge every frame on /lockstep/ack")
-        follow = d("follow", False, "head mode: follow the robot beyond the arena's edge (simulation protocol)")
-        if mode not in ("head", "camera"):
-            raise ValueError(f"mode = {mode!r}, allowed: head, camera")
+        follow = d("follow", False, "head source: follow the robot beyond the arena's edge (simulation protocol)")
+        if source not in SOURCES:
+            raise ValueError(f"source = {source!r}, allowed: {', '.join(SOURCES)}")
         if not (isinstance(tcp_idle_s, (int, float)) and math.isfinite(tcp_idle_s) and tcp_idle_s > 0):
             raise ValueError(f"tcp_idle_timeout_s = {tcp_idle_s!r}, allowed a finite number > 0 s")
-        if follow and mode != "head":
-            raise ValueError("follow = true needs mode = head: the overhead camera is fixed to the arena")
+        if follow and source != "head":
+            raise ValueError("follow = true needs source = head: the overhead camera is fixed to the arena")
 
 
         world = get_world(world_name)
@@ -110,18 +117,18 @@ class TrackerNode(Node):
         if self._server is not None:
             host, port = self._server.address
             self.get_logger().info(f"TCP observation server on {host}:{port}")
-        self._mode = mode
-        if mode == "head":
+        self._source = source
+        if source == "head":
             self._tracker = HeadTracker(rate_hz, noise, seed, None if follow else bounds)
         else:
             self.create_subscription(String, "/robot_description", self._on_description, LATCHED)
         if self._lockstep:
             self.create_subscription(SimTick, "/sim/tick", self._on_wait, RELIABLE)
-        elif mode == "head":
+        elif source == "head":
             self.create_subscription(PointStamped, "/sim/led", self._on_led, RELIABLE)
         else:
             self.create_subscription(JointState, "/sim/state", self._on_state, RELIABLE)
-        self.get_logger().info(f"tracker ready: mode={mode}, world={world.name}, {rate_hz} Hz")
+        self.get_logger().info(f"tracker ready: source={source}, world={world.name}, {rate_hz} Hz")
 
     def _on_description(self, msg: String) -> None:
         if self._camera is not None:
@@ -140,7 +147,7 @@ class TrackerNode(Node):
             self.get_logger().warning(
                 f"sim time went back from {self._sim_ns / NS_PER_S:.2f} s to {stamp_ns / NS_PER_S:.2f} s "
                 "(sim bridge restarted?): frame clock reset, framing from there")
-            if self._mode == "head" or self._camera is not None:
+            if self._source == "head" or self._camera is not None:
                 self._tracker.clock.reset()
             self._last = None
         self._sim_ns = stamp_ns
@@ -181,7 +188,7 @@ class TrackerNode(Node):
             stamp_ns = checked_stamp_ns(msg.stamp, "stamp")
             if msg.tick * TICK_NS != stamp_ns:
                 raise ValueError(f"tick = {msg.tick} is not at stamp = {stamp_ns} ns (tick x {TICK_NS} ns)")
-            if self._mode == "head":
+            if self._source == "head":
                 check_finite("led", (msg.led.x, msg.led.y))
             elif self._camera is not None:
                 self._camera.check_qpos(msg.qpos)
@@ -192,7 +199,7 @@ class TrackerNode(Node):
         if self._repeat(stamp_ns):
             return
         t_s = stamp_ns / NS_PER_S
-        if self._mode == "head":
+        if self._source == "head":
             obs = self._tracker.sample(t_s, msg.led.x, msg.led.y)
         elif self._camera_ready() and self._tracker.due(t_s):
             obs = self._camera.observe_qpos(msg.qpos, t_s)

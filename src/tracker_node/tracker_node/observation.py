@@ -1,8 +1,8 @@
 """The tracker's measurement type and the arena it is valid in (the world's :class:`lab_core.worlds.Rect`).
 
-Both tracking modes (rendered camera image, head position from the bridge)
+Both tracking sources (rendered camera image, head position from the bridge)
 return the same frozen :class:`Observation`, so everything downstream (the
-ROS node, the TCP server, the optimizer's evaluation) is mode-agnostic.
+ROS node, the TCP server, the optimizer's evaluation) is source-agnostic.
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 from lab_core.worlds import Rect
 
-SOURCES = ("camera", "head")
-"""Allowed values of :attr:`Observation.source`."""
+SOURCES = ("head", "camera")
+"""Allowed values of :attr:`Observation.source` and of the tracker node's ``source`` parameter (the default first)."""
 
 
 @dataclass(frozen=True)
