@@ -205,9 +205,7 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
     from rclpy.action import ActionClient
 
     from amphibot.graph import Graph, graph_specs
-    from lab_core.ros import gait_to_msg
-    from optimizer_node.campaign import gait_of
-    from optimizer_node.space import SEED_START
+    from optimizer_node.operator_node import optimize_goal
 
     graph = None
     if not attach:
@@ -221,9 +219,7 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
     rclpy.init()
     node = rclpy.create_node("amphibot_optimize")
     client = ActionClient(node, Optimize, "/optimize")
-    goal = Optimize.Goal(world=request.world, frequency_hz=request.frequency_hz, optimizer=request.optimizer,
-                         protocol=request.protocol_name, budget=request.budget, run_id=request.run_id)
-    goal.start = gait_to_msg(gait_of(request.start or SEED_START, request.frequency_hz))
+    goal = optimize_goal(request)
     hold = _HoldWatch(node) if wait_for_hold else None
 
     def check_graph() -> None:

@@ -31,6 +31,19 @@ from optimizer_node.space import SEED_START
 REFUSAL_EVERY_S = 2.0
 """A refused message's error line: at most one per this many seconds per topic [s]."""
 
+
+def optimize_goal(request: Request) -> Optimize.Goal:
+    """The Optimize action's goal of ``request`` (the optimizer node reads it back into a Request).
+
+    The start is a whole gait message at the request's frequency (the seed's centre point when
+    ``request.start`` is None); ``run_id`` '' lets the optimizer node name a new run.
+    """
+    goal = Optimize.Goal(world=request.world, frequency_hz=request.frequency_hz, optimizer=request.optimizer,
+                         protocol=request.protocol_name, budget=request.budget, run_id=request.run_id or "")
+    goal.start = gait_to_msg(gait_of(request.start or SEED_START, request.frequency_hz))
+    return goal
+
+
 _CORE_PARAMS = ("turn_full_scale_rad_s", "accel_mps2", "turn_rate_per_s", "speed_window_s", "drop_ratio",
                 "drop_window_s", "settle_s")
 
@@ -295,9 +308,7 @@ class OperatorNode(Node):
         request = Request(world=self._world, frequency_hz=frequency, optimizer=self.get_parameter("reoptimize_optimizer").value,
                           protocol=protocol or None, budget=int(self.get_parameter("reoptimize_budget").value),
                           start=(a, phi, gain))
-        goal = Optimize.Goal(world=request.world, frequency_hz=frequency, optimizer=request.optimizer,
-                             protocol=request.protocol_name, budget=request.budget, run_id="")
-        goal.start = gait_to_msg(gait_of(request.start or SEED_START, frequency))
+        goal = optimize_goal(request)
         self._core.pause()
         self._state = "reoptimizing"
         measured = self._core.motion.speed_mps if self._core.motion is not None else None
