@@ -56,10 +56,16 @@ PACKAGES: dict[str, Package] = {
     # The entry script: the graph benchmark and the DDS optimize client are its ROS side.
     "amphibot": Package(ros_side=("bench", "dds_probe", "drive", "optimize"), core=("cli", "graph", "inprocess", "reproduce", "sweep", "video")),
     # The ros2 CLI: its DDS verbs are ROS-side; the fast path (argument parsing, run, pkg,
-    # interface show, message YAML) must not load rclpy.
+    # interface show, message YAML, bag's verb table and `bag info`) must not load rclpy.
     "amphibot_ros2cli": Package(
-        ros_side=("action", "bag", "graph", "node", "param", "service", "topic"),
-        core=("cli", "interface", "message_yaml", "pkg", "run", "values"),
+        ros_side=(
+            "action", "bag_play", "bag_qos", "bag_record", "bag_signals", "graph", "node", "param", "service",
+            "topic", "topic_echo", "topic_graph", "topic_hz", "topic_pub", "topic_qos",
+        ),
+        core=(
+            "bag", "bag_definitions", "bag_files", "bag_info", "cli", "interface", "message_yaml", "pkg", "run",
+            "values",
+        ),
     ),
 }
 NODE_PACKAGES = sorted(name for name, pkg in PACKAGES.items() if pkg.node)

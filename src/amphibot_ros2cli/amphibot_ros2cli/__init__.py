@@ -1,8 +1,10 @@
 """A ros2cli-compatible `ros2` command for machines where ros2cli is not installed.
 
 One module per command (run, pkg, interface, topic, node, param, service, action, bag),
-dispatched by `cli.py`; the graph verbs share `graph.py` (the command's own node and
-the wait for discovery to settle), the message verbs share `message_yaml.py`.
+dispatched by `cli.py`; bag and topic hold their argument tables there and their verbs in
+modules of their own (`bag_*.py`, `topic_*.py`). The graph verbs share `graph.py` (the
+command's own node and the wait for discovery to settle), the message verbs share
+`message_yaml.py`.
 """
 
 

@@ -17,7 +17,7 @@ from rosbags.interfaces import QosDurability, QosReliability
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from amphibot_ros2cli import CliError, bag, cli
+from amphibot_ros2cli import CliError, bag_definitions, bag_files, bag_info, bag_play, bag_qos, bag_record, cli
 
 METADATA = {
     "version": 9,
@@ -65,13 +65,13 @@ def utc(monkeypatch):
 
 
 def test_info_layout_is_rosbag2s(utc):
-    assert bag.format_bag_metadata(METADATA, 1536) == EXPECTED
+    assert bag_info.format_bag_metadata(METADATA, 1536) == EXPECTED
 
 
 def test_info_of_an_empty_bag(utc):
     empty = {**METADATA, "relative_file_paths": [], "topics_with_message_count": [], "message_count": 0,
              "ros_distro": ""}
-    text = bag.format_bag_metadata(empty, 0)
+    text = bag_info.format_bag_metadata(empty, 0)
     assert "\nFiles:             \nBag size:          0 B\n" in text
     assert "ROS Distro:        unknown\n" in text
     assert text.endswith("Messages:          0\nTopic information: \nService:           0\nService information: ")
@@ -83,12 +83,12 @@ def test_info_of_an_empty_bag(utc):
      (3 * 1024**4, "3.0 TiB"), (2048 * 1024**4, "2048.0 TiB")],
 )
 def test_file_size(size, text):
-    assert bag.format_file_size(size) == text
+    assert bag_info.format_file_size(size) == text
 
 
 @pytest.mark.parametrize("ns, text", [(0, "0.000000000"), (1, "0.000000001"), (1_500_000_000, "1.500000000")])
 def test_duration(ns, text):
-    assert bag.format_duration(ns) == text
+    assert bag_info.format_duration(ns) == text
 
 
 @pytest.mark.parametrize(
@@ -102,26 +102,26 @@ def test_duration(ns, text):
 )
 def test_message_definition_is_rosbag2s_and_hashes_like_the_installed_type(type_name, dependencies):
     """The .msg files concatenated like rosbag2; rosbags' RIHS01 of that text is the installed type's hash."""
-    encoding, text = bag.message_definition(type_name)
+    encoding, text = bag_definitions.message_definition(type_name)
     assert encoding == "ros2msg"
     package, _, name = type_name.split("/")
-    own = (Path(bag.get_package_share_directory(package)) / "msg" / f"{name}.msg").read_text()
+    own = (Path(bag_definitions.get_package_share_directory(package)) / "msg" / f"{name}.msg").read_text()
     assert text.startswith(own)
     headers = [line[len("MSG: "):] for line in text.splitlines() if line.startswith("MSG: ")]
     assert headers == dependencies
     assert text.count("=" * 80 + "\nMSG: ") == len(dependencies)
     store = get_typestore(Stores.EMPTY)
     store.register(get_types_from_msg(text, type_name))
-    expected = bag.installed_type_hash(type_name)
+    expected = bag_definitions.installed_type_hash(type_name)
     assert expected and expected.startswith("RIHS01_")
     assert store.hash_rihs01(type_name) == expected
 
 
 def test_types_without_definitions():
-    assert bag.message_definition("no_such_pkg/msg/Nothing") == ("unknown", "")
-    assert bag.message_definition("amphibot_msgs/action/Optimize_FeedbackMessage") == ("unknown", "")
-    assert bag.installed_type_hash("no_such_pkg/msg/Nothing") is None
-    assert bag.installed_type_hash("amphibot_msgs/action/Optimize_Goal").startswith("RIHS01_")
+    assert bag_definitions.message_definition("no_such_pkg/msg/Nothing") == ("unknown", "")
+    assert bag_definitions.message_definition("amphibot_msgs/action/Optimize_FeedbackMessage") == ("unknown", "")
+    assert bag_definitions.installed_type_hash("no_such_pkg/msg/Nothing") is None
+    assert bag_definitions.installed_type_hash("amphibot_msgs/action/Optimize_Goal").startswith("RIHS01_")
 
 
 @pytest.mark.parametrize(
@@ -135,42 +135,42 @@ def test_types_without_definitions():
     ],
 )
 def test_subscription_qos_adapts_to_every_publisher(offers, expected, warnings):
-    policies, notes = bag.subscription_policies("/x", [bag.Policies(*o) for o in offers])
+    policies, notes = bag_qos.subscription_policies("/x", [bag_qos.Policies(*o) for o in offers])
     assert (policies.reliable, policies.transient_local) == expected
     assert len(notes) == warnings and all('on topic "/x"' in note for note in notes)
 
 
 def _offer(reliability, durability):
-    return bag.bag_qos(QoSProfile(depth=1, reliability=reliability, durability=durability))
+    return bag_qos.bag_qos(QoSProfile(depth=1, reliability=reliability, durability=durability))
 
 
 def test_recorded_qos_and_playback_offer():
     latched = _offer(ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL)
     assert latched.reliability == QosReliability.RELIABLE and latched.durability == QosDurability.TRANSIENT_LOCAL
-    assert bag.playback_policies([latched, latched]) == (bag.Policies(True, True), False)
+    assert bag_qos.playback_policies([latched, latched]) == (bag_qos.Policies(True, True), False)
     best_effort = _offer(ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE)
-    assert bag.playback_policies([best_effort]) == (bag.Policies(False, False), False)
-    assert bag.playback_policies([latched, best_effort]) == (bag.Policies(True, False), True)
-    assert bag.playback_policies([]) == (bag.Policies(True, False), False)
+    assert bag_qos.playback_policies([best_effort]) == (bag_qos.Policies(False, False), False)
+    assert bag_qos.playback_policies([latched, best_effort]) == (bag_qos.Policies(True, False), True)
+    assert bag_qos.playback_policies([]) == (bag_qos.Policies(True, False), False)
 
 
 def test_topic_selection():
-    every = bag.TopicSelection(all_topics=True, exclude_topics=("/rosout",))
+    every = bag_record.TopicSelection(all_topics=True, exclude_topics=("/rosout",))
     assert every.wants("/sim/tick") and not every.wants("/rosout")
     assert not every.wants("/optimize/_action/status")
-    assert bag.TopicSelection(all_topics=True, include_hidden=True).wants("/optimize/_action/status")
-    listed = bag.TopicSelection(topics=("/sim/tick",))
+    assert bag_record.TopicSelection(all_topics=True, include_hidden=True).wants("/optimize/_action/status")
+    listed = bag_record.TopicSelection(topics=("/sim/tick",))
     assert listed.wants("/sim/tick") and not listed.wants("/clock") and listed.complete_when_all_listed
-    regex = bag.TopicSelection(regex="^/sim/", exclude_regex="led")
+    regex = bag_record.TopicSelection(regex="^/sim/", exclude_regex="led")
     assert regex.wants("/sim/tick") and not regex.wants("/sim/led") and not regex.wants("/clock")
 
 
 @pytest.mark.parametrize("rate", [0.5, 1.0, 4.0])
 def test_playback_timing(rate):
     origin, start = 1_700_000_000_000_000_000, 5_000_000_000
-    due = bag.due_ns(origin + 2_000_000_000, origin, start, rate)
+    due = bag_play.due_ns(origin + 2_000_000_000, origin, start, rate)
     assert due == start + round(2e9 / rate)
-    assert bag.bag_time_ns(due, origin, start, rate) == origin + 2_000_000_000
+    assert bag_play.bag_time_ns(due, origin, start, rate) == origin + 2_000_000_000
 
 
 class FakeNode:
@@ -215,8 +215,8 @@ def test_recorder_writes_a_bag_that_info_and_rosbags_read(tmp_path, capsys):
         "/_hidden": [_endpoint("std_msgs/msg/String")],
     })
     path = tmp_path / "bag"
-    writer = bag._open_writer(path, "mcap", {"run": "test"})
-    recorder = bag.Recorder(node, writer, bag.TopicSelection(all_topics=True))
+    writer = bag_record._open_writer(path, "mcap", {"run": "test"})
+    recorder = bag_record.Recorder(node, writer, bag_record.TopicSelection(all_topics=True))
     recorder.scan()
     assert sorted(node.subscriptions) == ["/clock", "/robot_description"]
     assert any("several types" in line for line in node.logged)
@@ -228,11 +228,11 @@ def test_recorder_writes_a_bag_that_info_and_rosbags_read(tmp_path, capsys):
         c.clock.sec = i
         node.subscriptions["/clock"][1](serialize_message(c))
     node.subscriptions["/robot_description"][1](serialize_message(String(data="<mujoco/>")))
-    bag._close_writer(writer)
+    bag_record._close_writer(writer)
 
     with Reader(path) as reader:
         types = {c.topic: c for c in reader.connections}
-        assert types["/clock"].digest == bag.installed_type_hash("rosgraph_msgs/msg/Clock")
+        assert types["/clock"].digest == bag_definitions.installed_type_hash("rosgraph_msgs/msg/Clock")
         assert types["/clock"].ext.offered_qos_profiles[0].reliability == QosReliability.BEST_EFFORT
         messages = list(reader.messages())
         stamps = [t for _, t, _ in messages]
@@ -256,12 +256,12 @@ def test_recorder_writes_a_bag_that_info_and_rosbags_read(tmp_path, capsys):
 
 def test_info_errors(tmp_path, capsys):
     with pytest.raises(CliError, match=r"\[ERROR\] \[ros2bag\]: Could not find metadata in bag directory"):
-        bag.read_metadata(tmp_path)
+        bag_files.read_metadata(tmp_path)
     with pytest.raises(CliError, match="does not exist"):
-        bag.read_metadata(tmp_path / "missing")
+        bag_files.read_metadata(tmp_path / "missing")
     (tmp_path / "metadata.yaml").write_text(yaml.safe_dump({"rosbag2_bagfile_information": METADATA}))
     with pytest.raises(CliError, match="not sqlite3"):
-        bag.read_metadata(tmp_path, "sqlite3")
+        bag_files.read_metadata(tmp_path, "sqlite3")
     assert cli.main(["bag", "record", "-o", str(tmp_path)]) == 1
     assert "Need to specify at least one option" in capsys.readouterr().err
     assert cli.main(["bag", "record", "-a", "-o", str(tmp_path)]) == 1

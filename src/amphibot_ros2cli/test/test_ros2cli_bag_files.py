@@ -4,7 +4,7 @@ Each bag is a small good one written by the recorder's writer (rosbags, no DDS),
 damaged the way bags arrive damaged: a folder or file missing, metadata.yaml that is
 not UTF-8, not YAML or not rosbag2's shape, a storage file cut short or corrupted. The
 checks run before rclpy is initialised, which the tests enforce by making
-`_init_rclpy` fail.
+`bag_signals.init_rclpy` fail.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import pytest
 import yaml
 from rosbags.typesys import Stores, get_typestore
 
-from amphibot_ros2cli import CliError, bag, bag_files, cli
+from amphibot_ros2cli import CliError, bag_files, bag_record, bag_signals, cli
 
 MESSAGES = 5
 PREFIX = "[ERROR] [ros2bag]: "
@@ -27,12 +27,12 @@ PREFIX = "[ERROR] [ros2bag]: "
 def write_bag(path: Path, storage: str) -> Path:
     """A bag of MESSAGES std_msgs/String on /chatter, written and closed like `ros2 bag record` does."""
     store = get_typestore(Stores.ROS2_JAZZY)
-    writer = bag._open_writer(path, storage, {})
+    writer = bag_record._open_writer(path, storage, {})
     conn = writer.add_connection("/chatter", "std_msgs/msg/String", typestore=store)
     for i in range(MESSAGES):
         msg = store.types["std_msgs/msg/String"](data=f"message {i}")
         writer.write(conn, 1_700_000_000_000_000_000 + i, store.serialize_cdr(msg, "std_msgs/msg/String"))
-    bag._close_writer(writer)
+    bag_record._close_writer(writer)
     return path
 
 
@@ -51,7 +51,7 @@ def no_rclpy(monkeypatch):
     def init() -> None:
         pytest.fail("rclpy was initialised before the bag was checked")
 
-    monkeypatch.setattr(bag, "_init_rclpy", init)
+    monkeypatch.setattr(bag_signals, "init_rclpy", init)
 
 
 def refused(capsys, argv: list[str], root: Path) -> str:
@@ -221,11 +221,11 @@ def test_info_names_the_recorded_distribution(tmp_path, capsys, monkeypatch):
     assert cli.main(["bag", "info", str(path)]) == 0
     assert "ROS Distro:        jazzy\n" in capsys.readouterr().out
     monkeypatch.setenv("ROS_DISTRO", "kilted")
-    assert bag.recorded_distro() == "kilted"
+    assert bag_record.recorded_distro() == "kilted"
 
 
 def test_record_never_overwrites(tmp_path, capsys, no_rclpy):
     path = write_bag(tmp_path / "bag", "mcap")
     assert refused(capsys, ["bag", "record", "-a", "-o", str(path)], tmp_path) == f"Output folder '{path}' already exists."
     with pytest.raises(CliError, match="already exists"):
-        bag._open_writer(path, "mcap", {})
+        bag_record._open_writer(path, "mcap", {})

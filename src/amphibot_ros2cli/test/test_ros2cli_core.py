@@ -20,7 +20,7 @@ from amphibot_ros2cli.graph import (
     split_node_name,
 )
 from amphibot_ros2cli.interface import DefinitionLine
-from amphibot_ros2cli.topic import RateMonitor
+from amphibot_ros2cli.topic_hz import RateMonitor
 
 
 class FakeClock:
