@@ -44,6 +44,25 @@ def test_lockstep_optimization_with_30_percent_loss_finds_the_same_best_gait(tmp
     assert "radio link: loss 30 %" in log and "lost on the" in log, "copies were lost (link seed 0)"
 
 
+@pytest.mark.parametrize("world, protocol", [("flat", "online"), ("flat", "reset"), ("flat", "simulation"),
+                                             ("water", "swim")])
+def test_a_lossy_delaying_link_voids_nothing_the_link_free_run_does_not(tmp_path, world, protocol):
+    """Regression (issue 22): with --link-latency-ms 20 every `simulation` evaluation was voided as an
+    unrequested restart (the protocol's own reset ran 20 ms late). With 30 % loss and 20 ms latency, every
+    protocol gives the link-free run's voids (none) with the same seed."""
+    voided = {}
+    short = [] if protocol == "swim" else ["--protocol-settings", "settle_s=0.5,measure_s=1"]
+    for name, extra in (("clean", []), ("link", ["--link-loss", "0.3", "--link-latency-ms", "20"])):
+        out = run_cli(["amphibot", "optimize", "--mode", "lockstep", "--world", world, "--protocol", protocol, *short,
+                       "--budget", "2", "--json", "--no-video", "--out", str(tmp_path), "--run-id", name, *extra],
+                      timeout=240)
+        assert out.returncode == 0, out.stderr[-3000:]
+        summary = json.loads(out.stdout)
+        assert summary["evaluations"] == 2, summary
+        voided[name] = [e for e in json.loads((tmp_path / name / "evaluations.json").read_text()) if e["voided"]]
+    assert voided["link"] == voided["clean"] == [], voided
+
+
 @pytest.mark.parametrize("args, message", [
     (["launch", "--link-loss", "1.5"], "--link-loss '1.5': expected a number 0..1"),
     (["launch", "--link-loss", "nan"], "--link-loss 'nan'"),
