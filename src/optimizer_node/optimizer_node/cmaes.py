@@ -6,8 +6,8 @@ mean, the step size and the covariance towards the better ones. It needs no
 gradient, tolerates noise in the values, and learns the correlation between the
 parameters (the amplitude and the phase lag of a gait are coupled).
 
-It works in the normalized box ``[0, 1]^d`` (``u = (x - lower) / (upper - lower)``),
-so that one step size fits every parameter, with ``cma``'s bounds ``[0, 1]`` (its
+It works in the unit cube of :class:`~optimizer_node.space.UnitBox`, so that one step
+size fits every parameter, with ``cma``'s bounds ``[0, 1]`` (its
 default ``BoundTransform``: the sampled points are folded into the box, so no trial
 is wasted outside it). ``cma`` minimizes: it is told ``-value``.
 
@@ -37,7 +37,7 @@ import numpy as np
 
 from optimizer_node import validate
 from optimizer_node.ask_tell import AskTellOptimizer, Status
-from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, UnitBox
 
 
 @dataclass(frozen=True)
@@ -100,15 +100,12 @@ class CmaesOptimizer(AskTellOptimizer):
     def __init__(self, settings: CmaesSettings | None = None) -> None:
         self._settings = settings if settings is not None else CmaesSettings()
         super().__init__(self._settings.max_evaluations)
-        self._lower = np.array(self._settings.lower)
-        self._upper = np.array(self._settings.upper)
-        self._span = self._upper - self._lower
+        self._box = UnitBox(self._settings.lower, self._settings.upper)
         import cma  # here, not at module level: cma takes ~1.3 s to import (matplotlib, scipy.stats)
 
         rng = np.random.Generator(np.random.PCG64(self._settings.seed))
-        u0 = np.clip((np.array(self._settings.x0) - self._lower) / self._span, 0.0, 1.0)
         self._es = cma.CMAEvolutionStrategy(
-            u0.tolist(),
+            self._box.to_unit(self._settings.x0).tolist(),
             self._settings.sigma0,
             {
                 "bounds": [0.0, 1.0],
@@ -136,7 +133,7 @@ class CmaesOptimizer(AskTellOptimizer):
 
     def _first_point(self) -> np.ndarray | None:
         self._candidates = self._es.ask()
-        return self._physical(self._candidates[0])
+        return self._box.from_unit(self._candidates[0])
 
     def _next_point(self, value: float) -> np.ndarray | None:
         self._values.append(-value)
@@ -149,9 +146,4 @@ class CmaesOptimizer(AskTellOptimizer):
                 return None
             self._candidates = self._es.ask()
             self._values = []
-        return self._physical(self._candidates[len(self._values)])
-
-    def _physical(self, u: np.ndarray) -> np.ndarray:
-        # The bound transform keeps u in [0, 1] up to rounding; the clips make the
-        # asked point lie in [lower, upper] exactly.
-        return np.clip(self._lower + np.clip(u, 0.0, 1.0) * self._span, self._lower, self._upper)
+        return self._box.from_unit(self._candidates[len(self._values)])

@@ -32,8 +32,8 @@ One generation:
    a population this small fills with copies (without the elimination a default
    run ended after 15 to 34 of its 36 evaluations, median 24, in 20 seeds).
 
-Encoding: real-coded genes, one per parameter, in the normalized box ``[0, 1]^d``
-(``u = (x - lower) / (upper - lower)``), so that the operators are unit-free and every
+Encoding: real-coded genes, one per parameter, in the unit cube of
+:class:`~optimizer_node.space.UnitBox`, so that the operators are unit-free and every
 child lies in the box by clipping. The seed names no encoding; a binary code would
 quantize each parameter, and its Hamming cliffs make neighbouring gaits distant. With
 three genes, the seed's one- and two-point crossover only swaps whole parameters, so
@@ -57,7 +57,7 @@ import numpy as np
 
 from optimizer_node import validate
 from optimizer_node.ask_tell import AskTellOptimizer, Status
-from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, UnitBox
 
 _FITNESS_FLOOR = 0.1
 """Weight of the population's worst individual, as a fraction of the value spread."""
@@ -136,11 +136,9 @@ class GeneticOptimizer(AskTellOptimizer):
     def __init__(self, settings: GeneticSettings | None = None) -> None:
         self._settings = settings if settings is not None else GeneticSettings()
         super().__init__(self._settings.max_evaluations)
-        self._lower = np.array(self._settings.lower)
-        self._upper = np.array(self._settings.upper)
-        self._span = self._upper - self._lower
+        self._box = UnitBox(self._settings.lower, self._settings.upper)
         self._rng = np.random.Generator(np.random.PCG64(self._settings.seed))
-        u0 = np.clip((np.array(self._settings.x0) - self._lower) / self._span, 0.0, 1.0)
+        u0 = self._box.to_unit(self._settings.x0)
         others = self._rng.random((self._settings.population - 1, u0.size))
         self._population = np.vstack([u0, others])
         self._values = np.full(self._settings.population, np.nan)
@@ -162,21 +160,17 @@ class GeneticOptimizer(AskTellOptimizer):
         return self._advance()
 
     def _next_point(self, value: float) -> np.ndarray | None:
-        x = self._physical(self._population[self._index])
+        x = self._box.from_unit(self._population[self._index])
         self._cache[x.tobytes()] = value
         self._values[self._index] = value
         self._index += 1
         return self._advance()
 
-    def _physical(self, u: np.ndarray) -> np.ndarray:
-        # Clipping only removes rounding, so that a gene of 1 gives exactly ``upper``.
-        return np.clip(self._lower + u * self._span, self._lower, self._upper)
-
     def _advance(self) -> np.ndarray | None:
         """The next individual not evaluated yet, breeding generations as they fill."""
         while True:
             while self._index < self._settings.population:
-                x = self._physical(self._population[self._index])
+                x = self._box.from_unit(self._population[self._index])
                 cached = self._cache.get(x.tobytes())
                 if cached is None:
                     return x
@@ -205,13 +199,13 @@ class GeneticOptimizer(AskTellOptimizer):
         probabilities = fitness / fitness.sum()
         elite = self._population[int(np.argmax(self._values))]
         children = [elite]
-        seen = set(self._cache) | {self._physical(elite).tobytes()}
+        seen = set(self._cache) | {self._box.from_unit(elite).tobytes()}
         # After this many draws a copy is accepted: with both probabilities 0 every
         # child is a copy, and the elimination must not loop for ever.
         draws_left = _DRAWS_PER_CHILD * size
         while len(children) < size:
             for child in self._offspring(probabilities):
-                key = self._physical(child).tobytes()
+                key = self._box.from_unit(child).tobytes()
                 draws_left -= 1
                 if len(children) < size and (key not in seen or draws_left < 0):
                     children.append(child)
@@ -231,4 +225,4 @@ class GeneticOptimizer(AskTellOptimizer):
             children = np.array([first, second])
         mutated = self._rng.random(children.shape) < self._settings.mutation_probability
         children[mutated] = self._rng.random(int(np.count_nonzero(mutated)))
-        return np.clip(children, 0.0, 1.0)
+        return UnitBox.clip(children)

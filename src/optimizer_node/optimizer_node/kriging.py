@@ -88,7 +88,7 @@ from scipy.optimize import minimize
 
 from optimizer_node import validate
 from optimizer_node.ask_tell import AskTellOptimizer, Status
-from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, UnitBox
 
 LOG_THETA_BOUNDS: tuple[float, float] = (math.log(1e-2), math.log(1e3))
 """Bounds of ``ln theta_j`` in the likelihood fit (``theta_j`` per unit of the normalized box squared).
@@ -304,24 +304,24 @@ def maximize_in_box(function: Callable[[np.ndarray], tuple[float, np.ndarray]], 
     for start in starts:
         result = minimize(negative, start, jac=True, method="SLSQP", bounds=[(0.0, 1.0)] * dimension,
                           options=_SQP_OPTIONS)
-        for candidate in (np.clip(result.x, 0.0, 1.0), start):
+        for candidate in (UnitBox.clip(result.x), start):
             value = function(candidate)[0]
             if value > best_value:
                 best_u, best_value = candidate, value
     return best_u
 
 
-def initial_design(x0: np.ndarray, lower: np.ndarray, upper: np.ndarray, step: float) -> list[np.ndarray]:
+def initial_design(x0: np.ndarray, box: UnitBox, step: float) -> list[np.ndarray]:
     """The seed's initial experiments: ``x0``, then ``x0`` with one parameter moved by ``+/- step`` of its range.
 
     Physical units; order ``x0``, ``x0 + step span_1 e_1``, ``x0 - step span_1 e_1``,
-    ``x0 + step span_2 e_2``, ... (``span = upper - lower``). A move that would leave
-    ``[lower, upper]`` goes the other way; as that is where the dimension's other
+    ``x0 + step span_2 e_2``, ... (``span`` the box's ``upper - lower``). A move that
+    would leave the box goes the other way; as that is where the dimension's other
     move already is, it goes twice as far (``x0 -/+ 2 step span``), so the 2d + 1
     points stay distinct and each dimension still gets two neighbours for its
     length scale. With ``step <= 0.25`` both moves always fit in the box.
     """
-    span = upper - lower
+    lower, upper, span = box.lower, box.upper, box.span
     design = [x0.copy()]
     for i in range(x0.size):
         for sign in (1.0, -1.0):
@@ -414,11 +414,9 @@ class SurrogateOptimizer(AskTellOptimizer):
     def __init__(self, settings: SurrogateSettings) -> None:
         self._settings = settings
         super().__init__(settings.max_evaluations)
-        self._lower = np.array(settings.lower)
-        self._upper = np.array(settings.upper)
-        self._span = self._upper - self._lower
-        self._design = initial_design(np.array(settings.x0), self._lower, self._upper, settings.design_step)
-        self._seeded_starts = np.random.default_rng(settings.seed).random((settings.starts, self._lower.size))
+        self._box = UnitBox(settings.lower, settings.upper)
+        self._design = initial_design(np.array(settings.x0), self._box, settings.design_step)
+        self._seeded_starts = np.random.default_rng(settings.seed).random((settings.starts, self._box.dimension))
         self._model: DaceModel | None = None
         self._last_step = "design"
         self._start()
@@ -442,17 +440,13 @@ class SurrogateOptimizer(AskTellOptimizer):
         """How the pending (or last) point was chosen: ``"design"`` or the subclass's step name."""
         return self._last_step
 
-    def _to_box(self, x: np.ndarray) -> np.ndarray:
-        return np.clip((x - self._lower) / self._span, 0.0, 1.0)
-
     def _to_physical(self, u: np.ndarray) -> np.ndarray:
         """Map a normalized point to physical units; a coordinate within ``_SNAP`` of a bound is on it.
 
         SLSQP returns an active bound only to rounding (1 - 3e-16): snapped, the bound
         is asked exactly, as the seed's optima on a bound (Table 2) are reported.
         """
-        u = np.where(u >= 1.0 - _SNAP, 1.0, np.where(u <= _SNAP, 0.0, u))
-        return np.where(u == 1.0, self._upper, np.clip(self._lower + u * self._span, self._lower, self._upper))
+        return self._box.from_unit(np.where(u >= 1.0 - _SNAP, 1.0, np.where(u <= _SNAP, 0.0, u)))
 
     def _first_point(self) -> np.ndarray | None:
         return self._design[0]
@@ -467,7 +461,7 @@ class SurrogateOptimizer(AskTellOptimizer):
             return None
         if told < len(self._design):
             return self._design[told]
-        points = np.array([self._to_box(np.array(e.x)) for e in self._history])
+        points = np.array([self._box.to_unit(e.x) for e in self._history])
         values = np.array([e.value for e in self._history])
         self._model = fit_dace(points, values, self._settings.nugget)
         order = np.argsort(-values, kind="stable")[:BEST_STARTS]

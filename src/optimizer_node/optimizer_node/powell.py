@@ -9,9 +9,9 @@ direction of largest decrease is replaced by the iteration's net move when that 
 The algorithm is written as a generator that yields the points it wants evaluated and
 receives their values, so ``ask``/``tell`` never block, no thread is involved, and the
 state is a pure function of the told values (replay = resume). It works in the
-normalized box ``[0, 1]^d`` (``u = (x - lower) / (upper - lower)``) so that the step
-and the tolerances are unit-free fractions of each parameter's range, and it
-minimizes ``-value``.
+unit cube of :class:`~optimizer_node.space.UnitBox`, so that the step and the
+tolerances are unit-free fractions of each parameter's range, and it minimizes
+``-value``.
 
 It differs from scipy's bounded Powell, whose line searches (``fminbound``) do not
 reuse the current point and never evaluate a bound: on the 3-D quadratic of the tests
@@ -34,7 +34,7 @@ import numpy as np
 
 from optimizer_node import validate
 from optimizer_node.ask_tell import AskTellOptimizer, Status
-from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, UnitBox
 
 _GOLDEN_GROWTH = 1.618034
 """Bracket expansion factor (golden ratio), as Numerical Recipes ``mnbrak``."""
@@ -112,13 +112,11 @@ class PowellOptimizer(AskTellOptimizer):
     def __init__(self, settings: PowellSettings | None = None) -> None:
         self._settings = settings if settings is not None else PowellSettings()
         super().__init__(self._settings.max_evaluations)
-        self._lower = np.array(self._settings.lower)
-        self._span = np.array(self._settings.upper) - self._lower
-        u0 = (np.array(self._settings.x0) - self._lower) / self._span
+        self._box = UnitBox(self._settings.lower, self._settings.upper)
         self._iterations = [0]  # advanced by the search generator as it starts each iteration
         self._search = _powell(
-            np.clip(u0, 0.0, 1.0), self._settings.xtol, self._settings.ftol, self._settings.initial_step,
-            self._iterations,
+            self._box.to_unit(self._settings.x0), self._settings.xtol, self._settings.ftol,
+            self._settings.initial_step, self._iterations,
         )
         self._cache: dict[bytes, float] = {}
         self._pending_u: np.ndarray | None = None
@@ -155,7 +153,7 @@ class PowellOptimizer(AskTellOptimizer):
             self._pending_u = None
             return None
         self._pending_u = u
-        return self._lower + u * self._span
+        return self._box.from_unit(u)
 
 
 def _powell(u0: np.ndarray, xtol: float, ftol: float, step: float, iterations: list[int]) -> _Search:
@@ -203,7 +201,7 @@ def _alpha_range(u: np.ndarray, direction: np.ndarray) -> tuple[float, float]:
 
 def _point(u: np.ndarray, direction: np.ndarray, alpha: float) -> np.ndarray:
     # Clipping only removes rounding: alpha is always inside _alpha_range.
-    return np.clip(u + alpha * direction, 0.0, 1.0)
+    return UnitBox.clip(u + alpha * direction)
 
 
 def _line_search(u: np.ndarray, fu: float, direction: np.ndarray, xtol: float, step: float) -> _Search:

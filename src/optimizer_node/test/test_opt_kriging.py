@@ -18,7 +18,7 @@ from optimizer_node.kriging import (
     kriging_step,
     maximize_in_box,
 )
-from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, UnitBox
 
 LOWER, UPPER, SPAN = SCALED.lower, SCALED.upper, SCALED.span
 quadratic, normalized, face_optimum, evaluations_within = (
@@ -57,7 +57,7 @@ def test_initial_design_is_x0_then_x0_plus_minus_ten_percent_of_each_range():
 
 def test_a_design_move_that_would_leave_the_box_goes_the_other_way_twice_as_far():
     lower, upper = np.array([0.0, 0.0, 0.0]), np.array([2.0, 1.0, 1.0])
-    design = initial_design(np.array([2.0, 0.0, 0.95]), lower, upper, 0.1)
+    design = initial_design(np.array([2.0, 0.0, 0.95]), UnitBox(tuple(lower), tuple(upper)), 0.1)
     moved = [(i, float(p[i])) for p in design[1:] for i in range(3) if p[i] != design[0][i]]
     # Order +, - per dimension: a + that would leave goes to -2 steps, a - to +2 steps.
     expected = [(0, 1.6), (0, 1.8), (1, 0.1), (1, 0.2), (2, 0.75), (2, 0.85)]
