@@ -49,7 +49,7 @@ PACKAGES: dict[str, Package] = {
     ),
     "optimizer_node": Package(
         ros_side=("node", "operator_node"),
-        core=("ask_tell", "driver", "grid", "powell", "cmaes", "protocols", "space", "store", "validate"),
+        core=("ask_tell", "driver", "grid", "powell", "cmaes", "dace", "surrogate", "protocols", "space", "store", "validate"),
         node=True,
     ),
     "viewer_node": Package(ros_side=("node",), core=("scene", "foxglove_link"), node=True),

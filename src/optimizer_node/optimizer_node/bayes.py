@@ -1,9 +1,9 @@
 """Efficient global optimization (EGO): expected improvement on the kriging model, as ask/tell.
 
-Jones, Schonlau and Welch (1998): the same DACE model as
-:mod:`optimizer_node.kriging` (fitted by the same code), the same initial design
-(the start point and each parameter moved by 10 % of its range), then each next
-point maximizes the expected improvement
+Jones, Schonlau and Welch (1998): the same DACE model (:mod:`optimizer_node.dace`)
+and the same loop and initial design (:mod:`optimizer_node.surrogate`: the start
+point and each parameter moved by 10 % of its range) as :mod:`optimizer_node.kriging`,
+then each next point maximizes the expected improvement
 
     EI(u) = (mu - f_best - xi) Phi(z) + s phi(z),   z = (mu - f_best - xi) / s,
 
@@ -17,7 +17,7 @@ the evaluated points (the "plug-in" EI), not the largest measured one: with a nu
 the model smooths, and one lucky measurement would otherwise set a bar that the
 model believes nowhere and EI would turn to pure exploration. EI is computed on the
 standardized values, so ``xi`` is in standard deviations of the told values (unit-
-free). It is maximized with the same multistart SLSQP in the normalized box as the
+free). It is maximized with the same multistart SLSQP in the unit cube as the
 kriging predictor (starts: the best evaluated points and the seeded set), with its
 analytic gradient ``Phi(z) grad mu + phi(z) grad s``.
 """
@@ -31,7 +31,8 @@ import numpy as np
 from scipy.special import ndtr
 
 from optimizer_node import validate
-from optimizer_node.kriging import DaceModel, SurrogateOptimizer, SurrogateSettings, maximize_in_box
+from optimizer_node.dace import DaceModel
+from optimizer_node.surrogate import SurrogateOptimizer, SurrogateSettings, maximize_in_box
 
 _INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
 
@@ -64,7 +65,7 @@ def expected_improvement(model: DaceModel, u: np.ndarray, best: float, xi: float
 
 @dataclass(frozen=True)
 class BayesSettings(SurrogateSettings):
-    """Settings of :class:`BayesOptimizer` (see :class:`~optimizer_node.kriging.SurrogateSettings` for the others).
+    """Settings of :class:`BayesOptimizer` (see :class:`~optimizer_node.surrogate.SurrogateSettings` for the others).
 
     - ``xi``: the improvement EI asks for beyond ``f_best``, in standard deviations
       of the told values [1]; 0.01 is the customary small margin (Lizotte 2008):

@@ -63,6 +63,14 @@ GAIT = Box(DEFAULT_LOWER, DEFAULT_UPPER)
 """The default gait box (A [rad], Φ [cycles], α_1 [1])."""
 
 
+def dace_data(n: int = 25, seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` seeded points in [0, 1]^3 and smooth values with 1 % noise: data for the DACE model's tests."""
+    rng = np.random.default_rng(seed)
+    points = rng.random((n, 3))
+    values = np.sin(3.0 * points[:, 0]) + points[:, 1] ** 2 - 0.5 * points[:, 2] + 0.01 * rng.standard_normal(n)
+    return points, values
+
+
 def run(optimizer, objective):
     """Ask/tell ``optimizer`` on ``objective`` until done; its result."""
     while not optimizer.done:

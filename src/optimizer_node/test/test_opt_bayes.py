@@ -7,13 +7,14 @@ import math
 
 import numpy as np
 import pytest
-from box_problems import BEYOND_UPPER_0, INTERIOR, SCALED, run
+from box_problems import BEYOND_UPPER_0, INTERIOR, SCALED, dace_data, run
 from scipy.integrate import quad
 from scipy.stats import norm
 
 from optimizer_node.ask_tell import Status
 from optimizer_node.bayes import BayesOptimizer, BayesSettings, expected_improvement
-from optimizer_node.kriging import KrigingOptimizer, KrigingSettings, fit_dace
+from optimizer_node.dace import fit_dace
+from optimizer_node.kriging import KrigingOptimizer, KrigingSettings
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START
 
 LOWER, UPPER, SPAN = SCALED.lower, SCALED.upper, SCALED.span
@@ -23,13 +24,6 @@ quadratic, normalized, face_optimum, evaluations_within = (
     SCALED.face_point,
     SCALED.evaluations_within,
 )
-
-
-def dace_data(n: int = 25, seed: int = 3):
-    rng = np.random.default_rng(seed)
-    points = rng.random((n, 3))
-    values = np.sin(3.0 * points[:, 0]) + points[:, 1] ** 2 - 0.5 * points[:, 2] + 0.01 * rng.standard_normal(n)
-    return points, values
 
 
 def box_settings(**overrides) -> BayesSettings:
