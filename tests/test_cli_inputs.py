@@ -176,3 +176,26 @@ def test_video_and_snapshot_numbers_are_bounded(tmp_path, capsys, args, message)
 def test_other_numbers_are_bounded(tmp_path, capsys, args, message):
     line = refused(args, capsys)
     assert message in line, line
+
+
+# --- flags that took any number (a negative step, a zero wall limit, a budget the operator refuses later) ---
+@pytest.mark.parametrize("args, message", [
+    (["oscillators", "--generations", "0"], "--generations '0': expected a whole number 1..1000"),
+    (["oscillators", "--seed", "-1"], "--seed '-1': expected a whole number 0..2147483647"),
+    (["oscillators", "--seconds", "0"], "--seconds '0': expected a number 0 < S <= 3600 s"),
+    (["oscillators", "--settle", "nan"], "--settle 'nan': expected a number 0..3600 s"),
+    (["drive", "--speed-step", "-0.05"], "--speed-step '-0.05': expected a number 0 < D <= 1 m/s"),
+    (["drive", "--turn-step", "0"], "--turn-step '0': expected a number 0 < T <= 2"),
+    (["drive", "--turn-full-scale", "0"], "--turn-full-scale '0': expected a number 0.01..100 rad/s"),
+    (["drive", "--seconds", "inf"], "--seconds 'inf': expected a number 0 < S <= 86400 s"),
+    (["drive", "--wall-limit", "0"], "--wall-limit '0': expected a number 0 < W <= 86400 s"),
+    (["drive", "--drop-window", "-1"], "--drop-window '-1': expected a number 0..600 s"),
+    (["drive", "--drop-ratio", "1.5"], "--drop-ratio '1.5': expected a number 0.01..0.99"),
+    (["drive", "--budget", "0"], "--budget '0': expected a whole number 1..200"),
+    (["library", "build", "--budget", "-1"], "--budget '-1': expected a whole number 0..10000"),
+    (["library", "build", "--jobs", "-1"], "--jobs '-1': expected a whole number 0..1024"),
+    (["optimize", "--budget", "10001"], "--budget '10001': expected a whole number 0..10000"),
+])
+def test_steps_limits_and_budgets_are_bounded(capsys, args, message):
+    line = refused(args, capsys)
+    assert message in line, line

@@ -22,27 +22,24 @@
 from __future__ import annotations
 
 import argparse
-import math
 import re
 import sys
 import time
 from pathlib import Path
 
+from amphibot.argtypes import bounded, even_pixels, frequency, gait_point, jobs, seed
 from amphibot.graph import MODES, TRACKERS, Graph, graph_specs, supervise
-from lab_core.gait import AMPLITUDE_GAIN_MAX, AMPLITUDE_SIDE_MAX_RAD, FREQUENCY_MAX_HZ, PHASE_LAG_MAX_CYCLES
+from lab_core.gait import AMPLITUDE_GAIN_MAX, AMPLITUDE_SIDE_MAX_RAD, PHASE_LAG_MAX_CYCLES
 from lab_core.worlds import WORLD_NAMES
+from optimizer_node.campaign import MAX_BUDGET
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER
-
-SEED_MAX = 2**31 - 1
-"""Largest --seed (numpy's seeds are non-negative; this one fits every integer the seed passes through)."""
 
 GAIT_BOX = ((0.0, 2 * AMPLITUDE_SIDE_MAX_RAD), (-PHASE_LAG_MAX_CYCLES, PHASE_LAG_MAX_CYCLES), (0.0, AMPLITUDE_GAIN_MAX))
 """What a straight gait (A rad, Phi cycles, alpha_1) may be (lab_core.gait.GaitParams: A = A_L + A_R)."""
 SEARCH_BOX = tuple(zip(DEFAULT_LOWER, DEFAULT_UPPER, strict=True))
 """The optimizers' search box (A rad, Phi cycles, alpha_1): where a start point must lie."""
-_POINT = (("A", " deg"), ("Phi", " cycles"), ("alpha_1", ""))
 
 
 class _Parser(argparse.ArgumentParser):
@@ -53,81 +50,8 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"amphibot: error: {message} (usage: {self.prog} -h)\n")
 
 
-def _point(flag: str, example: str, box, where: str):
-    """An argparse type: 'A_DEG,PHI,ALPHA1' -> (A rad, Phi cycles, alpha_1), each inside ``box`` (rad, cycles, 1)."""
-    def parse(text: str) -> tuple[float, float, float]:
-        try:
-            a_deg, phi, gain = (float(v) for v in text.split(","))
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{flag} {text!r}: expected A_DEG,PHI,ALPHA1, e.g. {example}") from None
-        point = (math.radians(a_deg), phi, gain)
-        for (name, unit), typed, value, (lo, hi) in zip(_POINT, (a_deg, phi, gain), point, box, strict=True):
-            if not lo <= value <= hi:  # NaN fails too
-                shown = (_degrees(lo, upper=False), _degrees(hi, upper=True)) if name == "A" else (f"{lo:g}", f"{hi:g}")
-                raise argparse.ArgumentTypeError(f"{flag} {text!r}: {name} = {typed:g}{unit} is outside {where} "
-                                                 f"{shown[0]}..{shown[1]}{unit}")
-        return point
-
-    return parse
-
-
-def _degrees(edge_rad: float, *, upper: bool) -> str:
-    """A box's edge [rad] in degrees to 6 digits, rounded into the box: typed back, it is accepted."""
-    deg = math.degrees(edge_rad)
-    text = f"{deg:g}"
-    outside = math.radians(float(text)) > edge_rad if upper else math.radians(float(text)) < edge_rad
-    if outside and deg:
-        step = 10.0 ** (math.floor(math.log10(abs(deg))) - 5)
-        text = f"{deg - step if upper else deg + step:g}"
-    return text
-
-
-_start_point = _point("--start", "30,0.75,0.5", SEARCH_BOX, "the search box")
-_gait = _point("--gait", "33,0.75,0.88", GAIT_BOX, "a gait's range")
-
-
-def _bounded(flag: str, lo: float, hi: float, unit: str = "", *, integer: bool = False, above_lo: bool = False,
-             below_hi: bool = False, symbol: str = "x", why: str = ""):
-    """An argparse type: a number in lo..hi (an end left out with ``above_lo`` / ``below_hi``); NaN and text refused.
-
-    The error names the flag and the range in the flag's units, e.g. ``--fps '0': expected a number 1..120``.
-    """
-    def parse(text: str) -> float:
-        try:
-            value = int(text) if integer else float(text)
-        except ValueError:
-            value = math.nan
-        if not ((lo < value if above_lo else lo <= value) and (value < hi if below_hi else value <= hi)):
-            kind = "a whole number" if integer else "a number"
-            low, high = (f"{lo}", f"{hi}") if integer else (f"{lo:g}", f"{hi:g}")
-            if above_lo or below_hi:
-                span = f"{low} {'<' if above_lo else '<='} {symbol} {'<' if below_hi else '<='} {high}{unit}"
-            else:
-                span = f"{low}..{high}{unit}"
-            raise argparse.ArgumentTypeError(f"{flag} {text!r}: expected {kind} {span}{why}")
-        return value
-
-    return parse
-
-
-_frequency = _bounded("--frequency", 0.0, FREQUENCY_MAX_HZ, " Hz", above_lo=True, symbol="F")
-"""--frequency: the CPG frequency of a gait, 0 < F <= 3 Hz (lab_core.gait.GaitParams)."""
-
-
-def _image_size(flag: str):
-    """An argparse type: an even number of pixels in video.IMAGE_RANGE_PX."""
-    from amphibot.video import IMAGE_RANGE_PX
-
-    bounded = _bounded(flag, *IMAGE_RANGE_PX, " px", integer=True)
-
-    def parse(text: str) -> int:
-        value = bounded(text)
-        if value % 2:
-            raise argparse.ArgumentTypeError(f"{flag} {text!r}: expected an even number of pixels "
-                                             f"(yuv420p halves it), {IMAGE_RANGE_PX[0]}..{IMAGE_RANGE_PX[1]} px")
-        return value
-
-    return parse
+_start_point = gait_point("--start", "30,0.75,0.5", SEARCH_BOX, "the search box")
+_gait = gait_point("--gait", "33,0.75,0.88", GAIT_BOX, "a gait's range")
 
 
 def _output(suffixes: tuple[str, ...]):
@@ -152,16 +76,16 @@ def _add_link_arguments(p: argparse.ArgumentParser, *, radio_needed: bool) -> No
 
     ms = LATENCY_MAX_S * 1e3
     if radio_needed:
-        loss = _bounded("--link-loss", 0.0, 1.0, below_hi=True, symbol="P",
+        loss = bounded("--link-loss", 0.0, 1.0, below_hi=True, symbol="P",
                         why=": at 1 every copy is lost and no gait ever reaches the robot")
     else:
-        loss = _bounded("--link-loss", 0.0, 1.0)
+        loss = bounded("--link-loss", 0.0, 1.0)
     p.add_argument("--link-loss", type=loss, default=0.0, metavar="P",
                    help="radio link: probability that one copy of a gait or of its acknowledgement is lost "
                         + ("(0 <= P < 1)" if radio_needed else "(0..1; 1: the radio is dead, no gait gets through)"))
-    p.add_argument("--link-latency-ms", type=_bounded("--link-latency-ms", 0.0, ms, " ms"), default=0.0, metavar="L",
+    p.add_argument("--link-latency-ms", type=bounded("--link-latency-ms", 0.0, ms, " ms"), default=0.0, metavar="L",
                    help="radio link: one-way latency [ms]; in lockstep the gait applies that much sim time later")
-    p.add_argument("--link-jitter-ms", type=_bounded("--link-jitter-ms", 0.0, ms, " ms"), default=0.0, metavar="J",
+    p.add_argument("--link-jitter-ms", type=bounded("--link-jitter-ms", 0.0, ms, " ms"), default=0.0, metavar="J",
                    help="radio link: extra one-way delay, uniform in [0, J) [ms]")
     p.add_argument("--link-seed", type=int, default=0, help="radio link: seed of the drop and jitter draws")
 
@@ -251,30 +175,20 @@ def _snapshots(args: argparse.Namespace) -> int:
     return run_snapshots(args)
 
 
-def _port(text: str) -> int:
-    try:
-        port = int(text)
-    except ValueError:
-        port = -1
-    if not 0 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"--foxglove {text!r}: expected a TCP port 0..65535 (0: any free port)")
-    return port
-
-
 def _add_gait_arguments(p: argparse.ArgumentParser, settle_s: float, suffixes: tuple[str, ...],
                         size: tuple[int, int]) -> None:
-    from amphibot.video import SECONDS_MAX_S
+    from amphibot.video import IMAGE_RANGE_PX, SECONDS_MAX_S
 
     p.add_argument("--world", choices=WORLD_NAMES, default="flat")
-    p.add_argument("--frequency", type=_frequency, default=1.0, help="CPG frequency [Hz]")
+    p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--gait", type=_gait, required=True, metavar="A_DEG,PHI,ALPHA1",
                    help="the gait: amplitude A [deg], phase lag Phi [cycles], head amplitude gain alpha_1")
-    p.add_argument("--settle", type=_bounded("--settle", 0.0, SECONDS_MAX_S, " s"), default=settle_s,
+    p.add_argument("--settle", type=bounded("--settle", 0.0, SECONDS_MAX_S, " s"), default=settle_s,
                    help=f"sim time before the first frame [s] (default {settle_s:g})")
     p.add_argument("-o", "--output", type=_output(suffixes), required=True,
                    help=f"the {'/'.join(suffixes)} file, in a folder that exists (an existing file is replaced)")
-    p.add_argument("--width", type=_image_size("--width"), default=size[0], help=f"image width [px], even (default {size[0]})")
-    p.add_argument("--height", type=_image_size("--height"), default=size[1],
+    p.add_argument("--width", type=even_pixels("--width", *IMAGE_RANGE_PX), default=size[0], help=f"image width [px], even (default {size[0]})")
+    p.add_argument("--height", type=even_pixels("--height", *IMAGE_RANGE_PX), default=size[1],
                    help=f"image height [px], even (default {size[1]})")
 
 
@@ -288,7 +202,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tracker", choices=TRACKERS, default="head")
     p.add_argument("--no-optimizer", action="store_true", help="start only the sim bridge, CPG and tracker")
     p.add_argument("--viewer", action="store_true", help="start the viewer node too (/tf, /viewer/markers)")
-    p.add_argument("--foxglove", type=_port, nargs="?", const=8765, default=None, metavar="PORT",
+    p.add_argument("--foxglove", type=bounded("--foxglove", 0, 65535, integer=True, why=" (a TCP port; 0: any free one)"), nargs="?", const=8765, default=None, metavar="PORT",
                    help="start the viewer with a Foxglove WebSocket server on 127.0.0.1:PORT (default 8765; "
                         "0: any free port); the viewer logs the app URL")
     p.add_argument("--record", metavar="DIR", help="record every topic into the rosbag2 bag DIR (`ros2 bag record -a`)")
@@ -299,20 +213,21 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("optimize", help="run one online gait optimization")
     p.add_argument("--world", choices=WORLD_NAMES, default="flat")
-    p.add_argument("--frequency", type=_frequency, default=1.0, help="CPG frequency [Hz]")
+    p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--optimizer", choices=OPTIMIZER_NAMES, default="powell")
     p.add_argument("--mode", choices=("lockstep", "realtime", "inprocess"), default="lockstep")
     p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None,
                    help="evaluation protocol (default: swim in water and ground_to_water, online elsewhere; "
                         "simulation: the seed's simulated protocol, from the start pose, never voided)")
-    p.add_argument("--budget", type=int, default=0, help="max valid evaluations (0: the optimizer's default)")
+    p.add_argument("--budget", type=bounded("--budget", 0, MAX_BUDGET, integer=True), default=0,
+                   help=f"max valid evaluations, 0..{MAX_BUDGET} (0: the optimizer's default)")
     p.add_argument("--start", type=_start_point, default=None, metavar="A_DEG,PHI,ALPHA1",
                    help="Powell's start point (default: the seed's centre point 30,0.75,0.5)")
     p.add_argument("--protocol-settings", default="", metavar="NAME=NUMBER,...",
                    help="protocol settings over the world's defaults for a new run, e.g. settle_s=2,measure_s=4 "
                         "(a resumed run keeps its stored ones)")
-    p.add_argument("--seed", type=_bounded("--seed", 0, SEED_MAX, integer=True), default=0, help="tracker noise seed")
-    p.add_argument("--noise", type=_bounded("--noise", 0.0, 1.0, " m"), default=0.0,
+    p.add_argument("--seed", type=seed, default=0, help="tracker noise seed")
+    p.add_argument("--noise", type=bounded("--noise", 0.0, 1.0, " m"), default=0.0,
                    help="tracker noise per axis [m], 0..1")
     p.add_argument("--tracker", choices=TRACKERS, default="head")
     p.add_argument("--attach", action="store_true", help="drive a graph started by `amphibot launch`")
@@ -329,9 +244,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("sweep", help="the seed's systematic grid through the in-process runner")
     p.add_argument("--world", choices=WORLD_NAMES, default="flat")
-    p.add_argument("--frequency", type=_frequency, default=1.0, help="CPG frequency [Hz]")
+    p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None)
-    p.add_argument("--jobs", type=_bounded("--jobs", 0, 1024, integer=True), default=0,
+    p.add_argument("--jobs", type=jobs, default=0,
                    help="parallel processes (0: one per core)")
     p.add_argument("--overlay", default=None, help="run folder whose evaluations are drawn on the heatmap")
     p.add_argument("--out", default="runs", help="folder for the sweep folder")
@@ -352,7 +267,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="speed and accuracy ratios measured side by side")
     p.add_argument("--json", action="store_true")
-    p.add_argument("--seconds", type=_bounded("--seconds", 0.0, 3600.0, " s", above_lo=True, symbol="S"), default=60.0,
+    p.add_argument("--seconds", type=bounded("--seconds", 0.0, 3600.0, " s", above_lo=True, symbol="S"), default=60.0,
                    help="length of the realtime and fixed-point runs [s]")
     p.set_defaults(func=_bench)
 
@@ -388,17 +303,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("video", help="render a gait to an MP4 (headless MuJoCo, libx264)")
     _add_gait_arguments(p, settle_s=0.0, suffixes=VIDEO_SUFFIXES, size=(640, 480))
-    p.add_argument("--seconds", type=_bounded("--seconds", 0.0, SECONDS_MAX_S, " s", above_lo=True, symbol="S"),
+    p.add_argument("--seconds", type=bounded("--seconds", 0.0, SECONDS_MAX_S, " s", above_lo=True, symbol="S"),
                    default=10.0, help="length of the clip [s of sim time]")
     p.add_argument("--camera", choices=CAMERAS, default="follow")
-    p.add_argument("--fps", type=_bounded("--fps", *FPS_RANGE), default=30.0, help="frames per second of sim time")
+    p.add_argument("--fps", type=bounded("--fps", *FPS_RANGE), default=30.0, help="frames per second of sim time")
     p.set_defaults(func=_video)
 
     p = sub.add_parser("snapshots", help="the body every 0.12 s on one image (seed fig. 7 style), a PNG")
     _add_gait_arguments(p, settle_s=2.0, suffixes=SNAPSHOT_SUFFIXES, size=(1200, 400))
-    p.add_argument("--seconds", type=_bounded("--seconds", 0.0, SNAPSHOT_SPAN_MAX_S, " s"), default=None,
+    p.add_argument("--seconds", type=bounded("--seconds", 0.0, SNAPSHOT_SPAN_MAX_S, " s"), default=None,
                    help="span of the snapshots [s] (default: one gait period)")
-    p.add_argument("--every", type=_bounded("--every", *EVERY_RANGE_S, " s"), default=SNAPSHOT_EVERY_S,
+    p.add_argument("--every", type=bounded("--every", *EVERY_RANGE_S, " s"), default=SNAPSHOT_EVERY_S,
                    help="time between snapshots [s]")
     p.add_argument("--camera", choices=SNAPSHOT_CAMERAS, default="top")
     p.set_defaults(func=_snapshots)

@@ -32,15 +32,8 @@ import statistics
 import time
 from pathlib import Path
 
-from amphibot.reproduce import (
-    Unit,
-    Workers,
-    add_grid_arguments,
-    add_study_arguments,
-    add_worker_arguments,
-    grid_units,
-    number,
-)
+from amphibot.argtypes import bounded, frequency
+from amphibot.reproduce import Unit, Workers, add_grid_arguments, add_study_arguments, add_worker_arguments, grid_units
 from amphibot.study_folder import open_study, read_units
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
@@ -59,10 +52,9 @@ TARGET_FRACTION = 0.95
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``amphibot compare`` options."""
     p.add_argument("--world", choices=tuple(WORLD_PROTOCOLS), default="flat")
-    p.add_argument("--frequency", type=number("--frequency", 0.0, 3.0, " Hz", above_lo=True), default=1.0,
-                   help="CPG frequency [Hz]")
+    p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--optimizers", default=",".join(DEFAULT_OPTIMIZERS), help="comma-separated optimizer names")
-    p.add_argument("--seeds", type=number("--seeds", 1, 100, integer=True), default=5,
+    p.add_argument("--seeds", type=bounded("--seeds", 1, 100, integer=True), default=5,
                    help="runs per optimizer (noise and optimizer seeds 0..N-1), 1..100")
     add_study_arguments(p)
     p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None, help="override the world's protocol")

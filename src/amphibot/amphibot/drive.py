@@ -24,8 +24,13 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+from amphibot.argtypes import bounded
+from amphibot.graph import MODES
 from lab_core.worlds import WORLD_NAMES
+from optimizer_node.operator_core import REOPTIMIZE_BUDGET_RANGE, SETTING_RANGES
 
+DAY_S = 86_400.0
+"""Longest --seconds and --wall-limit of a headless drive [s]."""
 KEYS_HELP = ("w/up faster  s/down slower  a/left d/right turn  space straight\n"
              "x stop  e environment  r re-optimize  q quit")
 
@@ -253,13 +258,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--world", choices=WORLD_NAMES, default="flat", help="the world the sim runs")
     p.add_argument("--environment", default="flat", help="the library environment to start with")
     p.add_argument("--library", default="runs/gait_library.sqlite", help="the gait library (amphibot library build)")
-    p.add_argument("--mode", choices=("realtime", "lockstep"), default="realtime",
+    p.add_argument("--mode", choices=MODES, default="realtime",
                    help="realtime: paced to the wall clock; lockstep: as fast as the graph goes")
     p.add_argument("--attach", action="store_true", help="drive a running graph with an operator node")
     p.add_argument("--speed", type=float, default=0.0, help="wanted speed at the start [m/s], 0 .. the environment's top speed in the library")
-    p.add_argument("--speed-step", type=float, default=0.05, help="speed change per key [m/s]")
-    p.add_argument("--turn-step", type=float, default=0.25, help="turning input change per key (of -1..1)")
-    p.add_argument("--turn-full-scale", type=float, default=1.0, help="angular.z of a full turning input [rad/s]")
+    p.add_argument("--speed-step", type=bounded("--speed-step", 0.0, 1.0, " m/s", above_lo=True, symbol="D"),
+                   default=0.05, help="speed change per key [m/s], 0 < D <= 1")
+    p.add_argument("--turn-step", type=bounded("--turn-step", 0.0, 2.0, above_lo=True, symbol="T"), default=0.25,
+                   help="turning input change per key (of -1..1), 0 < T <= 2")
+    p.add_argument("--turn-full-scale",
+                   type=bounded("--turn-full-scale", *SETTING_RANGES["turn_full_scale_rad_s"], " rad/s"), default=1.0,
+                   help="angular.z of a full turning input [rad/s]")
     p.add_argument("--blocked-joint", type=int, default=0, choices=range(0, 8), metavar="0..7",
                    help="a damaged module: this joint's servo holds 0 rad (0: none)")
     p.add_argument("--auto-reoptimize", action="store_true", help="re-optimize on a speed drop without asking")
@@ -267,9 +276,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--headless", action="store_true",
                    help="no terminal UI: drive straight at --speed, print a speed drop and a re-optimization, "
                         "end with the status as JSON (after the re-optimized gait is measured, or --seconds)")
-    p.add_argument("--seconds", type=float, default=600.0, help="--headless: sim time to drive at most [s]")
-    p.add_argument("--wall-limit", type=float, default=900.0, help="--headless: wall time at most [s]")
-    p.add_argument("--drop-window", type=float, default=None, help="the operator's drop_window_s [s]")
-    p.add_argument("--drop-ratio", type=float, default=None, help="the operator's drop_ratio")
-    p.add_argument("--budget", type=int, default=None, help="the operator's reoptimize_budget")
+    p.add_argument("--seconds", type=bounded("--seconds", 0.0, DAY_S, " s", above_lo=True, symbol="S"), default=600.0,
+                   help="--headless: sim time to drive at most [s]")
+    p.add_argument("--wall-limit", type=bounded("--wall-limit", 0.0, DAY_S, " s", above_lo=True, symbol="W"),
+                   default=900.0, help="--headless: wall time at most [s]")
+    p.add_argument("--drop-window", type=bounded("--drop-window", *SETTING_RANGES["drop_window_s"], " s"), default=None,
+                   help="the operator's drop_window_s [s]")
+    p.add_argument("--drop-ratio", type=bounded("--drop-ratio", *SETTING_RANGES["drop_ratio"]), default=None,
+                   help="the operator's drop_ratio")
+    p.add_argument("--budget", type=bounded("--budget", *REOPTIMIZE_BUDGET_RANGE, integer=True), default=None,
+                   help="the operator's reoptimize_budget")
     p.add_argument("--follow", action="store_true", help="the tracker follows the robot beyond the arena")

@@ -18,7 +18,10 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from amphibot.argtypes import bounded, jobs, numbers
+from lab_core.gait import FREQUENCY_MAX_HZ
 from lab_core.worlds import WORLD_NAMES
+from optimizer_node.campaign import MAX_BUDGET
 from optimizer_node.library import GaitLibrary, LibraryGait, check_library, code_version
 
 DEFAULT_LIBRARY = "runs/gait_library.sqlite"
@@ -122,17 +125,6 @@ def optimize_frequency(world: str, frequency_hz: float, optimizer: str, protocol
             "best_speed_mps": None if result.best_value is None else float(result.best_value),
             "evaluations": len(valid), "voided": len(records) - len(valid), "sim_s": outcome.sim_s,
             "wall_s": time.monotonic() - t0}
-
-
-def _frequencies(text: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--frequencies {text!r}: expected comma-separated Hz, e.g. 0.2,0.6,1.0") from None
-    bad = [v for v in values if not (math.isfinite(v) and 0.0 < v <= 3.0)]
-    if not values or bad:
-        raise argparse.ArgumentTypeError(f"--frequencies {text!r}: each must be 0 < f <= 3 Hz")
-    return values
 
 
 def run_build(args: argparse.Namespace) -> int:
@@ -351,13 +343,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     q = command("build", "fill the library by optimizing at several frequencies (parallel, in process)", run_build)
     q.add_argument("--world", choices=WORLD_NAMES, default="flat")
     q.add_argument("--environment", default=None, help="library key (default: the world)")
-    q.add_argument("--frequencies", type=_frequencies, default=_frequencies(DEFAULT_FREQUENCIES),
+    q.add_argument("--frequencies", type=numbers("--frequencies", 0.0, FREQUENCY_MAX_HZ, " Hz", above_lo=True, symbol="f"),
+                   default=DEFAULT_FREQUENCIES,
                    help=f"comma-separated CPG frequencies [Hz] (default {DEFAULT_FREQUENCIES})")
     q.add_argument("--optimizer", choices=OPTIMIZER_NAMES, default="powell")
     q.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None,
                    help="evaluation protocol (default: swim in water, online elsewhere)")
-    q.add_argument("--budget", type=int, default=0, help="max valid evaluations per frequency (0: optimizer default)")
-    q.add_argument("--jobs", type=int, default=0, help="parallel processes (0: one per core)")
+    q.add_argument("--budget", type=bounded("--budget", 0, MAX_BUDGET, integer=True), default=0,
+                   help=f"max valid evaluations per frequency, 0..{MAX_BUDGET} (0: optimizer default)")
+    q.add_argument("--jobs", type=jobs, default=0, help="parallel processes (0: one per core)")
     q.add_argument("--preset", default="build", help="label stored with each gait")
     q.add_argument("--runs-dir", default="runs", help="folder for the build's run stores")
     q.add_argument("--json", action="store_true")

@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from amphibot.argtypes import bounded, seed
+
 THESIS_TABLE_4_4 = {  # seed 001, table 4.4: model -> (number of parameters, best approximation)
     "van_der_pol": (28, 27.25),
     "rayleigh": (28, 26.32),
@@ -38,15 +40,22 @@ THESIS_TABLE_4_4 = {  # seed 001, table 4.4: model -> (number of parameters, bes
 LABELS = {"phase": "phase (seed 000)", "van_der_pol": "Van der Pol", "rayleigh": "Rayleigh",
           "matsuoka": "Matsuoka", "duffing": "Duffing", "sine": "time-indexed sine"}
 REFERENCE_LABELS = {"phase": "phase-oscillator CPG", "square": "square-ish wave"}
+GENERATIONS_MAX = 1000
+"""Most --generations (the thesis ran 50)."""
+CRAWL_MAX_S = 3600.0
+"""Longest --seconds (and --settle) of a crawl [s of sim time]."""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--generations", type=int, default=None, help="GA generations (default 50, the thesis'; 2 with --quick)")
+    p.add_argument("--generations", type=bounded("--generations", 1, GENERATIONS_MAX, integer=True), default=None,
+                   help=f"GA generations, 1..{GENERATIONS_MAX} (default 50, the thesis'; 2 with --quick)")
     p.add_argument("--quick", action="store_true",
                    help="a smoke run: 2 generations of 2 x parameters, 6 s crawls, 15 s of jumps")
-    p.add_argument("--seed", type=int, default=0, help="seed of the genetic algorithm")
-    p.add_argument("--seconds", type=float, default=None, help="crawl length [s of sim time] (default 20)")
-    p.add_argument("--settle", type=float, default=None, help="crawl settle before the speed is measured [s] (default 5)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the genetic algorithm")
+    p.add_argument("--seconds", type=bounded("--seconds", 0.0, CRAWL_MAX_S, " s", above_lo=True, symbol="S"),
+                   default=None, help="crawl length [s of sim time] (default 20)")
+    p.add_argument("--settle", type=bounded("--settle", 0.0, CRAWL_MAX_S, " s"), default=None,
+                   help="crawl settle before the speed is measured [s] (default 5), below --seconds")
     p.add_argument("--out", default="", help="output folder (default: runs/oscillators-<time>)")
     p.add_argument("--json", action="store_true", help="print the results as one JSON object")
 

@@ -38,13 +38,15 @@ import math
 import os
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
+from amphibot.argtypes import bounded, jobs, numbers, seed
 from amphibot.conditions import CONDITIONS, get_conditions
 from amphibot.study_folder import open_study, read_units
 from amphibot.sweep import GRID_AMPLITUDES_DEG, GRID_PHASE_LAGS
+from optimizer_node.campaign import MAX_BUDGET
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER
 
 DEFAULT_NOISE_STD_M = 0.01
@@ -52,9 +54,6 @@ DEFAULT_NOISE_STD_M = 0.01
 
 DEFAULT_BUDGET = 40
 """Powell's evaluation budget per run (the issue's bound; the seed used 9 to 37)."""
-
-MAX_BUDGET = 10_000
-"""The largest ``--budget`` (``optimizer_node.campaign.Request``'s bound)."""
 
 SCHEDULER_TIMEOUT_S = 10.0
 """Default wait for a Dask scheduler to answer [s]."""
@@ -268,24 +267,6 @@ class Workers:
             yield result
 
 
-def number(flag: str, lo: float, hi: float, unit: str = "", integer: bool = False,
-           above_lo: bool = False) -> Callable[[str], float]:
-    """An argparse type: a number in lo..hi (above lo only, with ``above_lo``); NaN and text are refused."""
-    def parse(text: str) -> float:
-        try:
-            value = int(text) if integer else float(text)
-        except ValueError:
-            value = math.nan
-        if not (lo < value <= hi if above_lo else lo <= value <= hi):  # NaN fails too
-            kind = "a whole number" if integer else "a number"
-            fmt = "d" if integer else "g"
-            span = f"above {lo:{fmt}} up to {hi:{fmt}}" if above_lo else f"{lo:{fmt}}..{hi:{fmt}}"
-            raise argparse.ArgumentTypeError(f"{flag} {text!r}: expected {kind} {span}{unit}")
-        return value
-
-    return parse
-
-
 def scheduler_address(text: str) -> str:
     """An argparse type: ``tcp://HOST:PORT`` or ``local``."""
     if text != "local" and not text.startswith("tcp://"):
@@ -295,45 +276,31 @@ def scheduler_address(text: str) -> str:
 
 def add_worker_arguments(p: argparse.ArgumentParser) -> None:
     """--jobs, --scheduler, --scheduler-timeout (``amphibot reproduce`` and ``compare``)."""
-    p.add_argument("--jobs", type=number("--jobs", 0, 1024, integer=True), default=0,
+    p.add_argument("--jobs", type=jobs, default=0,
                    help="parallel worker processes (0: one per core)")
     p.add_argument("--scheduler", type=scheduler_address, default=None, metavar="ADDR|local",
                    help="run on a Dask cluster: tcp://HOST:PORT, or 'local' for a LocalCluster")
-    p.add_argument("--scheduler-timeout", type=number("--scheduler-timeout", 0, 600, " s", above_lo=True),
+    p.add_argument("--scheduler-timeout", type=bounded("--scheduler-timeout", 0, 600, " s", above_lo=True),
                    default=SCHEDULER_TIMEOUT_S, metavar="S",
                    help=f"wait this long for the Dask scheduler to answer (default {SCHEDULER_TIMEOUT_S:g} s)")
 
 
 def add_study_arguments(p: argparse.ArgumentParser) -> None:
     """--budget and --noise (``amphibot reproduce`` and ``compare``)."""
-    p.add_argument("--budget", type=number("--budget", 1, MAX_BUDGET, integer=True), default=DEFAULT_BUDGET,
+    p.add_argument("--budget", type=bounded("--budget", 1, MAX_BUDGET, integer=True), default=DEFAULT_BUDGET,
                    help=f"max valid evaluations per run (1..{MAX_BUDGET})")
-    p.add_argument("--noise", type=number("--noise", 0.0, 1.0, " m"), default=DEFAULT_NOISE_STD_M,
+    p.add_argument("--noise", type=bounded("--noise", 0.0, 1.0, " m"), default=DEFAULT_NOISE_STD_M,
                    help="tracker noise per axis [m]")
-
-
-def _floats(flag: str, lo: float, hi: float, unit: str) -> Callable[[str], tuple[float, ...]]:
-    def parse(text: str) -> tuple[float, ...]:
-        try:
-            values = tuple(float(v) for v in text.split(",") if v.strip())
-        except ValueError:
-            values = ()
-        if not values or not all(lo <= v <= hi for v in values):  # NaN fails too
-            raise argparse.ArgumentTypeError(f"{flag} {text!r}: expected comma-separated numbers {lo:g}..{hi:g}{unit}")
-        return values
-
-    return parse
 
 
 def add_grid_arguments(p: argparse.ArgumentParser) -> None:
     """--grid-amplitudes and --grid-phase-lags: the grid's cells, inside the search box (``reproduce``, ``compare``)."""
     # Rounded: the box is in rad, and degrees(radians(60)) is 59.99999999999999.
     a_lo, a_hi = (round(math.degrees(v), 9) for v in (DEFAULT_LOWER[0], DEFAULT_UPPER[0]))
-    p.add_argument("--grid-amplitudes", type=_floats("--grid-amplitudes", a_lo, a_hi, " deg"),
+    p.add_argument("--grid-amplitudes", type=numbers("--grid-amplitudes", a_lo, a_hi, " deg"),
                    default=GRID_AMPLITUDES_DEG, metavar="DEG,...",
                    help="grid amplitudes [deg] (default: the seed's 10..60)")
-    p.add_argument("--grid-phase-lags", type=_floats("--grid-phase-lags", DEFAULT_LOWER[1], DEFAULT_UPPER[1],
-                                                     " cycles"),
+    p.add_argument("--grid-phase-lags", type=numbers("--grid-phase-lags", DEFAULT_LOWER[1], DEFAULT_UPPER[1], " cycles"),
                    default=GRID_PHASE_LAGS, metavar="PHI,...",
                    help="grid total phase lags [cycles] (default: the seed's 0.25..1.5)")
 
@@ -342,10 +309,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``amphibot reproduce`` options."""
     p.add_argument("--list", action="store_true", help="list the conditions and exit")
     p.add_argument("--conditions", default="", help="comma-separated condition names (default: all ten)")
-    p.add_argument("--runs", type=number("--runs", 1, 100, integer=True), default=5,
+    p.add_argument("--runs", type=bounded("--runs", 1, 100, integer=True), default=5,
                    help="Powell runs per condition (differing by noise seed), 1..100")
     add_study_arguments(p)
-    p.add_argument("--seed", type=number("--seed", 0, 2**31 - 1, integer=True), default=0,
+    p.add_argument("--seed", type=seed, default=0,
                    help="noise seed of run 0 (run k: seed + k)")
     add_worker_arguments(p)
     p.add_argument("--mode", choices=("inprocess", "lockstep"), default="inprocess",

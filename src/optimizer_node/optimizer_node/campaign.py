@@ -19,6 +19,9 @@ from optimizer_node.protocols import PROTOCOL_NAMES, make_protocol
 from optimizer_node.space import SEED_START
 from optimizer_node.store import EvaluationRecord, RunStore
 
+MAX_BUDGET = 10_000
+"""Most valid evaluations one request may ask for."""
+
 
 @dataclass(frozen=True)
 class Request:
@@ -51,8 +54,8 @@ class Request:
             raise ValueError(f"optimizer = {self.optimizer!r}, allowed: {', '.join(OPTIMIZER_NAMES)}")
         if self.protocol is not None and self.protocol not in PROTOCOL_NAMES:
             raise ValueError(f"protocol = {self.protocol!r}, allowed: {', '.join(PROTOCOL_NAMES)}")
-        if not (isinstance(self.budget, int) and 0 <= self.budget <= 10_000):
-            raise ValueError(f"budget = {self.budget!r}, allowed 0..10000 evaluations")
+        if not (isinstance(self.budget, int) and 0 <= self.budget <= MAX_BUDGET):
+            raise ValueError(f"budget = {self.budget!r}, allowed 0..{MAX_BUDGET} evaluations")
         if self.protocol_overrides:
             make_protocol(self.protocol_name, **self.protocol_settings())
 

@@ -43,6 +43,15 @@ def environment_functions(library_path: str | os.PathLike[str], environment: str
         return InterfaceFunctions(lib.require(environment))
 
 
+SETTING_RANGES: dict[str, tuple[float, float]] = {
+    "turn_full_scale_rad_s": (0.01, 100.0), "accel_mps2": (1e-3, 100.0), "turn_rate_per_s": (1e-3, 100.0),
+    "speed_window_s": (0.5, 60.0), "drop_ratio": (0.01, 0.99), "drop_window_s": (0.0, 600.0), "settle_s": (0.0, 600.0),
+}
+"""Allowed (low, high) of each :class:`OperatorSettings` field, inclusive, in its unit: the node's parameter ranges too."""
+REOPTIMIZE_BUDGET_RANGE: tuple[int, int] = (1, 200)
+"""Allowed evaluations of a re-optimization (the operator node's ``reoptimize_budget``), inclusive."""
+
+
 @dataclass(frozen=True)
 class OperatorSettings:
     """Settings of the operator (the node's parameters of the same names).
@@ -61,10 +70,7 @@ class OperatorSettings:
     settle_s: float = 4.0
 
     def __post_init__(self) -> None:
-        checks = (("turn_full_scale_rad_s", 0.01, 100.0), ("accel_mps2", 1e-3, 100.0), ("turn_rate_per_s", 1e-3, 100.0),
-                  ("speed_window_s", 0.5, 60.0), ("drop_ratio", 0.01, 0.99), ("drop_window_s", 0.0, 600.0),
-                  ("settle_s", 0.0, 600.0))
-        for name, low, high in checks:
+        for name, (low, high) in SETTING_RANGES.items():
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
                     math.isfinite(value) and low <= value <= high):

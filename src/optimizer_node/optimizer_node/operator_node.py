@@ -23,7 +23,13 @@ from lab_core.ros import RELIABLE, SERVICE_QOS, gait_from_msg, gait_to_msg, ns_f
 from optimizer_node.campaign import Request, gait_of
 from optimizer_node.interface import InterfaceFunctions
 from optimizer_node.library import GaitLibrary, LibraryError, LibraryGait, code_version
-from optimizer_node.operator_core import OperatorCore, OperatorSettings, environment_functions
+from optimizer_node.operator_core import (
+    REOPTIMIZE_BUDGET_RANGE,
+    SETTING_RANGES,
+    OperatorCore,
+    OperatorSettings,
+    environment_functions,
+)
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
 from optimizer_node.space import SEED_START
@@ -44,8 +50,8 @@ def optimize_goal(request: Request) -> Optimize.Goal:
     return goal
 
 
-_CORE_PARAMS = ("turn_full_scale_rad_s", "accel_mps2", "turn_rate_per_s", "speed_window_s", "drop_ratio",
-                "drop_window_s", "settle_s")
+_CORE_PARAMS = tuple(SETTING_RANGES)
+"""The parameters that are OperatorSettings' fields."""
 
 
 class OperatorNode(Node):
@@ -106,22 +112,19 @@ class OperatorNode(Node):
                             "'operator' (list it in the CPG's lockstep_participants)")
         environment = rw("environment", "flat", "library key whose interface functions drive the robot")
         rw("auto_reoptimize", False, "start the re-optimization on a speed drop without being asked")
-        rw("reoptimize_budget", 12, "evaluations of a re-optimization", 1, 200)
+        rw("reoptimize_budget", 12, "evaluations of a re-optimization", *REOPTIMIZE_BUDGET_RANGE)
         rw("reoptimize_optimizer", "powell", f"optimizer of a re-optimization: {', '.join(OPTIMIZER_NAMES)}")
         rw("reoptimize_protocol", "", f"protocol of a re-optimization: {', '.join(PROTOCOL_NAMES)} ('' = default)")
         rw("new_environment", "", "library key for a re-optimized gait ('' = <environment>+reoptimized)")
         rw("reposition_after", True, "after a re-optimization, put the robot back at the start pose, straight")
         defaults = OperatorSettings()
-        ranges = {"turn_full_scale_rad_s": (0.01, 100.0), "accel_mps2": (0.001, 100.0), "turn_rate_per_s": (0.001, 100.0),
-                  "speed_window_s": (0.5, 60.0), "drop_ratio": (0.01, 0.99), "drop_window_s": (0.0, 600.0),
-                  "settle_s": (0.0, 600.0)}
         texts = {"turn_full_scale_rad_s": "angular.z for a full turning input [rad/s]",
                  "accel_mps2": "rate limit of the wanted speed [m/s^2]", "turn_rate_per_s": "rate limit of the turn [1/s]",
                  "speed_window_s": "window of the measured speed [s]",
                  "drop_ratio": "speed drop: measured below this share of the prediction [1]",
                  "drop_window_s": "speed drop: for this long [s of sim time]",
                  "settle_s": "after a gait change, judge nothing for this long [s]"}
-        values = {n: rw(n, float(getattr(defaults, n)), texts[n], *ranges[n]) for n in _CORE_PARAMS}
+        values = {n: rw(n, float(getattr(defaults, n)), texts[n], *SETTING_RANGES[n]) for n in _CORE_PARAMS}
         self._core = OperatorCore(self._functions(environment), OperatorSettings(**values))
         self._environment = environment
         self._state = "driving"
