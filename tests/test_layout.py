@@ -54,7 +54,7 @@ PACKAGES: dict[str, Package] = {
     ),
     "viewer_node": Package(ros_side=("node",), core=("scene", "foxglove_link"), node=True),
     # The entry script: the graph benchmark and the DDS optimize client are its ROS side.
-    "amphibot": Package(ros_side=("bench", "dds_probe", "drive", "optimize"), core=("cli", "graph", "inprocess", "reproduce", "sweep", "video")),
+    "amphibot": Package(ros_side=("bench", "dds_probe", "drive", "optimize"), core=("argtypes", "cli", "graph", "inprocess", "reproduce", "sweep", "video")),
     # The ros2 CLI: its DDS verbs are ROS-side; the fast path (argument parsing, run, pkg,
     # interface show, message YAML, bag's verb table and `bag info`) must not load rclpy.
     "amphibot_ros2cli": Package(
