@@ -43,6 +43,11 @@ widened by half its length on both sides, which keeps the population's spread fr
 collapsing, and clipping the widened interval puts genes exactly on a bound where the
 optimum is there.
 
+The operators are functions of this module, for every GA of the project:
+:func:`shifted_fitness` (step 2), :func:`roulette_select`, :func:`blend_crossover` and
+:func:`uniform_mutation` (step 4), each on genes in ``[0, 1]`` and drawing from the
+``numpy`` ``Generator`` it is given, in a documented order.
+
 All random draws come from one ``numpy`` ``Generator(PCG64(seed))`` in a fixed
 order, and breeding starts only when a generation's last value is told: the asked
 points are a pure function of the seed and the told values (replay = resume).
@@ -59,14 +64,75 @@ from optimizer_node import validate
 from optimizer_node.ask_tell import AskTellOptimizer, Status
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, UnitBox
 
-_FITNESS_FLOOR = 0.1
-"""Weight of the population's worst individual, as a fraction of the value spread."""
+FITNESS_FLOOR = 0.1
+"""Weight of the population's worst individual in :func:`shifted_fitness`, as a fraction of the value spread."""
 
-_BLX_ALPHA = 0.5
-"""Widening of the parents' interval on each side in blend crossover, as a fraction of its length."""
+BLX_ALPHA = 0.5
+"""Widening of the parents' interval on each side in :func:`blend_crossover`, as a fraction of its length."""
 
 _DRAWS_PER_CHILD = 50
 """Draws per place before duplicate elimination gives up and accepts a copy (see :meth:`GeneticOptimizer._breed`)."""
+
+
+def shifted_fitness(values: np.ndarray, floor: float = FITNESS_FLOOR) -> np.ndarray:
+    """Roulette weights of maximized values of any sign: ``value - min + floor * (max - min)``.
+
+    ``values``: one per individual, in the objective's unit (a speed, m/s, may be
+    negative); ``floor`` [1] is the worst individual's weight as a fraction of the
+    spread, so it is still chosen now and then. Adding a constant to every value
+    changes no weight; equal values give equal weights (all 1).
+    """
+    values = np.asarray(values, dtype=float)
+    spread = np.ptp(values)
+    if spread > 0.0:
+        return values - values.min() + floor * spread
+    return np.ones(values.size)
+
+
+def roulette_select(
+    weights: np.ndarray, rng: np.random.Generator, size: int | tuple[int, ...] | None = None
+) -> np.integer | np.ndarray:
+    """Indices of individuals drawn by independent roulette-wheel spins, with replacement.
+
+    ``weights`` (one per individual, >= 0, any unit) are made probabilities by their
+    sum; all zero stands for all equal. ``size`` as numpy's: ``None`` for one index,
+    else an array of that shape. One ``rng.random`` draw per index, in order, so
+    ``size=(k, 2)`` draws what ``2 k`` single spins draw.
+    """
+    weights = np.asarray(weights, dtype=float)
+    if not weights.any():
+        weights = np.ones(weights.size)
+    return rng.choice(weights.size, size=size, p=weights / weights.sum())
+
+
+def blend_crossover(
+    first: np.ndarray, second: np.ndarray, rng: np.random.Generator, alpha: float = BLX_ALPHA
+) -> np.ndarray:
+    """BLX-alpha (Eshelman and Schaffer 1993): two children of each pair of parents, genes in ``[0, 1]``.
+
+    ``first`` and ``second`` are genes in ``[0, 1]`` (fractions of each parameter's
+    range), one pair of parents or a stack of pairs (same shape). Each child gene is
+    uniform in the parents' interval widened by ``alpha`` [fraction of its length] on
+    both sides, then clipped into ``[0, 1]`` (so a gene can land exactly on a bound).
+    Returns shape ``(2, *first.shape)``: the first children, then the second ones,
+    from one ``rng.uniform`` call of that shape.
+    """
+    low, high = np.minimum(first, second), np.maximum(first, second)
+    reach = alpha * (high - low)
+    return UnitBox.clip(rng.uniform(low - reach, high + reach, size=(2, *low.shape)))
+
+
+def uniform_mutation(genes: np.ndarray, probability: float, rng: np.random.Generator) -> np.ndarray:
+    """A copy of ``genes`` (in ``[0, 1]``, any shape) with each gene redrawn uniformly with ``probability``.
+
+    The real-coded analogue of a bit flip: ``probability`` [1] per gene. Draws
+    ``rng.random(genes.shape)`` to choose the genes, then one ``rng.random`` per chosen
+    gene, in C order, for its new value in ``[0, 1)``.
+    """
+    mutated_genes = np.array(genes, dtype=float)
+    mutated = rng.random(mutated_genes.shape) < probability
+    mutated_genes[mutated] = rng.random(int(np.count_nonzero(mutated)))
+    return mutated_genes
 
 
 @dataclass(frozen=True)
@@ -191,12 +257,7 @@ class GeneticOptimizer(AskTellOptimizer):
     def _breed(self) -> np.ndarray:
         """The next population: the elite, then children of roulette-selected parents."""
         size = self._settings.population
-        worst, spread = self._values.min(), np.ptp(self._values)
-        if spread > 0.0:
-            fitness = self._values - worst + _FITNESS_FLOOR * spread
-        else:
-            fitness = np.ones(size)
-        probabilities = fitness / fitness.sum()
+        fitness = shifted_fitness(self._values)
         elite = self._population[int(np.argmax(self._values))]
         children = [elite]
         seen = set(self._cache) | {self._box.from_unit(elite).tobytes()}
@@ -204,7 +265,7 @@ class GeneticOptimizer(AskTellOptimizer):
         # child is a copy, and the elimination must not loop for ever.
         draws_left = _DRAWS_PER_CHILD * size
         while len(children) < size:
-            for child in self._offspring(probabilities):
+            for child in self._offspring(fitness):
                 key = self._box.from_unit(child).tobytes()
                 draws_left -= 1
                 if len(children) < size and (key not in seen or draws_left < 0):
@@ -212,17 +273,12 @@ class GeneticOptimizer(AskTellOptimizer):
                     seen.add(key)
         return np.array(children)
 
-    def _offspring(self, probabilities: np.ndarray) -> np.ndarray:
+    def _offspring(self, fitness: np.ndarray) -> np.ndarray:
         """Two children: roulette-wheel parents, blend crossover or copy, uniform mutation."""
-        size = self._settings.population
-        first = self._population[self._rng.choice(size, p=probabilities)]
-        second = self._population[self._rng.choice(size, p=probabilities)]
+        first = self._population[roulette_select(fitness, self._rng)]
+        second = self._population[roulette_select(fitness, self._rng)]
         if self._rng.random() < self._settings.crossover_probability:
-            low, high = np.minimum(first, second), np.maximum(first, second)
-            reach = _BLX_ALPHA * (high - low)
-            children = self._rng.uniform(low - reach, high + reach, size=(2, first.size))
+            children = blend_crossover(first, second, self._rng)
         else:
             children = np.array([first, second])
-        mutated = self._rng.random(children.shape) < self._settings.mutation_probability
-        children[mutated] = self._rng.random(int(np.count_nonzero(mutated)))
-        return UnitBox.clip(children)
+        return uniform_mutation(children, self._settings.mutation_probability, self._rng)

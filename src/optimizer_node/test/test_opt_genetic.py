@@ -1,4 +1,4 @@
-"""Genetic algorithm ask/tell on concave quadratics, negative speeds, selection and elite (the contract: test_opt_contract)."""
+"""Genetic algorithm: its operators, and ask/tell on concave quadratics, negative speeds, selection and elite (the contract: test_opt_contract)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,16 @@ import pytest
 from box_problems import BEYOND_UPPER_0, GAIT, INTERIOR, run
 
 from optimizer_node.ask_tell import Status
-from optimizer_node.genetic import GeneticOptimizer, GeneticSettings
+from optimizer_node.genetic import (
+    BLX_ALPHA,
+    FITNESS_FLOOR,
+    GeneticOptimizer,
+    GeneticSettings,
+    blend_crossover,
+    roulette_select,
+    shifted_fitness,
+    uniform_mutation,
+)
 from optimizer_node.space import SEED_START
 
 LOWER, UPPER = GAIT.lower, GAIT.upper
@@ -18,6 +27,54 @@ quadratic, face_optimum = GAIT.quadratic, GAIT.face_value
 
 # The Hessian (box_problems) is positive definite, not diagonal: the parameters are coupled, as A and Phi of a gait.
 SEEDS = range(5)
+
+
+def rng(seed: int = 0) -> np.random.Generator:
+    return np.random.Generator(np.random.PCG64(seed))
+
+
+def test_shifted_fitness_weighs_the_worst_by_the_floor_and_ignores_an_offset():
+    values = np.array([-0.3, 0.1, 0.5, -0.1])
+    weights = shifted_fitness(values)
+    assert weights == pytest.approx(values + 0.3 + FITNESS_FLOOR * 0.8)
+    assert weights.min() == pytest.approx(FITNESS_FLOOR * 0.8)
+    assert shifted_fitness(values - 10.0) == pytest.approx(weights)
+    assert shifted_fitness(np.full(3, -2.0)).tolist() == [1.0, 1.0, 1.0]
+
+
+def test_roulette_never_picks_a_zero_weight_and_spins_alike_one_by_one_or_at_once():
+    weights = np.array([0.0, 1.0, 3.0, 0.0])
+    picks = roulette_select(weights, rng(), size=4000)
+    assert set(picks.tolist()) == {1, 2}
+    assert np.mean(picks == 2) == pytest.approx(0.75, abs=0.03)
+    generator = rng(5)
+    one_by_one = [int(roulette_select(weights, generator)) for _ in range(6)]
+    assert roulette_select(weights, rng(5), size=(3, 2)).ravel().tolist() == one_by_one
+    assert set(roulette_select(np.zeros(3), rng(), size=300).tolist()) == {0, 1, 2}  # all zero: uniform
+
+
+def test_blend_crossover_draws_in_the_widened_interval_clipped_to_the_unit_cube():
+    first, second = np.array([[0.2, 0.95, 0.5]] * 500), np.array([[0.4, 0.75, 0.5]] * 500)
+    children = blend_crossover(first, second, rng())
+    assert children.shape == (2, 500, 3)
+    reach = BLX_ALPHA * 0.2
+    assert np.all(children[..., 0] >= 0.2 - reach) and np.all(children[..., 0] <= 0.4 + reach)
+    assert children[..., 0].min() < 0.2 and children[..., 0].max() > 0.4  # beyond the parents
+    assert children[..., 1].max() == 1.0  # 0.95 + 0.1 reaches past the bound: clipped onto it
+    assert np.all(children[..., 2] == 0.5)  # equal parents, equal children
+    narrow = blend_crossover(first, second, rng(), alpha=0.0)
+    assert np.all((narrow[..., 0] >= 0.2) & (narrow[..., 0] <= 0.4))
+
+
+def test_uniform_mutation_redraws_each_gene_with_its_probability_and_leaves_the_input():
+    genes = np.full((400, 3), 0.5)
+    assert np.array_equal(uniform_mutation(genes, 0.0, rng()), genes)
+    generator = rng(7)
+    generator.random(genes.shape)  # the choice of the mutated genes comes first
+    assert np.array_equal(uniform_mutation(genes, 1.0, rng(7)), generator.random(genes.size).reshape(genes.shape))
+    mutated = uniform_mutation(genes, 0.05, rng())
+    assert np.mean(mutated != 0.5) == pytest.approx(0.05, abs=0.015)
+    assert np.all(genes == 0.5)
 
 
 def test_default_run_completes_five_generations_in_36_evaluations_starting_at_the_seed_start():
