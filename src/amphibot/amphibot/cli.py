@@ -28,8 +28,9 @@ import time
 from pathlib import Path
 
 from amphibot.argtypes import bounded, even_pixels, frequency, gait_point, jobs, seed
-from amphibot.graph import MODES, TRACKERS, Graph, graph_specs, supervise
+from amphibot.graph import TRACKERS, Graph, graph_specs, supervise
 from lab_core.gait import AMPLITUDE_GAIN_MAX, AMPLITUDE_SIDE_MAX_RAD, PHASE_LAG_MAX_CYCLES
+from lab_core.robot import RUN_MODES
 from lab_core.worlds import WORLD_NAMES
 from optimizer_node.campaign import MAX_BUDGET
 from optimizer_node.optimizers import OPTIMIZER_NAMES
@@ -197,7 +198,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("launch", help="start the four nodes (Ctrl-C stops them all)")
-    p.add_argument("--mode", choices=MODES, default="realtime")
+    p.add_argument("--mode", choices=RUN_MODES, default="realtime")
     p.add_argument("--world", choices=WORLD_NAMES, default="flat")
     p.add_argument("--tracker", choices=TRACKERS, default="head")
     p.add_argument("--no-optimizer", action="store_true", help="start only the sim bridge, CPG and tracker")

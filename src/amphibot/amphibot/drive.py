@@ -25,7 +25,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from amphibot.argtypes import bounded
-from amphibot.graph import MODES
+from lab_core.robot import RUN_MODES
 from lab_core.worlds import WORLD_NAMES
 from optimizer_node.operator_core import REOPTIMIZE_BUDGET_RANGE, SETTING_RANGES
 
@@ -258,7 +258,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--world", choices=WORLD_NAMES, default="flat", help="the world the sim runs")
     p.add_argument("--environment", default="flat", help="the library environment to start with")
     p.add_argument("--library", default="runs/gait_library.sqlite", help="the gait library (amphibot library build)")
-    p.add_argument("--mode", choices=MODES, default="realtime",
+    p.add_argument("--mode", choices=RUN_MODES, default="realtime",
                    help="realtime: paced to the wall clock; lockstep: as fast as the graph goes")
     p.add_argument("--attach", action="store_true", help="drive a running graph with an operator node")
     p.add_argument("--speed", type=float, default=0.0, help="wanted speed at the start [m/s], 0 .. the environment's top speed in the library")

@@ -23,9 +23,9 @@ from pathlib import Path
 from typing import IO
 
 from lab_core.lockstep import OPTIMIZER, TRACKER
+from lab_core.robot import RUN_MODES
 from tracker_node.observation import SOURCES
 
-MODES = ("realtime", "lockstep")
 TRACKERS = SOURCES
 """The tracker node's ``source`` values: ``amphibot --tracker``."""
 
@@ -88,8 +88,8 @@ def graph_specs(
     (0: any free one), bound to 127.0.0.1. ``link``: the CPG's radio link parameters
     (``link_loss``, ``link_latency_ms``, ``link_jitter_ms``, ``link_seed``); default: a perfect link.
     """
-    if mode not in MODES:
-        raise ValueError(f"mode = {mode!r}, allowed: {', '.join(MODES)}")
+    if mode not in RUN_MODES:
+        raise ValueError(f"mode = {mode!r}, allowed: {', '.join(RUN_MODES)}")
     if tracker not in TRACKERS:
         raise ValueError(f"tracker = {tracker!r}, allowed: {', '.join(TRACKERS)}")
     lockstep = mode == "lockstep"

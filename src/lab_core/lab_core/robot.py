@@ -29,6 +29,10 @@ NS_PER_S: int = 1_000_000_000
 TICK_NS: int = round(CONTROL_PERIOD_S * NS_PER_S)
 """One control tick in integer nanoseconds; sim time of tick k is k * TICK_NS exactly."""
 
+RUN_MODES: tuple[str, ...] = ("realtime", "lockstep")
+"""How the graph runs (the sim bridge's and the CPG node's ``mode``): realtime, paced to the wall clock;
+lockstep, one tick once every participant has answered the last (lab_core.lockstep)."""
+
 TRACKER_RATE_HZ: float = 15.0
 """Frame rate of the lab's overhead camera tracking [Hz of sim time] (the seed's tracking system)."""
 

@@ -19,8 +19,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header, String
 
 from lab_core.lockstep import SetpointBuffer
-from lab_core.robot import JOINT_NAMES, NS_PER_S, TICK_NS
+from lab_core.robot import JOINT_NAMES, NS_PER_S, RUN_MODES, TICK_NS
 from lab_core.ros import LATCHED, RELIABLE, SERVICE_QOS, SETPOINT_LIMIT_RAD, batch_from_msg, spin_node, time_from_ns
+from lab_core.worlds import WORLD_NAMES
 from sim_bridge.robot import RobotSpec
 from sim_bridge.sim import Simulation
 
@@ -99,7 +100,7 @@ class SimBridgeNode(Node):
         def d(name, default, text):
             return self.declare_parameter(name, default, ParameterDescriptor(description=text, read_only=True)).value
 
-        world = d("world", "flat", "flat | slope_up | slope_down | water | ground_to_water")
+        world = d("world", "flat", " | ".join(WORLD_NAMES))
         self._mode = d("mode", "realtime", "realtime: paced to the wall clock; lockstep: one tick per setpoint row")
         physics_dt = d("physics_dt_s", 0.001, "physics step [s]; must divide the 10 ms control period")
         mu_par = d("mu_parallel", 0.05, "wheel friction along each element [1]")
@@ -110,8 +111,8 @@ class SimBridgeNode(Node):
         self._watchdog_ns = round(d("watchdog_s", 0.1, "hold the last command after this much sim time without setpoints [s]") * NS_PER_S)
         self._factor = d("realtime_factor", 1.0, "realtime mode: sim seconds per wall second")
         self._resend_s = d("lockstep_resend_s", 1.0, "lockstep: re-announce an unanswered tick after this wall time [s]")
-        if self._mode not in ("realtime", "lockstep"):
-            raise ValueError(f"mode = {self._mode!r}, allowed: realtime, lockstep")
+        if self._mode not in RUN_MODES:
+            raise ValueError(f"mode = {self._mode!r}, allowed: {', '.join(RUN_MODES)}")
         if not (math.isfinite(self._factor) and 0.01 <= self._factor <= 100.0):
             raise ValueError(f"realtime_factor = {self._factor!r}, allowed 0.01..100")
         # Nobody renders the bridge's own model: it steps the model without the visual-only geoms
