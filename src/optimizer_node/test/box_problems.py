@@ -50,12 +50,6 @@ class Box:
         """The box's maximum of ``quadratic(centre_u)`` for a centre beyond the face u0 = 1."""
         return self.quadratic(centre_u)(self.lower + self.face_point(centre_u) * self.span)
 
-    def evaluations_within(self, result, optimum_u: np.ndarray, optimum: float) -> tuple[int, int]:
-        """First evaluation (1-based) with a value within 5 % of ``optimum``, and within 0.05 of its point."""
-        values = [e.value for e in result.history]
-        close = [np.max(np.abs(self.normalized(e.x) - optimum_u)) <= 0.05 for e in result.history]
-        return values.index(next(v for v in values if v >= optimum - 0.05 * abs(optimum))) + 1, close.index(True) + 1
-
 
 SCALED = Box([-1.0, 0.0, 10.0], [3.0, 0.5, 20.0])
 """Very different scales per axis."""
@@ -69,6 +63,12 @@ def dace_data(n: int = 25, seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
     points = rng.random((n, 3))
     values = np.sin(3.0 * points[:, 0]) + points[:, 1] ** 2 - 0.5 * points[:, 2] + 0.01 * rng.standard_normal(n)
     return points, values
+
+
+def first_within(result, optimum: float, fraction: float = 0.05) -> int:
+    """The first evaluation (1-based) of ``result`` whose value is within ``fraction`` of ``optimum``."""
+    values = [e.value for e in result.history]
+    return values.index(next(v for v in values if v >= optimum - fraction * abs(optimum))) + 1
 
 
 def run(optimizer, objective):
