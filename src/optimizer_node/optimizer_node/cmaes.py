@@ -54,19 +54,13 @@ class CmaesSettings:
       folds most samples onto the bounds.
     - ``popsize``: points per generation, at least 3 (``cma`` refuses fewer); 4,
       against ``cma``'s default of 7 for three parameters, so that the budget of 40
-      holds ten full generations (ten updates of the distribution) instead of five.
-      Over 100 seeds 6 measured alike on the test quadratics and worse on the
-      peaked speed landscape of the Powell tests (44 % of the runs within 5 % of
-      the optimum against 59 %); with 3 % measurement noise the true speed of the
-      best measured gait was 92.8 % of the optimum against 93.3 %.
+      holds ten full generations (ten updates of the distribution) instead of five
+      (6 did no better on the test quadratics and worse on a peaked speed landscape).
     - ``seed``: seed of the random generator (any integer >= 0).
     - ``max_evaluations``: hard budget; 40 is the issue's limit.
 
-    Measured with these defaults on the 3-D test quadratics in the normalized box
-    (start at the centre, value 1 at the interior optimum): in 100 seeds the best
-    told value came within 5 % of the optimum in 99 % of the runs (median 9
-    evaluations) for the interior optimum, and in 72 % (median 24) for an optimum
-    on a face, where the bound transform slows the approach to the bound.
+    An optimum on a face is approached more slowly than an interior one: the bound
+    transform folds the samples that would cross the bound back into the box.
     """
 
     lower: tuple[float, ...] = DEFAULT_LOWER
@@ -101,7 +95,7 @@ class CmaesOptimizer(AskTellOptimizer):
         self._settings = settings if settings is not None else CmaesSettings()
         super().__init__(self._settings.max_evaluations)
         self._box = UnitBox(self._settings.lower, self._settings.upper)
-        import cma  # here, not at module level: cma takes ~1.3 s to import (matplotlib, scipy.stats)
+        import cma  # here, not at module level: cma is slow to import (matplotlib, scipy.stats)
 
         rng = np.random.Generator(np.random.PCG64(self._settings.seed))
         self._es = cma.CMAEvolutionStrategy(

@@ -30,7 +30,7 @@ One generation:
    an evaluated point or to a sibling is drawn again (duplicate elimination, Mauldin
    1984): a copy would be answered from the cache and give no new information, and
    a population this small fills with copies (without the elimination a default
-   run ended after 15 to 34 of its 36 evaluations, median 24, in 20 seeds).
+   run ends early, many of its children answered from the cache).
 
 Encoding: real-coded genes, one per parameter, in the unit cube of
 :class:`~optimizer_node.space.UnitBox`, so that the operators are unit-free and every
@@ -145,8 +145,8 @@ class GeneticSettings:
     - ``x0``: the first individual of the initial population, the seed's start point
       (the centre of the box); the other individuals are uniform in the box.
     - ``population``: individuals per generation; 8 is 2.7 per parameter where the
-      seed had 15, but with 5 generations it fits the 40-trial budget; 10 x 4
-      measured the same on the test quadratics (below: 75 % and 24 %).
+      seed had 15, but with 5 generations it fits the 40-trial budget (10 x 4 did
+      no better on the test quadratics).
     - ``generations``: generations including the initial one; 5.
       With the elite cached a run makes ``population + (generations - 1) *
       (population - 1)`` evaluations: 36 with the defaults.
@@ -159,12 +159,9 @@ class GeneticSettings:
       ``population * generations`` (40), more than a run needs, so a run ends
       ``COMPLETED``; a smaller one ends it ``BUDGET_EXHAUSTED``.
 
-    Measured with these defaults on the 3-D test quadratics in the normalized box
-    (start at the centre, value 1 at the interior optimum): in 1000 seeds the best
-    told value came within 5 % of the optimum in 74 % of the runs for the interior
-    optimum and in 25 % for an optimum on a face; 36 uniform random points do it in
-    67 % and 8 %.
-    A GA needs far more trials than 40; it is here as the seed's method to compare.
+    A GA needs far more trials than 40 (on the test quadratics it does little better
+    than as many uniform random points; the README's measured section has the
+    rates): it is here as the seed's method to compare.
     """
 
     lower: tuple[float, ...] = DEFAULT_LOWER

@@ -14,10 +14,10 @@ tolerances are unit-free fractions of each parameter's range, and it minimizes
 ``-value``.
 
 It differs from scipy's bounded Powell, whose line searches (``fminbound``) do not
-reuse the current point and never evaluate a bound: on the 3-D quadratic of the tests
-with its optimum outside the box, scipy needs 106 evaluations in the same normalized
-box with the same xtol and ftol, where this one needs 24. The line search here brackets from the current point, walks
-out to a bound while the function keeps improving and then tests the bound with one
+reuse the current point and never evaluate a bound, so that an optimum on a bound
+costs it many evaluations (the README's measured section compares the two on the
+tests' quadratic). The line search here brackets from the current point, walks out
+to a bound while the function keeps improving and then tests the bound with one
 point next to it, so an active bound costs a few evaluations. Points evaluated
 already (an extrapolation clipped back onto the current point, a bracket point met
 again) are answered from a cache, not asked again.
@@ -70,13 +70,6 @@ class PowellSettings:
       0.78) reaches a bound from the box centre in three evaluations.
     - ``max_evaluations``: hard budget; 40 is the issue's limit (the seed used 9 to
       32 evaluations per run).
-
-    Measured with these defaults on the test landscapes (3-D quadratics with the
-    optimum inside the box, on a face and in a corner; a peaked speed landscape at
-    the seed's 1 Hz crawling optimum): converged after 28, 24, 20 and 37 evaluations,
-    about 4 per line search. On five such peaked landscapes with 3 % measurement
-    noise the mean is 31 evaluations and the best gait found reaches on average
-    98 % of the optimum. The seed's runs took 9 to 32 evaluations.
     """
 
     lower: tuple[float, ...] = DEFAULT_LOWER

@@ -111,17 +111,13 @@ class SurrogateSettings:
       at most 0.25, so both moves of every dimension fit in the box.
     - ``nugget``: added to the diagonal of the correlation matrix, the measurement
       noise variance as a fraction of the process variance ``sigma^2`` [1]; at
-      least 1e-10, so ``R`` stays positive definite. On five peaked 3-D speed
-      landscapes (the seed's 1 Hz optimum and four random ones) with 3 % measurement
-      noise, three noise draws each, 40 evaluations, the best measured gait reached
-      on average 96.7 % (kriging) and 97.3 % (bayes) of the optimum with 1e-4,
-      95.7 %/96.9 % with 1e-3 and 95.7 %/97.1 % with 1e-2; on one draw 1e-5 and 1e-6
-      did worse (92 %/97 %, 90 %/89 %). The differences are small beside the scatter
-      between runs: 1e-4 is a sound value, not a tuned optimum.
+      least 1e-10, so ``R`` stays positive definite. 1e-4 is a sound value, not a
+      tuned optimum: on peaked speed landscapes with a few percent of measurement
+      noise, 1e-3 and 1e-2 did about as well and 1e-5 and 1e-6 worse, differences
+      small beside the scatter between runs (the README's measured section).
     - ``starts``: number of seeded start points of the multistart SQP (the best
-      evaluated points start it too); with 40 points on the five landscapes above,
-      16 found the same next point as 64 (predictor, MSE and EI) at a quarter of the
-      cost.
+      evaluated points start it too); 16 found the same next points as 64
+      (predictor, MSE and EI) on those landscapes, at a quarter of the cost.
     - ``seed``: seed of ``numpy.random.default_rng`` that draws those start points
       once, uniformly in the box; the optimizer draws nothing else.
     - ``max_evaluations``: hard budget; 40 is the issue's limit.
