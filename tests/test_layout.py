@@ -11,7 +11,11 @@ c. no node package imports another node package (in any file: node.py and tests 
    or declares one in package.xml, and lab_core imports no other package of src/;
 d. every package.xml declares what its modules import: ROS and project packages by their
    own name, third-party Python modules by their rosdep key (THIRD_PARTY);
+e. studies are a room of their own: no node package holds a study module (STUDY_MODULES,
+   each of which amphibot.studies holds), so that a node package keeps what runs on its device;
 and every package.xml is valid format 3 and named after its folder.
+
+Modules are named relative to their package, subpackages dotted (``studies.reproduce``).
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ MSGS = REPO / "msgs"
 
 @dataclass(frozen=True)
 class Package:
-    ros_side: tuple[str, ...]  # modules of <pkg>/<pkg>/ that may import ROS; all others are core
+    ros_side: tuple[str, ...]  # modules of <pkg>/<pkg>/ (dotted below it) that may import ROS; all others are core
     core: tuple[str, ...]  # core modules that must exist (so that no check passes on an empty scan)
     node: bool = False  # a node package: imports no other node package
 
@@ -42,7 +46,7 @@ class Package:
 # The one table: every package in src/, its ROS-side modules and a sample of its core.
 PACKAGES: dict[str, Package] = {
     "lab_core": Package(ros_side=("ros",), core=("robot", "gait", "worlds")),
-    "cpg_node": Package(ros_side=("node",), core=("model", "fixed_point", "mcu", "compare"), node=True),
+    "cpg_node": Package(ros_side=("node",), core=("model", "fixed_point", "mcu", "oscillators"), node=True),
     "sim_bridge": Package(ros_side=("node",), core=("robot", "friction", "sim"), node=True),
     "tracker_node": Package(
         ros_side=("node",), core=("homography", "spot", "camera", "head", "tcp_server", "frame_clock"), node=True
@@ -107,16 +111,30 @@ MSGS_PACKAGE = package_name(MSGS / "package.xml")  # amphibot_msgs
 PROJECT_PACKAGES = set(PACKAGES) | {MSGS_PACKAGE}
 
 
+def relative_module(package: str, path: Path) -> str:
+    """The module's name below its package: ``node``, ``studies.reproduce``, ``studies`` (an __init__), ``""``."""
+    parts = path.relative_to(SRC / package / package).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
 def module_name(package: str, path: Path) -> str:
-    return package if path.stem == "__init__" else f"{package}.{path.stem}"
+    return ".".join(filter(None, (package, relative_module(package, path))))
+
+
+def file_package(package: str, path: Path) -> str:
+    """The package a relative import in ``path`` starts from: its folder as a dotted name (a test: ``package``)."""
+    base = SRC / package / package
+    if base not in path.parents:
+        return package
+    return ".".join((package, *path.parent.relative_to(base).parts))
 
 
 def package_modules(package: str) -> list[Path]:
-    return sorted((SRC / package / package).glob("*.py"))
+    return sorted(p for p in (SRC / package / package).rglob("*.py") if "__pycache__" not in p.parts)
 
 
 def core_modules(package: str) -> list[Path]:
-    return [p for p in package_modules(package) if p.stem not in PACKAGES[package].ros_side]
+    return [p for p in package_modules(package) if relative_module(package, p) not in PACKAGES[package].ros_side]
 
 
 def package_tests(package: str) -> list[Path]:
@@ -130,7 +148,7 @@ def all_files(package: str) -> list[Path]:
 def imports(path: Path, package: str | None = None) -> list[tuple[int, str]]:
     """(line, absolute module name) of every import in the file, wherever it stands.
 
-    Relative imports resolve against `package` (the flat package the file is in); a call
+    Relative imports resolve against `package` (the dotted package the file is in); a call
     importlib.import_module("x") / __import__("x") with a literal name counts too.
     """
     found: list[tuple[int, str]] = []
@@ -190,9 +208,9 @@ def test_table_lists_every_package_in_src() -> None:
 
 @pytest.mark.parametrize("package", sorted(PACKAGES))
 def test_table_names_existing_modules(package: str) -> None:
-    stems = {p.stem for p in package_modules(package)}
+    names = {relative_module(package, p) for p in package_modules(package)}
     listed = set(PACKAGES[package].ros_side) | set(PACKAGES[package].core)
-    assert not listed - stems, f"{package}: PACKAGES names modules that do not exist: {sorted(listed - stems)}"
+    assert not listed - names, f"{package}: PACKAGES names modules that do not exist: {sorted(listed - names)}"
 
 
 # --- a. static scan of the core --------------------------------------------------------
@@ -205,7 +223,7 @@ ROS_SIDE_MODULES = {f"{name}.{m}" for name, pkg in PACKAGES.items() for m in pkg
 def test_core_sources_import_no_ros(package: str) -> None:
     bad: dict[str, str] = {}  # "file:line" -> the first ROS name imported there
     for path in core_modules(package):
-        for line, name in imports(path, package):
+        for line, name in imports(path, file_package(package, path)):
             if is_ros(name) or (name in ROS_SIDE_MODULES and name.split(".")[0] != package):
                 bad.setdefault(f"{rel(path)}:{line}", name)
     assert not bad, "core modules import ROS:\n" + "\n".join(f"{where} imports {name}" for where, name in bad.items())
@@ -244,7 +262,7 @@ def test_package_imports_no_forbidden_project_package(package: str) -> None:
     bad = [
         f"{rel(path)}:{line} imports {top}"
         for path in all_files(package)
-        for line, top in tops(path, package)
+        for line, top in tops(path, file_package(package, path))
         if top in forbidden
     ]
     what = "another node package" if package != "lab_core" else "another package of src/"
@@ -280,7 +298,7 @@ def test_package_xml_declares_what_the_modules_import(package: str) -> None:
     files = [(p, runtime, "exec_depend") for p in package_modules(package)]
     files += [(p, test, "test_depend") for p in package_tests(package)]
     for path, have, tag in files:
-        for line, top in tops(path, package):
+        for line, top in tops(path, file_package(package, path)):
             key = dependency_key(top)
             if top in skip or key in have or (rel(path), top) in problems:
                 continue
@@ -290,6 +308,26 @@ def test_package_xml_declares_what_the_modules_import(package: str) -> None:
                 else "unknown module: add it to ROS_PACKAGES or THIRD_PARTY"
             )
     assert not problems, f"{rel(xml)} misses dependencies:\n" + "\n".join(sorted(problems.values()))
+
+
+# --- e. studies in their own room ------------------------------------------------------
+
+# What only a study uses (fits, comparisons, switch analysis) lives in amphibot.studies, which may
+# import every node package; a node package that held one would need a second copy of what it
+# uses from another node package (as cpg_node's GA fit once copied the genetic optimizer's operators).
+STUDY_MODULES = ("fitting", "fixed_point_error", "switching")
+STUDIES = SRC / "amphibot" / "amphibot" / "studies"
+
+
+def test_study_modules_are_in_the_studies() -> None:
+    missing = [name for name in STUDY_MODULES if not (STUDIES / f"{name}.py").is_file()]
+    assert not missing, f"STUDY_MODULES names modules that {rel(STUDIES)} lacks: {missing}"
+
+
+@pytest.mark.parametrize("package", NODE_PACKAGES)
+def test_no_study_module_in_a_node_package(package: str) -> None:
+    bad = [rel(path) for path in package_modules(package) if path.stem in STUDY_MODULES]
+    assert not bad, f"study modules in the node package {package} (they belong in {rel(STUDIES)}): {bad}"
 
 
 # --- package.xml is well formed ---------------------------------------------------------

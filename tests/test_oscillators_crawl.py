@@ -14,7 +14,7 @@ import pytest
 
 from amphibot.cli import main
 from amphibot.inprocess import InProcessLab
-from cpg_node.fitting import BEST_FLAT_GAIT
+from amphibot.studies.fitting import BEST_FLAT_GAIT
 from cpg_node.oscillators import MODELS, OscillatorCpg
 
 

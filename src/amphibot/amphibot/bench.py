@@ -140,7 +140,7 @@ def _graph_probe(mode: str, seconds: float, topic: str, lines: list[tuple[float,
 
 def run_bench(args: argparse.Namespace) -> int:
     from amphibot.dds_probe import round_trip_ms
-    from cpg_node.compare import fixed_point_max_error_deg
+    from amphibot.studies.fixed_point_error import fixed_point_max_error_deg
     from sim_bridge.sim import Simulation, bare_mujoco_steps_per_s, simulation_steps_per_s
 
     seconds = args.seconds

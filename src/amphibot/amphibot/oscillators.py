@@ -1,7 +1,7 @@
 """`amphibot oscillators`: seed 001's comparison of oscillator models (its table 4.4) on this robot.
 
 For each of seed 001's models (:mod:`cpg_node.oscillators`) and each reference of
-:mod:`cpg_node.fitting` (the phase-oscillator CPG at the best flat 1 Hz gait, and a
+:mod:`amphibot.studies.fitting` (the phase-oscillator CPG at the best flat 1 Hz gait, and a
 square-ish wave of the same gait), the thesis' genetic algorithm fits the model's
 parameters; then, with each fitted model in the head MCU:
 
@@ -9,9 +9,9 @@ parameters; then, with each fitted model in the head MCU:
   the head along the world's forward axis after ``--settle`` seconds);
 - the wave's locked phase lag Φ at the gait's Φ = 0.75 and at Φ = −1 (is Φ honoured?);
 - Euler at the MCU's step against the float64 reference (RK45), over two cycles at 1 and 3 Hz;
-- online changes (seed 000 fig. 6): the setpoints under ``cpg_node.compare.JUMP_SCHEDULE``,
+- online changes (seed 000 fig. 6): the setpoints under ``amphibot.studies.switching.JUMP_SCHEDULE``,
   the largest setpoint change per tick and how much a switch raises it
-  (:func:`cpg_node.oscillators.switch_excess`), beside the phase model and a time-indexed
+  (:func:`amphibot.studies.switching.switch_excess`), beside the phase model and a time-indexed
   sine switched at once.
 
 Writes ``results.json``, ``report.md`` (the table beside the thesis' table 4.4), a figure
@@ -63,7 +63,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def crawl_speed(oscillator, seconds: float, settle_s: float) -> float:
     """Head speed along +x on flat ground [m/s] over (settle_s, seconds] at the best flat gait."""
     from amphibot.inprocess import InProcessLab
-    from cpg_node.fitting import BEST_FLAT_GAIT
+    from amphibot.studies.fitting import BEST_FLAT_GAIT
 
     lab = InProcessLab("flat", BEST_FLAT_GAIT, oscillator=oscillator)
     lab.run(settle_s)
@@ -74,8 +74,9 @@ def crawl_speed(oscillator, seconds: float, settle_s: float) -> float:
 
 def locked_phase_lag(config, phase_lag: float) -> float:
     """Φ [cycles] the model's wave locks to at the best flat gait with the given Φ (8 s, last 3 s)."""
-    from cpg_node.fitting import BEST_FLAT_GAIT
-    from cpg_node.oscillators import OscillatorCpg, measured_phase_lag
+    from amphibot.studies.fitting import BEST_FLAT_GAIT
+    from amphibot.studies.switching import measured_phase_lag
+    from cpg_node.oscillators import OscillatorCpg
 
     gait = BEST_FLAT_GAIT.with_changes(phase_lag_cycles=phase_lag)
     cpg = OscillatorCpg(gait, config)
@@ -88,7 +89,7 @@ def locked_phase_lag(config, phase_lag: float) -> float:
 
 def euler_error(config, frequency_hz: float) -> float:
     """Max |Euler − RK45| setpoint error over two cycles from the same state on the cycle, / the largest setpoint."""
-    from cpg_node.fitting import BEST_FLAT_GAIT
+    from amphibot.studies.fitting import BEST_FLAT_GAIT
     from cpg_node.oscillators import euler_setpoints, initial_batch, reference_trajectory
 
     model, gait = config.spec, BEST_FLAT_GAIT.with_changes(frequency_hz=frequency_hz)
@@ -103,8 +104,13 @@ def euler_error(config, frequency_hz: float) -> float:
 def jumps(cpg, duration_s: float) -> tuple[dict, np.ndarray]:
     """The per-tick setpoint changes under JUMP_SCHEDULE from a state converged on its first gait:
     (summary [deg], setpoints (ticks + 1, N) [rad])."""
-    from cpg_node.compare import JUMP_INTERVAL_S, JUMP_SCHEDULE
-    from cpg_node.oscillators import schedule_setpoints, segment_amplitude_ratios, switch_excess
+    from amphibot.studies.switching import (
+        JUMP_INTERVAL_S,
+        JUMP_SCHEDULE,
+        schedule_setpoints,
+        segment_amplitude_ratios,
+        switch_excess,
+    )
 
     cpg.set_params(JUMP_SCHEDULE[0])
     for _ in range(round(JUMP_INTERVAL_S * 100)):  # boot (ρ grows from 0) and converge on the first gait
@@ -125,7 +131,7 @@ def jumps(cpg, duration_s: float) -> tuple[dict, np.ndarray]:
 
 def best_sine_fitness(reference: np.ndarray) -> float:
     """Eq. 4.2 of the best-scaled, best-shifted phase-model wave against ``reference`` (a baseline row)."""
-    from cpg_node.fitting import aligned_errors, normalize, phase_reference
+    from amphibot.studies.fitting import aligned_errors, normalize, phase_reference
 
     target, scale = normalize(reference)
     wave = normalize(phase_reference())[0]
@@ -135,10 +141,10 @@ def best_sine_fitness(reference: np.ndarray) -> float:
 
 
 def run_oscillators(args: argparse.Namespace) -> int:
-    from cpg_node.compare import JUMP_SCHEDULE
-    from cpg_node.fitting import REFERENCES, GaSettings, fit
+    from amphibot.studies.fitting import REFERENCES, GaSettings, fit
+    from amphibot.studies.switching import JUMP_SCHEDULE, TimeIndexedSine
     from cpg_node.model import FloatCpg
-    from cpg_node.oscillators import MODELS, OscillatorCpg, TimeIndexedSine
+    from cpg_node.oscillators import MODELS, OscillatorCpg
 
     quick = args.quick
     generations = args.generations if args.generations is not None else (2 if quick else 50)
@@ -260,9 +266,9 @@ def report(out: dict) -> str:
         "",
         tables(out),
         "",
-        f"Jumps: `cpg_node.compare.JUMP_SCHEDULE` ({s['jump_seconds']:g} s, a new gait every 5 s: ν, A_L/A_R, Φ, α_1), "
+        f"Jumps: `amphibot.studies.switching.JUMP_SCHEDULE` ({s['jump_seconds']:g} s, a new gait every 5 s: ν, A_L/A_R, Φ, α_1), "
         "with the phase-reference fits. The rise at a switch is the largest per-tick change in the 1 s after it "
-        "minus the larger of the two gaits' steady maxima (`cpg_node.oscillators.switch_excess`): ≤ 0 means the switch "
+        "minus the larger of the two gaits' steady maxima (`amphibot.studies.switching.switch_excess`): ≤ 0 means the switch "
         "moves the joints no faster than either gait by itself. The amplitude column: the tail joint's half-range "
         "over the last cycle of each 5 s segment / that gait's A (1: the wave is back at its amplitude before the "
         "next switch).",
@@ -287,7 +293,7 @@ def plot_fits(name: str, references: dict, fits: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from cpg_node.fitting import normalize
+    from amphibot.studies.fitting import normalize
 
     fig, axes = plt.subplots(1, len(references), figsize=(11, 7), sharey=True)
     for ax, (ref_name, reference) in zip(axes, references.items(), strict=True):

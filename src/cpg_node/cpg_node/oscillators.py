@@ -66,14 +66,14 @@ How the gait interface (ν, A_L/A_R, Φ, α_1) maps onto each model:
   G_k = ±(κ/2) Σ_j (m̃_j − m_k) with m̃_j = m_j cos φ_kj − (ṁ_j/Ω0) sin φ_kj, + on
   the left neuron and − on the right one. Where the limit cycle is far from a
   sine (a relaxation Van der Pol, Matsuoka) the rotation is only approximately a
-  time shift and the locked lag departs from Φ (the thesis' Matsuoka example locks
-  at about 0.87, 0.83-0.93 per link, for Φ = 0.75; fitted to a sine, at 0.76).
+  time shift and the locked lag departs from Φ (most for the thesis' Matsuoka
+  example; a Matsuoka fitted to a sine comes closer).
   All four honour Φ and its sign at steady state. In a large jump of Φ the mismatched dissipative coupling
   damps every oscillator (≈ (k/2)(1 − cos δ) per link for a lag error δ) while the
   phases re-lock: the forced Duffing and the strongly self-exciting Matsuoka keep
   their amplitude, but a sine-like Van der Pol or Rayleigh (small a p², whose
-  amplitude regrows at only a p²/2 per unit τ) loses its wave for seconds
-  (``segment_amplitude_ratios``; the phase model keeps amplitude and phase apart).
+  amplitude regrows at only a p²/2 per unit τ) loses its wave for seconds (the
+  oscillators study measures both; the phase model keeps amplitude and phase apart).
   The Duffing forcing carries the wave too: ψ0_i is the phase model's start pattern
   (−(i−1)Δφ on the left, +π on the right), so a jump of Φ jumps the forcing's phase
   offsets; x is a second-order state, so the setpoints stay continuous.
@@ -118,14 +118,13 @@ steps per 10 ms tick (float64; the integer arithmetic of :mod:`cpg_node.fixed_po
 exists for ``phase`` only). One step per tick is too inaccurate for every model here:
 Euler adds a negative damping ≈ Ω²h/2 to an oscillation of Ω rad/s (harmonic
 oscillator: |1 + iΩh| > 1 per step), 0.2 /s at 1 Hz and 1.8 /s at 3 Hz with h = 10 ms,
-which inflates a weakly damped cycle (Van der Pol at a p² = 1: +18 % in amplitude) and
-shifts its frequency; a Duffing with p below it would grow without bound; and
+which inflates a weakly damped cycle (Van der Pol at small a p²) and shifts its
+frequency; a Duffing with p below it would grow without bound; and
 Matsuoka's neurons are stiff, stable only for c h / Tr < 2 (the box's Tr = 0.02 τ at
-3 Hz: h < 13 ms, accurate only well below). Measured (max |Euler − RK45| over two
-cycles from the same state on the cycle / the largest setpoint, defaults), one step per
-tick → the substeps used: Van der Pol 24 % → 2.2 % (10 substeps), Rayleigh 23 % → 2.2 %
-(10), Matsuoka 11 % → 1.9 % (5), Duffing 6.1 % → 1.2 % (5) at 1 Hz; at 3 Hz 88/73/44/22 %
-→ 6.7/6.3/6.0/3.5 %. The remaining error is first order in h and mostly a phase drift.
+3 Hz: h < 13 ms, accurate only well below). Each model's substeps bring the Euler
+error (max |Euler − RK45| over two cycles from the same state on the cycle, over the
+largest setpoint) to a few percent, several times below one step per tick; the tests
+bound it at 1 and 3 Hz. The remaining error is first order in h and mostly a phase drift.
 :func:`reference_trajectory` is the float64 reference (scipy's RK45, rtol 1e-10).
 """
 
@@ -135,7 +134,7 @@ import dataclasses
 import functools
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -669,97 +668,3 @@ class OscillatorCpg(CpgContract):
         """Advance one tick."""
         euler_tick(self._model, self._state, self._par, self._params, self._dt_s)
         self._tick += 1
-
-
-def measured_phase_lag(setpoints: np.ndarray, frequency_hz: float, dt_s: float = CONTROL_PERIOD_S) -> float:
-    """Φ [cycles] of a travelling wave in setpoint rows (T, N): N/(N−1) × the head-to-tail phase
-    difference of the joints' Fourier components at ``frequency_hz``, unwrapped joint by joint
-    (so |Φ| per link must stay below half a cycle). T·dt_s should span whole cycles."""
-    t = dt_s * np.arange(setpoints.shape[0])
-    phases = np.unwrap(np.angle((setpoints * np.exp(-2j * math.pi * frequency_hz * t)[:, None]).sum(axis=0)))
-    n = setpoints.shape[1]
-    return float(-(phases[-1] - phases[0]) / (2.0 * math.pi) * n / (n - 1))
-
-
-def schedule_setpoints(cpg, schedule: Sequence[GaitParams], interval_s: float, duration_s: float) -> np.ndarray:
-    """Setpoints [rad] of any CPG with the contract (``set_params``, ``step``, ``setpoints_rad``)
-    under a jump schedule, shape (ticks + 1, N): row 0 the state before the first step, row k
-    after tick k. Gait m of ``schedule`` (cycling) applies from tick m·interval_s/10 ms on, at
-    the start of that tick, as the MCU's inbox does."""
-    per_gait = round(interval_s / CONTROL_PERIOD_S)
-    ticks = round(duration_s / CONTROL_PERIOD_S)
-    rows = [np.array(cpg.setpoints_rad, dtype=float)]
-    for tick in range(ticks):
-        if tick % per_gait == 0:
-            cpg.set_params(schedule[(tick // per_gait) % len(schedule)])
-        cpg.step()
-        rows.append(np.array(cpg.setpoints_rad, dtype=float))
-    return np.array(rows)
-
-
-def setpoint_steps(cpg, schedule: Sequence[GaitParams], interval_s: float, duration_s: float) -> np.ndarray:
-    """|φ(k) − φ(k−1)| [rad] per tick and joint, shape (ticks, N), under a jump schedule
-    (see :func:`schedule_setpoints`)."""
-    return np.abs(np.diff(schedule_setpoints(cpg, schedule, interval_s, duration_s), axis=0))
-
-
-def switch_excess(steps: np.ndarray, ticks_per_gait: int, window_ticks: int = 100) -> np.ndarray:
-    """How much a gait switch raises the per-tick setpoint change [rad], one value per switch.
-
-    ``steps`` from :func:`setpoint_steps` (largest over the joints per tick). For the switch
-    into segment k: max over its first ``window_ticks`` ticks minus the larger of the steady
-    maxima (last ``window_ticks`` ticks) of segments k − 1 and k: ≤ 0 when the switch moves
-    the joints no faster than either gait does by itself, the size of the step where a
-    generator jumps (a time-indexed sine whose parameters are switched). Segments must be
-    longer than 2 × ``window_ticks``.
-    """
-    per_tick = steps.max(axis=1) if steps.ndim == 2 else steps
-    n_segments = per_tick.size // ticks_per_gait
-    segments = per_tick[: n_segments * ticks_per_gait].reshape(n_segments, ticks_per_gait)
-    steady = segments[:, -window_ticks:].max(axis=1)
-    transient = segments[1:, :window_ticks].max(axis=1)
-    return transient - np.maximum(steady[:-1], steady[1:])
-
-
-class TimeIndexedSine:
-    """The sine-based generator seed 000 argues against (sec. II), with the CPG contract: seed eq. 5
-    evaluated at the tick's time, φ_i = α_i (A_L − A_R) + α_i (A_L + A_R) cos(2πν t − (i−1)Δφ),
-    its parameters switched at once. Its setpoints jump at a gait change (a yardstick for
-    :func:`switch_excess`)."""
-
-    def __init__(self, params: GaitParams, dt_s: float = CONTROL_PERIOD_S) -> None:
-        self._params, self._dt_s, self._tick = params, dt_s, 0
-
-    @property
-    def params(self) -> GaitParams:
-        return self._params
-
-    def set_params(self, params: GaitParams) -> None:
-        self._params = params
-
-    def step(self) -> None:
-        self._tick += 1
-
-    @property
-    def setpoints_rad(self) -> np.ndarray:
-        p = self._params
-        alphas = p.alphas(N_JOINTS)
-        dphi = 2.0 * math.pi * p.phase_lag_cycles / N_JOINTS
-        theta = 2.0 * math.pi * p.frequency_hz * self._tick * self._dt_s - dphi * np.arange(N_JOINTS)
-        return alphas * (p.amplitude_left_rad - p.amplitude_right_rad) + alphas * p.amplitude_rad * np.cos(theta)
-
-
-def segment_amplitude_ratios(rows: np.ndarray, schedule: Sequence[GaitParams], ticks_per_gait: int) -> np.ndarray:
-    """The tail joint's half-range at the end of each schedule segment / that gait's A, one value per segment.
-
-    ``rows`` (ticks, N) of setpoints, segment k under gait k of ``schedule`` (cycling); the
-    half-range is taken over the segment's last cycle (at least its last second). 1 where the
-    wave has reached its amplitude again before the next switch.
-    """
-    ratios = []
-    for k in range(rows.shape[0] // ticks_per_gait):
-        gait = schedule[k % len(schedule)]
-        span = min(ticks_per_gait, max(100, round(1.0 / (gait.frequency_hz * CONTROL_PERIOD_S))))
-        tail = rows[(k + 1) * ticks_per_gait - span: (k + 1) * ticks_per_gait, -1]
-        ratios.append((tail.max() - tail.min()) / 2.0 / gait.amplitude_rad if gait.amplitude_rad > 0 else 1.0)
-    return np.array(ratios)

@@ -1,7 +1,9 @@
-"""The fixed-point MCU integrator: integer-only, bit-identical, close to float64."""
+"""The fixed-point MCU integrator: integer-only, in 32-bit registers, tracking the float64 integrator.
+
+Its comparison with float64 under the study's jump schedule, and its golden digest, are in
+tests/test_fixed_point_error.py (the schedule is the study's, amphibot.studies.switching)."""
 
 import ast
-import hashlib
 import inspect
 import math
 import textwrap
@@ -9,9 +11,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from cpg_node.compare import JUMP_INTERVAL_S, JUMP_SCHEDULE, fixed_point_max_error_deg, setpoint_difference_rad
 from cpg_node.fixed_point import (
-    BACKENDS,
     PHASE_MASK,
     SETPOINT_SCALE,
     SINE_ONE,
@@ -22,59 +22,17 @@ from cpg_node.fixed_point import (
     sin_q30,
 )
 from cpg_node.model import FloatCpg, initial_state
-from lab_core.gait import GaitParams
-from lab_core.robot import CONTROL_PERIOD_S
+from lab_core.gait import OPERATOR_GAIT, GaitParams
 
 EXTREME = GaitParams(3.0, 0.70, 0.70, 2.0, 1.5)
-
-GOLDEN_SHA256 = "deea653e943f019661494516fd82dac78cdf00c5c371204b26c00987086486a1"
-"""sha256 of the raw state after 20 s of JUMP_SCHEDULE, computed once: any machine,
-numpy version or refactoring that changes a single bit of the MCU's arithmetic fails here."""
+TURNING = OPERATOR_GAIT.with_changes(amplitude_left_rad=0.55, amplitude_right_rad=0.15)
 
 
-def run_schedule(seconds: float, backend: str = "c") -> FixedPointCpg:
-    cpg = FixedPointCpg(JUMP_SCHEDULE[0], backend=backend)
-    ticks_per_gait = round(JUMP_INTERVAL_S / CONTROL_PERIOD_S)
-    for tick in range(round(seconds / CONTROL_PERIOD_S)):
-        if tick % ticks_per_gait == 0:
-            cpg.set_params(JUMP_SCHEDULE[(tick // ticks_per_gait) % len(JUMP_SCHEDULE)])
+def run(seconds: float, gait: GaitParams = OPERATOR_GAIT) -> FixedPointCpg:
+    cpg = FixedPointCpg(gait)
+    for _ in range(round(seconds * 100)):
         cpg.step()
     return cpg
-
-
-def state_digest(cpg: FixedPointCpg) -> str:
-    state = cpg.state
-    raw = b"".join(array.astype("<i8").tobytes() for array in (state.theta, state.r, state.v))
-    return hashlib.sha256(raw).hexdigest()
-
-
-def test_max_difference_to_float64_over_60_s_of_jumps() -> None:
-    error_deg = fixed_point_max_error_deg(60.0)
-    assert error_deg < 0.5, "issue goal"
-    # Measured 4.3e-5°: the Q formats leave four orders of magnitude, so a rounding slip shows here first.
-    assert error_deg < 1e-3
-
-
-def test_difference_does_not_grow_over_time() -> None:
-    difference = setpoint_difference_rad(40.0).max(axis=1)
-    first, second = difference[:2000].max(), difference[2000:].max()
-    assert second < 5.0 * first
-
-
-def test_two_runs_are_bit_identical() -> None:
-    first, second = run_schedule(12.0), run_schedule(12.0)
-    for a, b in zip(
-        (first.state.theta, first.state.r, first.state.v),
-        (second.state.theta, second.state.r, second.state.v),
-        strict=True,
-    ):
-        np.testing.assert_array_equal(a, b)
-    np.testing.assert_array_equal(first.setpoints_raw, second.setpoints_raw)
-
-
-@pytest.mark.parametrize("backend", BACKENDS)
-def test_golden_state_digest(backend: str) -> None:
-    assert state_digest(run_schedule(20.0, backend)) == GOLDEN_SHA256
 
 
 def test_state_stays_integer_and_inside_32_bit_registers() -> None:
@@ -107,14 +65,14 @@ def test_integer_code_has_no_float_operations(function: object) -> None:
 
 
 def test_gait_constants_are_integers() -> None:
-    firmware = FixedPointCpg(JUMP_SCHEDULE[2], backend="numpy")._firmware
+    firmware = FixedPointCpg(TURNING, backend="numpy")._firmware
     for name, value in vars(firmware).items():
         assert isinstance(value, int) or value.dtype == np.int64, name
 
 
 def test_rejects_any_period_but_10_ms() -> None:
     with pytest.raises(ValueError, match="dt_s"):
-        FixedPointCpg(JUMP_SCHEDULE[0], dt_s=0.005)
+        FixedPointCpg(OPERATOR_GAIT, dt_s=0.005)
 
 
 def test_sine_table_matches_the_sine() -> None:
@@ -137,12 +95,12 @@ def test_phase_wraps_modulo_one_turn() -> None:
 
 
 def test_raw_and_rad_setpoints_agree() -> None:
-    cpg = run_schedule(3.0)
+    cpg = run(3.0)
     np.testing.assert_array_equal(cpg.setpoints_rad, cpg.setpoints_raw / SETPOINT_SCALE)
 
 
 def test_state_in_float_units_tracks_the_float_integrator() -> None:
-    mcu, reference = FixedPointCpg(JUMP_SCHEDULE[0]), FloatCpg(JUMP_SCHEDULE[0])
+    mcu, reference = FixedPointCpg(OPERATOR_GAIT), FloatCpg(OPERATOR_GAIT)
     for _ in range(700):
         mcu.step()
         reference.step()
@@ -154,7 +112,7 @@ def test_state_in_float_units_tracks_the_float_integrator() -> None:
 
 
 def test_reset_restores_the_start_state_and_keeps_the_gait() -> None:
-    cpg = run_schedule(1.0)
+    cpg = run(1.0)
     gait = cpg.params
     cpg.reset()
     assert cpg.tick == 0 and cpg.params == gait

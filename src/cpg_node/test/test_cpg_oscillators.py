@@ -1,5 +1,8 @@
 """Seed 001's oscillator models in the head MCU: limit-cycle oracles, Euler vs the float64 reference,
-the gait mapping (Φ, smooth jumps), HeadMcu and the ``oscillator`` setting.
+the gait mapping (amplitude, turning), HeadMcu and the ``oscillator`` setting.
+
+The locked phase lag and the smoothness of gait switches are measured by the study's analysis
+(``amphibot.studies.switching``), so their tests are in tests/test_switching.py.
 
 Oracles (in fit time τ, 1 Hz gait, so τ = s):
 
@@ -25,10 +28,8 @@ import math
 import numpy as np
 import pytest
 
-from cpg_node.compare import JUMP_INTERVAL_S, JUMP_SCHEDULE
 from cpg_node.fixed_point import FixedPointCpg
 from cpg_node.mcu import HeadMcu
-from cpg_node.model import FloatCpg
 from cpg_node.oscillators import (
     MATSUOKA_EXAMPLE_PERIOD_S,
     MODELS,
@@ -36,22 +37,16 @@ from cpg_node.oscillators import (
     OSCILLATOR_NAMES,
     OscillatorConfig,
     OscillatorCpg,
-    TimeIndexedSine,
     euler_setpoints,
     initial_batch,
-    measured_phase_lag,
     reference_setpoints,
     reference_trajectory,
-    segment_amplitude_ratios,
-    setpoint_steps,
-    switch_excess,
     validate_oscillator,
 )
 from lab_core.gait import GaitParams
-from lab_core.robot import N_JOINTS, TICK_NS
+from lab_core.robot import N_JOINTS
 
 GAIT = GaitParams.straight(1.0, math.radians(33.4), 0.75, 0.88)
-JOINT_LIMIT_RAD = math.pi / 2  # sim_bridge's RobotSpec.joint_limit_rad: the setpoint clamp
 NAMES = list(MODELS)
 
 
@@ -163,10 +158,10 @@ def test_matsuoka_default_is_the_example_at_one_hertz() -> None:
 
 EULER_BOUND = {1.0: 0.03, 3.0: 0.08}
 """Max |Euler − RK45| setpoint error over two cycles from the same state on the cycle, as a
-fraction of the largest setpoint, with each model's substeps. Measured at the defaults:
-1 Hz 0.022 (VdP) / 0.022 (Rayleigh) / 0.019 (Matsuoka) / 0.012 (Duffing); 3 Hz 0.067 /
-0.063 / 0.060 / 0.035. It is a phase error (Euler shifts the cycle's frequency by O(h)),
-which the chain's coupling does not correct, so it grows with the horizon."""
+fraction of the largest setpoint, with each model's substeps, at the defaults (``amphibot
+oscillators`` reports the values as ``euler_error``). It is a phase error (Euler shifts the
+cycle's frequency by O(h)), which the chain's coupling does not correct, so it grows with
+the horizon."""
 
 
 @pytest.mark.parametrize("frequency_hz", [1.0, 3.0])
@@ -187,20 +182,6 @@ def test_euler_with_the_models_substeps_stays_near_the_reference(name: str, freq
 
 
 # --- the gait mapping ---------------------------------------------------------------------------
-
-
-@pytest.mark.parametrize("phase_lag", [0.75, -1.0, 1.5])
-@pytest.mark.parametrize("name", NAMES)
-def test_the_locked_wave_has_the_gaits_phase_lag(name: str, phase_lag: float) -> None:
-    gait = GAIT.with_changes(phase_lag_cycles=phase_lag)
-    cpg = OscillatorCpg(gait, name)
-    rows = []
-    for _ in range(800):
-        cpg.step()
-        rows.append(cpg.setpoints_rad)
-    measured = measured_phase_lag(np.array(rows[-300:]), gait.frequency_hz)
-    # the rotation is a time shift on sinusoidal cycles only: Matsuoka's relaxed cycle locks off by up to 0.25
-    assert measured == pytest.approx(phase_lag, abs=0.25 if name == "matsuoka" else 0.02)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -230,46 +211,3 @@ def test_phase_stays_the_default_and_bit_identical() -> None:
     default, named = HeadMcu(GAIT), HeadMcu(GAIT, "fixed_point", "phase")
     assert isinstance(default.cpg, FixedPointCpg) and default.oscillator_name == "phase"
     np.testing.assert_array_equal(default.step_ticks(0, 300), named.step_ticks(0, 300))
-
-
-SWITCH_EXCESS_BOUND_RAD = math.radians(12.0)
-"""Largest rise of the per-tick setpoint change at a gait switch of 40 s of ``JUMP_SCHEDULE`` (see
-``switch_excess``). Measured with the defaults: phase model (seed 000) 7.7° (9.8° at the switch
-from the last gait back to the first: the tail's A_L drops by 20° and A_R rises by 20°, and seed
-eq. 3 moves r by ΔR/4 in the first tick), Van der Pol 5.6°, Rayleigh 5.8°, Duffing 5.9°, Matsuoka 10.1°. A
-time-indexed sine switched at once rises by 20-62°."""
-
-
-@pytest.mark.parametrize("name", NAMES)
-def test_head_mcu_runs_each_model_within_the_joint_limits_and_switches_smoothly(name: str) -> None:
-    mcu, single = HeadMcu(JUMP_SCHEDULE[0], oscillator=name), HeadMcu(JUMP_SCHEDULE[0], oscillator=name)
-    assert mcu.integrator_name == "float64" and isinstance(mcu.cpg, OscillatorCpg)
-    ticks_per_gait = round(JUMP_INTERVAL_S * 1e9 / TICK_NS)
-    for k, gait in enumerate(JUMP_SCHEDULE):
-        for m in (mcu, single):
-            m.receive(gait, k * ticks_per_gait * TICK_NS)
-    rows = mcu.step_ticks(0, len(JUMP_SCHEDULE) * ticks_per_gait)
-    assert rows.shape == (len(JUMP_SCHEDULE) * ticks_per_gait, N_JOINTS)
-    assert np.all(np.isfinite(rows)) and np.abs(rows).max() < JOINT_LIMIT_RAD
-    np.testing.assert_array_equal(rows[:250], [single.step(t * TICK_NS) for t in range(250)])
-    assert mcu.gait == JUMP_SCHEDULE[-1]
-    excess = switch_excess(np.abs(np.diff(rows, axis=0, prepend=0.0)), ticks_per_gait)
-    assert excess.size == len(JUMP_SCHEDULE) - 1 and excess.max() <= SWITCH_EXCESS_BOUND_RAD
-    # Smooth, but the limit-cycle models without a forcing lose their wave in the big Φ jump (gait 4:
-    # Φ = −1 → −2): the mismatched dissipative coupling damps faster (≈ (k/2)(1 − cos 51°) per link)
-    # than Van der Pol/Rayleigh grow back (a p²/2 = 0.5 /s), so the tail ends gaits 4 and 5 near 0.1 A.
-    ratios = segment_amplitude_ratios(rows, JUMP_SCHEDULE, ticks_per_gait)
-    if name in ("van_der_pol", "rayleigh"):
-        assert ratios[4] < 0.3 and ratios[:4].min() > 0.9
-    else:
-        assert ratios.min() > 0.85
-
-
-def test_switch_excess_sees_the_jumps_of_a_switched_sine_and_not_the_phase_models() -> None:
-    ticks_per_gait = round(JUMP_INTERVAL_S * 1e9 / TICK_NS)
-    sine = switch_excess(setpoint_steps(TimeIndexedSine(JUMP_SCHEDULE[0]), JUMP_SCHEDULE, JUMP_INTERVAL_S, 40.0),
-                         ticks_per_gait)
-    phase = switch_excess(setpoint_steps(FloatCpg(JUMP_SCHEDULE[0]), JUMP_SCHEDULE, JUMP_INTERVAL_S, 40.0),
-                          ticks_per_gait)
-    assert sine.max() > math.radians(30.0)
-    assert phase.max() <= SWITCH_EXCESS_BOUND_RAD

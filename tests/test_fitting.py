@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from cpg_node.fitting import (
+from amphibot.studies.fitting import (
     BEST_FLAT_GAIT,
     GaSettings,
     aligned_errors,

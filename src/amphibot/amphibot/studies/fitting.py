@@ -22,20 +22,20 @@ Here (see :mod:`cpg_node.oscillators` for the models and how the gait drives the
 - *Phase*: a limit cycle has no preferred start phase, so X is compared at the best
   common time shift of all joints (circular over the window: the reference is periodic
   in it). Joint-to-joint lags are not shifted: they are part of the fit.
-- *GA*: the project's operators (:mod:`optimizer_node.genetic`, written again here for a
-  vectorized population: a node package does not import another) with the thesis'
-  settings: real genes in [0, 1] per parameter (log scale for rates and gains),
-  the initial population uniform in the model's box plus the model's defaults as
-  one individual ("generated around areas in which the optimal solution is most
-  likely", sec. 3.1.2); roulette weights 1/f, the selection probability of a
-  minimized error (a diverged individual weighs 0; the project's GA maximizes a
-  signed speed and shifts it by the population's worst instead; here one huge but
-  finite error, likely, then made the wheel nearly uniform: 50 generations left Van
-  der Pol's phase-reference fit at 0.95 that way, at 0.19 with 1/f); the best individual kept
-  (elitism); pairs recombined with probability 0.65 by blend crossover BLX-0.5,
-  else copied; each gene redrawn uniformly with probability 0.05. One
-  ``numpy`` ``Generator(PCG64(seed))`` draws everything in a fixed order: a fit is a
-  pure function of its seed.
+- *GA*: the genetic optimizer's operators (:func:`~optimizer_node.genetic.roulette_select`,
+  :func:`~optimizer_node.genetic.blend_crossover`, :func:`~optimizer_node.genetic.uniform_mutation`),
+  applied to a whole vectorized population, with the thesis' settings: real genes in [0, 1]
+  per parameter (log scale for rates and gains), the initial population uniform in the
+  model's box plus the model's defaults as one individual ("generated around areas in
+  which the optimal solution is most likely", sec. 3.1.2); roulette weights 1/f, the
+  selection probability of a minimized error (a diverged individual weighs 0). The
+  project's GA maximizes a signed speed and shifts it by the population's worst instead
+  (:func:`~optimizer_node.genetic.shifted_fitness`); for an error that can be huge but
+  finite, such a shift makes the wheel nearly uniform and the fit stalls, so 1/f is used
+  here. The best individual is kept (elitism); pairs are recombined with probability 0.65
+  by blend crossover BLX-0.5, else copied; each gene is redrawn uniformly with
+  probability 0.05. One ``numpy`` ``Generator(PCG64(seed))`` draws everything in a fixed
+  order: a fit is a pure function of its seed.
 
 References (:data:`REFERENCES`), both at the best flat 1 Hz gait of the main job
 (:data:`BEST_FLAT_GAIT`: A = 33.4°, Φ = 0.75, α_1 = 0.88):
@@ -64,6 +64,7 @@ from cpg_node.model import FloatCpg
 from cpg_node.oscillators import MODELS, OscillatorConfig, euler_tick, initial_batch
 from lab_core.gait import GaitParams
 from lab_core.robot import CONTROL_PERIOD_S, N_JOINTS
+from optimizer_node.genetic import blend_crossover, roulette_select, uniform_mutation
 
 BEST_FLAT_GAIT: GaitParams = GaitParams.straight(1.0, math.radians(33.4), 0.75, 0.88)
 """The main job's best crawl on flat ground at 1 Hz (README): A = 33.4°, Φ = 0.75, α_1 = 0.88."""
@@ -79,9 +80,6 @@ SQUARE_SHARPNESS: float = 3.0
 
 _FITNESS_EPSILON = 1e-9
 """Smallest fitness in a roulette weight 1/f (an exact fit would weigh infinitely)."""
-
-_BLX_ALPHA = 0.5
-"""Widening of the parents' interval on each side in blend crossover."""
 
 _DIVERGED = 1e6
 """|state| beyond which an individual counts as diverged (its fitness is +inf)."""
@@ -192,25 +190,20 @@ def genetic_minimize(fitness: Callable[[np.ndarray], np.ndarray], lower: Sequenc
 
 def _breed(population: np.ndarray, values: np.ndarray, elite: np.ndarray, settings: GaSettings,
            rng: np.random.Generator) -> np.ndarray:
-    """The next population: the elite, then children of roulette-selected pairs."""
+    """The next population: the elite, then children of roulette-selected pairs (weights 1/f, a diverged one 0).
+
+    ``size // 2`` pairs, i.e. ⌈(size − 1)/2⌉, fill the size − 1 places after the elite.
+    """
     size, n = population.shape
     finite = np.isfinite(values)
     weights = np.where(finite, 1.0 / np.maximum(np.where(finite, values, 1.0), _FITNESS_EPSILON), 0.0)
-    if not weights.any():
-        weights = np.ones(size)
-    probabilities = weights / weights.sum()
-    pairs = size // 2  # ⌈(size − 1)/2⌉ pairs for the size − 1 places after the elite
-    parents = rng.choice(size, size=(pairs, 2), p=probabilities)
+    pairs = size // 2
+    parents = roulette_select(weights, rng, size=(pairs, 2))
     first, second = population[parents[:, 0]], population[parents[:, 1]]
     cross = rng.random(pairs) < settings.crossover_probability
-    low, high = np.minimum(first, second), np.maximum(first, second)
-    reach = _BLX_ALPHA * (high - low)
-    blend = rng.uniform(low - reach, high + reach, size=(2, pairs, n))
-    children = np.where(cross[None, :, None], blend, np.stack([first, second]))
-    children = children.reshape(2 * pairs, n)[: size - 1]
-    mutated = rng.random(children.shape) < settings.mutation_probability
-    children[mutated] = rng.random(int(np.count_nonzero(mutated)))
-    return np.vstack([elite, np.clip(children, 0.0, 1.0)])
+    children = np.where(cross[None, :, None], blend_crossover(first, second, rng), np.stack([first, second]))
+    children = uniform_mutation(children.reshape(2 * pairs, n)[: size - 1], settings.mutation_probability, rng)
+    return np.vstack([elite, children])
 
 
 # --- references -------------------------------------------------------------------------
