@@ -35,6 +35,7 @@ from amphibot_msgs.srv import Reposition
 from rclpy.action import ActionClient
 
 from graph_util import descendants, processes, run_cli, wait_for
+from lab_core.lockstep import Participant
 from lab_core.robot import TICK_NS
 from lab_core.ros import LATCHED, RELIABLE, ns_from_time
 
@@ -114,19 +115,14 @@ class Graph:
     def listen(self, node) -> None:
         """Follow observations and restart reports; hold each frame until :meth:`release`."""
         self._ack_pub = node.create_publisher(LockstepAck, "/lockstep/ack", RELIABLE)
-        self._pending: int | None = None  # the frame tick seen but not yet checked
-        self._released: int | None = None
+        self._side = Participant(SUITE)  # a frame is acknowledged once its kill point is checked
 
         def stamp(s) -> float:
             return s.sec + s.nanosec * 1e-9
 
         def on_obs(m) -> None:
             self.obs_t = stamp(m.header.stamp)
-            tick = ns_from_time(m.header.stamp) // TICK_NS
-            if tick == self._released:  # a frame re-announced (a restarted node needs the ack again)
-                self._ack_pub.publish(LockstepAck(tick=tick, participant=SUITE))
-            else:
-                self._pending = tick
+            self._publish(self._side.seen(ns_from_time(m.header.stamp) // TICK_NS))  # a re-announced frame again
 
         def on_gait(m) -> None:
             if m.restart:
@@ -137,9 +133,11 @@ class Graph:
 
     def release(self) -> None:
         """The kill points were checked on the pending frame: acknowledge it, the sim moves on."""
-        if self._pending is not None:
-            self._ack_pub.publish(LockstepAck(tick=self._pending, participant=SUITE))
-            self._released, self._pending = self._pending, None
+        self._publish(self._side.done())
+
+    def _publish(self, ack) -> None:
+        if ack is not None:
+            self._ack_pub.publish(LockstepAck(tick=ack.tick, participant=ack.participant))
 
 
 def _spin_until(node, graph: Graph, predicate, timeout: float, what: str) -> None:

@@ -29,9 +29,12 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability
 
 def test_lockstep_optimization_with_30_percent_loss_finds_the_same_best_gait(tmp_path):
     """The reference without loss is the in-process runner, which the lockstep graph equals to the bit
-    (test_graph_lockstep): one graph start less."""
+    (test_graph_lockstep): one graph start less. The in-process lab with the same link (lab_core.link's
+    RadioInbox, the same hashed decisions) gives the lockstep graph's evaluations too, latency included."""
     runs = {}
-    for name, extra in (("clean", ["--mode", "inprocess"]), ("lossy", ["--mode", "lockstep", "--link-loss", "0.3"])):
+    link = ["--link-loss", "0.3", "--link-latency-ms", "20", "--link-seed", "4"]
+    for name, extra in (("clean", ["--mode", "inprocess"]), ("lossy", ["--mode", "lockstep", "--link-loss", "0.3"]),
+                        ("late", ["--mode", "lockstep", *link]), ("late_inprocess", ["--mode", "inprocess", *link])):
         out = run_cli(["amphibot", "optimize", "--budget", "2", "--json", "--no-video",
                        "--out", str(tmp_path), "--run-id", name, *extra], timeout=240)
         assert out.returncode == 0, out.stderr[-3000:]
@@ -40,6 +43,9 @@ def test_lockstep_optimization_with_30_percent_loss_finds_the_same_best_gait(tmp
     clean = json.loads((tmp_path / "clean" / "evaluations.json").read_text())
     lossy = json.loads((tmp_path / "lossy" / "evaluations.json").read_text())
     assert clean == lossy, "every evaluation bit-equal"
+    late = json.loads((tmp_path / "late" / "evaluations.json").read_text())
+    assert late == json.loads((tmp_path / "late_inprocess" / "evaluations.json").read_text())
+    assert late != clean, "20 ms of latency changes the trajectories"
     log = (tmp_path / "lossy" / "logs" / "cpg_node.log").read_text()
     assert "radio link: loss 30 %" in log and "lost on the" in log, "copies were lost (link seed 0)"
 
@@ -68,7 +74,6 @@ def test_a_lossy_delaying_link_voids_nothing_the_link_free_run_does_not(tmp_path
     (["launch", "--link-loss", "nan"], "--link-loss 'nan'"),
     (["launch", "--link-latency-ms", "-5"], "--link-latency-ms '-5': expected a number 0..10000 ms"),
     (["optimize", "--link-jitter-ms", "inf"], "--link-jitter-ms 'inf'"),
-    (["optimize", "--mode", "inprocess", "--link-loss", "0.3"], "--mode inprocess has no radio"),
     (["optimize", "--attach", "--link-latency-ms", "20"], "--attach"),
 ])
 def test_link_flags_are_validated(args, message, capsys):

@@ -116,10 +116,9 @@ def _optimize(args: argparse.Namespace) -> int:
     from amphibot.optimize import run_optimize
 
     link = _link_parameters(args)
-    if link and (args.mode == "inprocess" or args.attach):
-        where = "--mode inprocess has no radio" if args.mode == "inprocess" else "--attach: the running graph's CPG has its own"
-        print(f"amphibot optimize: error: --link-* needs a graph this command starts ({where}; "
-              "give them to `amphibot launch` instead)", file=sys.stderr)
+    if link and args.attach:
+        print("amphibot optimize: error: --link-* needs a graph this command starts or --mode inprocess "
+              "(--attach: the running graph's CPG has its own; give them to `amphibot launch` instead)", file=sys.stderr)
         return 2
     return run_optimize(args, link=link)
 

@@ -25,7 +25,8 @@ from dataclasses import dataclass
 from cpg_node.mcu import HeadMcu
 from cpg_node.oscillators import OscillatorConfig
 from lab_core.gait import OPERATOR_GAIT, GaitParams
-from lab_core.lockstep import TRACKER, Batch, CpgGate, SetpointBuffer
+from lab_core.link import RadioInbox, RadioLink, gait_key
+from lab_core.lockstep import TRACKER, Batch, CpgGate, Participant, SetpointBuffer
 from lab_core.robot import NS_PER_S, TICK_NS, TRACKER_RATE_HZ
 from lab_core.worlds import get_world
 from optimizer_node.campaign import Request, gait_of, in_arena, open_driver, point_of
@@ -43,9 +44,10 @@ class InProcessLab:
     def __init__(self, world: str = "flat", gait: GaitParams = OPERATOR_GAIT, *, integrator: str = "fixed_point",
                  noise_std_m: float = 0.0, seed: int = 0, physics_dt_s: float = 0.001,
                  spec: RobotSpec | None = None, frame_rate_hz: float = TRACKER_RATE_HZ, follow: bool = False,
-                 oscillator: str | OscillatorConfig = "phase") -> None:
+                 oscillator: str | OscillatorConfig = "phase", link: RadioLink | None = None) -> None:
         """``follow``: the tracker follows the robot (no arena edge), as the ``simulation`` protocol needs.
-        ``oscillator``: the MCU's CPG model (``HeadMcu``'s argument; ``phase`` is seed 000's)."""
+        ``oscillator``: the MCU's CPG model (``HeadMcu``'s argument; ``phase`` is seed 000's).
+        ``link``: the PC-robot radio (lab_core.link), deciding each copy as the lockstep graph's CPG does."""
         w = get_world(world)
         # Nobody renders this sim: the model without visual-only geoms (same dynamics, cheaper steps).
         self.sim = Simulation(w, spec or RobotSpec(), physics_dt_s=physics_dt_s, visuals=False)
@@ -55,7 +57,9 @@ class InProcessLab:
         # In one process the reaction (step 3) is done before step 4 starts: the tracker is the
         # only participant that must acknowledge, as the optimizer's acknowledgement is implied.
         self.gate = CpgGate([TRACKER])
+        self._tracker_side = Participant(TRACKER)
         self.buffer = SetpointBuffer()
+        self.radio = RadioInbox(link or RadioLink(), lockstep=True)
 
     @property
     def tick(self) -> int:
@@ -71,6 +75,25 @@ class InProcessLab:
         tick: the tick of a reposition in this step, which step 4 has not computed yet)."""
         tick = self.sim.tick + 1 if not_before_tick is None else not_before_tick
         self.mcu.receive(gait, tick * TICK_NS, restart)
+
+    def send_gait_by_radio(self, gait: GaitParams, not_before_tick: int | None = None, restart: bool = False) -> None:
+        """:meth:`send_gait` through :attr:`radio`, as the PC's optimizer sends it: each copy lost or delayed as
+        the lockstep graph's CPG decides (its hash of stamp, copy and payload), resent until a copy and its
+        acknowledgement get through (sim time stands still meanwhile, as the lockstep graph holds it). The
+        gait applies from its stamp, or, with a latency, that much after the MCU's clock or its stamp."""
+        stamp_ns = (self.sim.tick + 1 if not_before_tick is None else not_before_tick) * TICK_NS
+        key = gait_key(stamp_ns, gait, restart)
+        while True:
+            arrived = self.radio.uplink(key, stamp_ns)
+            if arrived.lost:
+                continue  # the sender's next resend is the next copy
+            if not self.radio.duplicate(key):
+                clock_ns = self.sim.tick * TICK_NS  # the next tick the MCU computes
+                apply_ns = max(stamp_ns, clock_ns) + arrived.delay_ns if arrived.delay_ns else stamp_ns
+                self.mcu.receive(gait, apply_ns, restart)
+                self.radio.accepted(key)
+            if not self.radio.downlink(key, stamp_ns, arrived.copy).lost:
+                return
 
     def reposition(self) -> float:
         """Step 3: the robot to the world's start pose; returns the sim time [s]."""
@@ -104,7 +127,8 @@ class InProcessLab:
         obs = self.tracker.sample(k * TICK_NS / NS_PER_S, float(x), float(y))
         if obs is not None:
             clock = self.tracker.clock
-            self.gate.on_ack(TRACKER, k, clock.first_tick_of_frame(clock.last_index + 1, TICK_NS))
+            ack = self._tracker_side.handled(k, clock.first_tick_of_frame(clock.last_index + 1, TICK_NS))
+            self.gate.on_ack(ack.participant, ack.tick, ack.next_tick, ack.gait_report)
         return obs
 
     def run(self, seconds: float, on_observation: Callable[[Observation], None] | None = None) -> None:
@@ -124,15 +148,17 @@ class InProcessOutcome:
 
 def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float = 0.0, seed: int = 0,
                        on_progress: Callable[[Progress], None] | None = None,
-                       max_sim_s: float = 3600.0) -> InProcessOutcome:
+                       max_sim_s: float = 3600.0, link: RadioLink | None = None) -> InProcessOutcome:
     """One whole optimization run in process: the optimizer node's logic on the lab loop.
 
     Starts at tick 0 like a lockstep graph whose optimizer holds the sim while idle. The
     MCU's reports of the gait that runs (``HeadMcu.on_apply``, the graph's /cpg/gait) reach
-    the driver at the next frame, before its observation, as they do in the graph.
+    the driver at the next frame, before its observation, as they do in the graph. ``link``: the radio
+    between the optimizer and the MCU (none: a perfect one), decided as in the lockstep graph.
     """
     driver = open_driver(store, request)
-    lab = InProcessLab(request.world, noise_std_m=noise_std_m, seed=seed, follow=not driver.protocol.voids)
+    lab = InProcessLab(request.world, noise_std_m=noise_std_m, seed=seed, follow=not driver.protocol.voids,
+                       link=link)
     reports: list[tuple[int, object, bool]] = []
     lab.mcu.on_apply = lambda tick_ns, gait, restart: reports.append((tick_ns, gait, restart))
 
@@ -144,7 +170,7 @@ def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float 
                 queue = driver.on_repositioned(lab.reposition()) + queue
             elif isinstance(command, SendGait):
                 tick = None if command.apply_at_s is None else round(command.apply_at_s * NS_PER_S) // TICK_NS
-                lab.send_gait(gait_of(command.x, request.frequency_hz), tick, command.restart)
+                lab.send_gait_by_radio(gait_of(command.x, request.frequency_hz), tick, command.restart)
             elif isinstance(command, Report):
                 if on_progress is not None:
                     on_progress(command.progress)

@@ -14,6 +14,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from amphibot.report import rows_from_msgs, rows_from_store, summary, write_run_folder
+from lab_core.link import RadioLink
 
 
 def _progress(console: Console, total: int) -> Progress:
@@ -50,6 +51,14 @@ def check_resume(folder: Path, store_path: Path, run_id: str) -> bool:
     if run_id not in ids:
         raise StoreError(f"{store_path}: the run store has no run {run_id!r}; {hint}")
     return True
+
+
+def _radio_link(link: dict[str, object] | None) -> RadioLink | None:
+    """The in-process radio from the CPG node's link parameters (the same link the graph's CPG would run)."""
+    if not link:
+        return None
+    return RadioLink(loss=float(link["link_loss"]), latency_s=float(link["link_latency_ms"]) / 1e3,
+                     jitter_s=float(link["link_jitter_ms"]) / 1e3, seed=int(link["link_seed"]))
 
 
 def run_optimize(args: argparse.Namespace, link: dict[str, object] | None = None) -> int:
@@ -94,7 +103,7 @@ def _run_optimize(args: argparse.Namespace, link: dict[str, object] | None) -> i
 
             with RunStore(store_path) as store:
                 outcome = optimize_inprocess(store, request, noise_std_m=args.noise, seed=args.seed,
-                                             on_progress=on_progress)
+                                             on_progress=on_progress, link=_radio_link(link))
                 rows = rows_from_store(store, run_id)
             result = outcome.finished.result
             info.update(status=result.status.name, message=result.message, sim_s=outcome.sim_s,

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import heapq
 import math
 import os
-import random
 import sys
 import threading
 import time
-from collections import OrderedDict, deque
+from collections import deque
 
 import numpy as np
 from amphibot_msgs.msg import GaitParameters, LockstepAck, SetpointBatch, SimTick
@@ -30,9 +28,9 @@ from lab_core.gait import (
     PHASE_LAG_MAX_CYCLES,
     GaitParams,
 )
-from lab_core.link import DOWNLINK, LATENCY_MAX_S, UPLINK, RadioLink
+from lab_core.link import LATENCY_MAX_S, DelayQueue, RadioInbox, RadioLink, gait_key
 from lab_core.lockstep import TRACKER, CpgGate
-from lab_core.robot import JOINT_NAMES, NS_PER_S, TICK_NS
+from lab_core.robot import JOINT_NAMES, NS_PER_S, RUN_MODES, TICK_NS
 from lab_core.ros import (
     LATCHED,
     RELIABLE,
@@ -46,12 +44,12 @@ from lab_core.ros import (
 
 REPORT_TICKS = 1000
 GAIT_PARAMS = ("frequency_hz", "amplitude_deg", "turn", "phase_lag_cycles", "amplitude_gain")
-MODES = ("realtime", "lockstep")
 MAX_GAIT_LEAD_S = 60.0
 """Default bound on how far ahead of the MCU's clock a /gait may ask to apply [s of sim time]."""
 STALL_REPORT_S = 5.0
 """Lockstep: say who is silent after this much wall time without a released tick [s]."""
-_REMEMBERED = 256  # gaits whose copies the radio link counts (the copy number of its hashed draws)
+REJECT_LOG_S = 2.0
+"""At most one log line per this many seconds [s] for rejected /gait messages."""
 LINK_TIMER_S = 0.005
 """Realtime link: the granularity of the wall-clock delays [s]."""
 
@@ -67,10 +65,11 @@ def gait_from_values(v: dict[str, float]) -> GaitParams:
     )
 
 
-def gait_key(msg: GaitParameters) -> bytes:
-    """The identity of a /gait message on the radio: its stamp, fields and restart flag (bytes)."""
-    return repr((msg.header.stamp.sec, msg.header.stamp.nanosec, msg.frequency_hz, msg.amplitude_left_rad,
-                 msg.amplitude_right_rad, msg.phase_lag_cycles, msg.amplitude_gain, msg.restart)).encode()
+def _same_gait(a: GaitParams, b: GaitParams) -> bool:
+    """Equal to the float round-off of the degree and turn conversions of the parameters."""
+    return all(math.isclose(getattr(a, f), getattr(b, f), rel_tol=1e-12, abs_tol=1e-12)
+               for f in ("frequency_hz", "amplitude_left_rad", "amplitude_right_rad", "phase_lag_cycles",
+                         "amplitude_gain"))
 
 
 def timing_report(wake_error_ns, missed: int, span: str) -> str:
@@ -187,14 +186,13 @@ class CpgNode(Node):
             d(name, default, ParameterDescriptor(
                 description=f"{text}, {lo:g}..{hi:g}", dynamic_typing=True,
                 floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi)]))
-        if mode not in MODES:
-            raise ValueError(f"mode = {mode!r}, allowed: {', '.join(MODES)}")
+        if mode not in RUN_MODES:
+            raise ValueError(f"mode = {mode!r}, allowed: {', '.join(RUN_MODES)}")
         if integrator not in INTEGRATORS:
             raise ValueError(f"integrator = {integrator!r}, allowed: {', '.join(INTEGRATORS)}")
         oscillator = validate_oscillator(oscillator)
         self._mcu = HeadMcu(gait_from_values({n: self.get_parameter(n).value for n in GAIT_PARAMS}), integrator,
                             oscillator)
-        self._mirroring = False
         self._lock = threading.Lock()  # the inbox is shared with the realtime thread
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -205,14 +203,11 @@ class CpgNode(Node):
         self._lockstep = mode == "lockstep"
         self._max_lead_ns = round(max_lead_s * NS_PER_S)
         self._link = link
-        self._link_rng = random.Random(link.seed)
-        self._copies: OrderedDict[bytes, int] = OrderedDict()  # copies of each gait seen on the radio
-        self._last_accepted: bytes | None = None  # the gait accepted last, if no other gait came since
-        self._in_flight: list = []  # realtime: (due monotonic ns, sequence, delivery) of copies on their way
-        self._in_flight_seq = 0
+        self._radio = RadioInbox(link, lockstep=self._lockstep)
+        self._in_flight = DelayQueue()  # realtime: copies on their way (wall-clock delays)
+        self._commanded = self._mcu.gait  # the gait given to the MCU last (by radio or by the parameters)
         if mode == "realtime" and not link.perfect:
             self.create_timer(LINK_TIMER_S, self._on_link_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self._link_stats = {"uplink_lost": 0, "downlink_lost": 0, "duplicates": 0}
         self._pub = self.create_publisher(JointState, "/cpg/setpoints", RELIABLE)
         self._gait_pub = self.create_publisher(GaitParameters, "/cpg/gait", LATCHED)
         self._ack_pub = self.create_publisher(GaitParameters, "/cpg/gait_ack", RELIABLE)
@@ -220,7 +215,8 @@ class CpgNode(Node):
             self._stepper = LockstepMcu(self._mcu, self._gate)  # owns the MCU's reports in lockstep
         else:
             self._mcu.on_apply = self._on_apply
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
         self.create_subscription(GaitParameters, "/gait", self._on_gait, RELIABLE)
         if mode == "lockstep":
             self._batch_pub = self.create_publisher(SetpointBatch, "/lockstep/setpoints", RELIABLE)
@@ -247,6 +243,7 @@ class CpgNode(Node):
 
     # --- gait updates -------------------------------------------------------------
     def _accept(self, gait: GaitParams, not_before_ns: int, restart: bool = False) -> None:
+        self._commanded = gait
         with self._lock:
             self._mcu.receive(gait, not_before_ns, restart)
 
@@ -254,24 +251,36 @@ class CpgNode(Node):
         """Realtime: the MCU started running ``gait`` at sim time ``tick_ns`` (called inside a step)."""
         self._gait_pub.publish(gait_to_msg(gait, tick_ns, restart))
 
-    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
-        if self._mirroring:
-            return SetParametersResult(successful=True)
+    def _gait_of(self, params: list[Parameter]) -> GaitParams:
+        """The operator's gait with ``params`` set over the current values (ValueError naming the bad one)."""
         values = {n: self.get_parameter(n).value for n in GAIT_PARAMS}
         for p in params:
             if p.name in GAIT_PARAMS:
                 if p.type_ not in (Parameter.Type.DOUBLE, Parameter.Type.INTEGER):
-                    return SetParametersResult(successful=False, reason=f"{p.name} must be a number")
+                    raise ValueError(f"{p.name} must be a number")
                 values[p.name] = float(p.value)
+        return gait_from_values(values)
+
+    def _validate_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        """on-set: validate only (the ranges are in the descriptors; turn and the types here)."""
         if not any(p.name in GAIT_PARAMS for p in params):
             return SetParametersResult(successful=True)
         try:
-            gait = gait_from_values(values)
+            self._gait_of(params)
         except ValueError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
-        self._accept(gait, 0)
-        self._last_accepted = None  # the operator changed the gait: the same /gait again is a new command
         return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params: list[Parameter]) -> None:
+        """post-set: the operator's gait goes to the MCU at the next tick, unless it is the gait the MCU
+        was just given (the parameters mirroring a radio gait)."""
+        if not any(p.name in GAIT_PARAMS for p in params):
+            return
+        gait = self._gait_of([])
+        if _same_gait(gait, self._commanded):
+            return
+        self._accept(gait, 0)
+        self._radio.accepted(None)  # the operator changed the gait: the same /gait again is a new command
 
     def _clock_ns(self) -> int:
         """The MCU's sim time now [ns]: lockstep, the next tick it computes; realtime, the node's clock."""
@@ -279,92 +288,65 @@ class CpgNode(Node):
             return self._stepper.clock_tick * TICK_NS
         return self.get_clock().now().nanoseconds
 
-    def _remember(self, table: OrderedDict, key: bytes, value) -> None:
-        table[key] = value
-        table.move_to_end(key)
-        while len(table) > _REMEMBERED:
-            table.popitem(last=False)
-
     def _on_gait(self, msg: GaitParameters) -> None:
         """The radio's uplink: one copy of a gait from the PC (the sender resends until acknowledged)."""
-        key = gait_key(msg)
-        copy = self._copies.get(key, 0)
-        self._remember(self._copies, key, copy + 1)
-        if self._link.perfect:
-            self._deliver(msg, key, copy, 0)
-            return
         stamp_ns = ns_from_time(msg.header.stamp)
-        fate = self._link.decide(UPLINK, stamp_ns, copy, key) if self._lockstep else self._link.draw(self._link_rng)
-        if fate.lost:
-            self._link_stats["uplink_lost"] += 1
-            self.get_logger().info(f"radio: copy {copy} of the gait stamped {stamp_ns / NS_PER_S:.3f} s lost on the "
-                                   f"uplink ({self._link_stats['uplink_lost']} lost so far)", throttle_duration_sec=5.0)
-        elif self._lockstep or fate.delay_ns == 0:
-            self._deliver(msg, key, copy, fate.delay_ns if self._lockstep else 0)
+        key = gait_key(stamp_ns, msg, msg.restart)
+        arrived = self._radio.uplink(key, stamp_ns)
+        if arrived.lost:
+            self.get_logger().info(f"radio: copy {arrived.copy} of the gait stamped {stamp_ns / NS_PER_S:.3f} s lost "
+                                   f"on the uplink ({self._radio.stats['uplink_lost']} lost so far)",
+                                   throttle_duration_sec=5.0)
+        elif self._lockstep or arrived.delay_ns == 0:
+            self._deliver(msg, key, arrived.copy, arrived.delay_ns if self._lockstep else 0)
         else:
-            self._after(fate.delay_ns, lambda: self._deliver(msg, key, copy, 0))
-
-    def _after(self, delay_ns: int, action) -> None:
-        """Realtime link: run ``action`` once, ``delay_ns`` of wall time from now (to LINK_TIMER_S)."""
-        self._in_flight_seq += 1
-        heapq.heappush(self._in_flight, (time.monotonic_ns() + delay_ns, self._in_flight_seq, action))
+            self._in_flight.push(time.monotonic_ns() + arrived.delay_ns,
+                                 lambda: self._deliver(msg, key, arrived.copy, 0))
 
     def _on_link_timer(self) -> None:
         # one periodic timer rather than a timer per copy: timers created and destroyed in their
         # own callbacks are not safe with rclpy's EventsExecutor
-        now = time.monotonic_ns()
-        while self._in_flight and self._in_flight[0][0] <= now:
-            heapq.heappop(self._in_flight)[2]()
+        self._in_flight.run_due(time.monotonic_ns())
 
     def _deliver(self, msg: GaitParameters, key: bytes, copy: int, delay_ns: int) -> None:
         """A copy reached the MCU: validate, queue (lockstep: ``delay_ns`` later in sim time), acknowledge."""
         stamp_ns = ns_from_time(msg.header.stamp)
-        if key == self._last_accepted:  # a resend after a lost acknowledgement: the MCU has it already
-            self._link_stats["duplicates"] += 1
+        if self._radio.duplicate(key):  # a resend after a lost acknowledgement: the MCU has it already
             self._acknowledge(msg, key, copy)
             return
         try:
             gait = gait_from_msg(msg)
             check_apply_time(stamp_ns, msg.header.stamp.nanosec, self._clock_ns(), self._max_lead_ns)
         except ValueError as exc:
-            self.get_logger().warning(f"rejected gait on /gait, not acknowledged, keeping the last good one: {exc}")
+            self.get_logger().warning(f"rejected gait on /gait, not acknowledged, keeping the last good one: {exc}",
+                                      throttle_duration_sec=REJECT_LOG_S)
             return
         apply_ns = max(stamp_ns, self._clock_ns()) + delay_ns if delay_ns else stamp_ns
         self._accept(gait, apply_ns, msg.restart)
-        self._last_accepted = key
+        self._radio.accepted(key)
         self._acknowledge(msg, key, copy)
         a = gait.amplitude_rad
         turn = (gait.amplitude_left_rad - gait.amplitude_right_rad) / a if a > 0 else 0.0
-        self._mirroring = True
-        try:
-            self.set_parameters(
-                [
-                    Parameter("frequency_hz", value=gait.frequency_hz),
-                    Parameter("amplitude_deg", value=math.degrees(a)),
-                    Parameter("turn", value=turn),
-                    Parameter("phase_lag_cycles", value=gait.phase_lag_cycles),
-                    Parameter("amplitude_gain", value=gait.amplitude_gain),
-                ]
-            )
-        finally:
-            self._mirroring = False
+        self.set_parameters_atomically([  # mirrored for `ros2 param get`; _apply_parameters sees the gait it has
+            Parameter("frequency_hz", value=gait.frequency_hz),
+            Parameter("amplitude_deg", value=math.degrees(a)),
+            Parameter("turn", value=turn),
+            Parameter("phase_lag_cycles", value=gait.phase_lag_cycles),
+            Parameter("amplitude_gain", value=gait.amplitude_gain),
+        ])
 
     def _acknowledge(self, msg: GaitParameters, key: bytes, copy: int) -> None:
         """The radio's downlink: the echo of an accepted gait on /cpg/gait_ack, through the link."""
-        if self._link.perfect:
-            self._ack_pub.publish(msg)
-            return
         stamp_ns = ns_from_time(msg.header.stamp)
-        fate = self._link.decide(DOWNLINK, stamp_ns, copy, key) if self._lockstep else self._link.draw(self._link_rng)
+        fate = self._radio.downlink(key, stamp_ns, copy)
         if fate.lost:
-            self._link_stats["downlink_lost"] += 1
             self.get_logger().info(f"radio: the acknowledgement of copy {copy} of the gait stamped "
                                    f"{stamp_ns / NS_PER_S:.3f} s lost on the downlink "
-                                   f"({self._link_stats['downlink_lost']} lost so far)", throttle_duration_sec=5.0)
+                                   f"({self._radio.stats['downlink_lost']} lost so far)", throttle_duration_sec=5.0)
         elif self._lockstep or fate.delay_ns == 0:  # lockstep: sim time stands still until the sender has it
             self._ack_pub.publish(msg)
         else:
-            self._after(fate.delay_ns, lambda: self._ack_pub.publish(msg))
+            self._in_flight.push(time.monotonic_ns() + fate.delay_ns, lambda: self._ack_pub.publish(msg))
 
     # --- control ticks ------------------------------------------------------------
     def _publish(self, stamp_ns: int, positions) -> None:

@@ -28,9 +28,12 @@ resend is the next copy.
 from __future__ import annotations
 
 import hashlib
+import heapq
 import math
 import random
 import struct
+from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass
 
 UPLINK = "uplink"
@@ -43,6 +46,8 @@ LATENCY_MAX_S = 10.0
 """Largest latency and jitter accepted [s]: well beyond any radio, below a protocol's window."""
 
 _U64 = float(2**64)
+REMEMBERED = 256
+"""Messages whose copies the inbox counts (the copy number of the hashed draws)."""
 
 
 @dataclass(frozen=True)
@@ -114,3 +119,101 @@ class RadioLink:
         """One line for logs: loss in %, latency and jitter in ms."""
         return (f"loss {self.loss * 100:g} %, latency {self.latency_s * 1e3:g} ms, jitter {self.jitter_s * 1e3:g} ms, "
                 f"seed {self.seed}")
+
+
+def gait_key(stamp_ns: int, gait, restart: bool) -> bytes:
+    """The identity of one gait message on the radio (bytes): its stamp, fields and restart flag.
+
+    ``gait``: a :class:`lab_core.gait.GaitParams` or a GaitParameters message (the same five fields);
+    the CPG node and the in-process lab hash the same bytes, so their link decides alike.
+    """
+    fields = (int(stamp_ns) // 1_000_000_000, int(stamp_ns) % 1_000_000_000,
+              *(float(getattr(gait, f)) for f in ("frequency_hz", "amplitude_left_rad", "amplitude_right_rad",
+                                                  "phase_lag_cycles", "amplitude_gain")), bool(restart))
+    return repr(fields).encode()
+
+
+@dataclass(frozen=True)
+class Copy:
+    """What became of one copy of a message that reached the receiving end of the link.
+
+    ``copy``: how many copies of that message arrived before (0 for the first); ``lost``: the link
+    dropped it (never seen); ``delay_ns``: its latency [ns] (lockstep: sim time to add to the apply
+    time; realtime: wall time to wait before it is delivered).
+    """
+
+    copy: int
+    lost: bool
+    delay_ns: int
+
+
+class RadioInbox:
+    """The MCU's end of the radio (ROS-free): copy counting, the fate of each copy, duplicates.
+
+    One object per MCU, used the same way by the CPG node and the in-process lab. ``lockstep``:
+    fates from :meth:`RadioLink.decide` (hashed, the same whatever the arrival order), else
+    from a generator seeded with the link's seed (:meth:`RadioLink.draw`). Counts go to
+    :attr:`stats` (uplink_lost, downlink_lost, duplicates).
+    """
+
+    def __init__(self, link: RadioLink, lockstep: bool) -> None:
+        self.link = link
+        self.lockstep = lockstep
+        self._rng = random.Random(link.seed)
+        self._copies: OrderedDict[bytes, int] = OrderedDict()
+        self._last_accepted: bytes | None = None
+        self.stats = {"uplink_lost": 0, "downlink_lost": 0, "duplicates": 0}
+
+    def _fate(self, direction: str, stamp_ns: int, copy: int, key: bytes) -> Delivery:
+        if self.link.perfect:
+            return Delivery(False, 0)
+        return self.link.decide(direction, stamp_ns, copy, key) if self.lockstep else self.link.draw(self._rng)
+
+    def uplink(self, key: bytes, stamp_ns: int) -> Copy:
+        """A copy of the message ``key`` (its identity: stamp, fields) stamped ``stamp_ns`` [ns] arrives."""
+        copy = self._copies.get(key, 0)
+        self._copies[key] = copy + 1
+        self._copies.move_to_end(key)
+        while len(self._copies) > REMEMBERED:
+            self._copies.popitem(last=False)
+        fate = self._fate(UPLINK, stamp_ns, copy, key)
+        if fate.lost:
+            self.stats["uplink_lost"] += 1
+        return Copy(copy, fate.lost, fate.delay_ns)
+
+    def duplicate(self, key: bytes) -> bool:
+        """A copy of ``key`` is delivered: True if it is a resend of the message accepted last (after a lost
+        acknowledgement), to be acknowledged again and never applied again."""
+        if key != self._last_accepted:
+            return False
+        self.stats["duplicates"] += 1
+        return True
+
+    def accepted(self, key: bytes | None) -> None:
+        """The MCU took message ``key`` (None: the gait changed otherwise, e.g. by the operator's parameters,
+        so the same message again is a new command)."""
+        self._last_accepted = key
+
+    def downlink(self, key: bytes, stamp_ns: int, copy: int) -> Delivery:
+        """The fate of the acknowledgement of copy ``copy`` of message ``key`` on its way back."""
+        fate = self._fate(DOWNLINK, stamp_ns, copy, key)
+        if fate.lost:
+            self.stats["downlink_lost"] += 1
+        return fate
+
+
+class DelayQueue:
+    """Actions due at a later time [ns of a monotonic clock]: the realtime link's copies on their way."""
+
+    def __init__(self) -> None:
+        self._heap: list[tuple[int, int, Callable[[], None]]] = []
+        self._seq = 0
+
+    def push(self, due_ns: int, action: Callable[[], None]) -> None:
+        self._seq += 1
+        heapq.heappush(self._heap, (due_ns, self._seq, action))
+
+    def run_due(self, now_ns: int) -> None:
+        """Run, in due order, every action due at or before ``now_ns``."""
+        while self._heap and self._heap[0][0] <= now_ns:
+            heapq.heappop(self._heap)[2]()

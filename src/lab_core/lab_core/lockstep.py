@@ -220,6 +220,86 @@ class CpgGate:
         return all(self._acked.get(p, -1) >= self.frame_tick for p in self.participants)
 
 
+@dataclass(frozen=True)
+class Ack:
+    """One acknowledgement on ``/lockstep/ack`` (LockstepAck's fields)."""
+
+    participant: str
+    tick: int
+    next_tick: int = 0
+    gait_report: int = -1
+
+
+class Participant:
+    """A participant's side of the barrier (steps 2-3), ROS-free: which frame to acknowledge, and when.
+
+    The node calls :meth:`seen` for every frame it receives (the tick where the bridge waits). A new
+    frame is handled, then :meth:`done` gives its :class:`Ack` (the node may wait until its own work on
+    the frame is carried out). A frame seen again after it was acknowledged (the bridge re-announced it:
+    an acknowledgement was lost, or the CPG restarted and needs it again) is answered at once with the
+    same acknowledgement (:meth:`seen` returns it). A report reader (the optimizer) also calls
+    :meth:`report_handled` for each ``/cpg/gait`` report; :meth:`done` then names it, with the report's
+    own tick when no frame is pending (the gate has released that tick already: no frame is acknowledged).
+    """
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self._pending: int | None = None  # the frame seen and being handled
+        self._acked: tuple[int, int] | None = None  # (tick, next_tick) of the frame acknowledged last
+        self._report = -1  # report_key of the last /cpg/gait report handled
+        self._report_tick: int | None = None  # its tick, while no acknowledgement has named it yet
+
+    @property
+    def pending(self) -> int | None:
+        """The frame being handled (seen, not yet acknowledged)."""
+        return self._pending
+
+    def seen(self, tick: int) -> Ack | None:
+        """Frame ``tick`` arrived: an :class:`Ack` to send again now if it was acknowledged already,
+        else None (a new frame: handle it, then call :meth:`done`)."""
+        if self._acked is not None and self._acked[0] == tick and self._pending is None:
+            return Ack(self.name, tick, self._acked[1], self._report)
+        self._pending = tick
+        return None
+
+    def begin(self, tick: int) -> None:
+        """Frame ``tick`` is new (not a repeat: the caller knows, e.g. sim time went back): handle it, then :meth:`done`."""
+        self._pending = tick
+
+    def report_handled(self, tick: int, key: int) -> None:
+        """The ``/cpg/gait`` report of tick ``tick`` (its :func:`report_key`) is handled."""
+        self._report, self._report_tick = key, tick
+
+    def done(self, next_tick: int = 0) -> Ack | None:
+        """The node has carried out its work: the acknowledgement due now (the pending frame's, or one
+        naming a report handled since the last), or None. ``next_tick``: the tracker's next frame tick."""
+        if self._pending is not None:
+            tick, self._pending = self._pending, None
+            self._acked = (tick, next_tick)
+        elif self._report_tick is not None:
+            tick = self._report_tick
+        else:
+            return None
+        self._report_tick = None
+        return Ack(self.name, tick, next_tick, self._report)
+
+    def handled(self, tick: int, next_tick: int = 0) -> Ack:
+        """Frame ``tick`` was new and is handled at once (a participant that answers in the same
+        callback, the tracker): its acknowledgement."""
+        self.begin(tick)
+        ack = self.done(next_tick)
+        assert ack is not None
+        return ack
+
+    def report_only(self) -> Ack | None:
+        """An acknowledgement naming the last report handled and no frame (the pending frame stays
+        pending: a participant that holds the sim), or None if no report waits to be named."""
+        if self._report_tick is None:
+            return None
+        tick, self._report_tick = self._report_tick, None
+        return Ack(self.name, tick, 0, self._report)
+
+
 class SetpointBuffer:
     """The bridge's side (step 5): setpoints received, by tick, until the sim steps through them."""
 

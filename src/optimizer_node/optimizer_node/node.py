@@ -34,7 +34,7 @@ from rclpy.node import Node
 from rclpy.task import Future
 from std_msgs.msg import Header
 
-from lab_core.lockstep import OPTIMIZER
+from lab_core.lockstep import OPTIMIZER, Ack, Participant
 from lab_core.robot import BODY_LENGTH_M, NS_PER_S, TICK_NS
 from lab_core.ros import (
     LATCHED,
@@ -132,10 +132,7 @@ class OptimizerNode(Node):
         self._queue: deque = deque()
         self._blocked: str | None = None
         self._awaited_gait: GaitParameters | None = None
-        self._ack_tick: int | None = None  # observation tick to acknowledge once the queue is empty
-        self._acked_tick: int | None = None
-        self._gait_report = -1  # lab_core.lockstep.report_key of the last /cpg/gait report handled
-        self._report_tick: int | None = None  # its tick, while its acknowledgement is still to go out
+        self._participant = Participant(OPTIMIZER)  # lockstep: frames and reports to acknowledge, when
         self._last_obs: TrackerObservation | None = None
         self._records: list[EvaluationMsg] = []
         self._start_pending = False
@@ -313,11 +310,8 @@ class OptimizerNode(Node):
                     return
             elif isinstance(command, Finished):
                 self._finish(command)
-        if not self._queue and self._blocked is None and self._ack_tick is not None:
-            self._ack(self._ack_tick)
-            self._acked_tick, self._ack_tick = self._ack_tick, None
-        elif not self._queue and self._blocked is None and self._report_tick is not None:
-            self._ack(self._report_tick)
+        if self._lockstep and not self._queue and self._blocked is None:
+            self._ack(self._participant.done())
 
     def _apply_tick(self) -> int:
         """The gait goes out with the next tick after the observation being handled."""
@@ -360,10 +354,10 @@ class OptimizerNode(Node):
             self._queue.extend(self._driver.on_repositioned(ns_from_time(response.stamp) / NS_PER_S))
         self._pump()
 
-    def _ack(self, tick: int) -> None:
-        """Lockstep: frame ``tick`` is handled, and so is the last /cpg/gait report."""
-        self._ack_pub.publish(LockstepAck(tick=tick, participant=OPTIMIZER, gait_report=self._gait_report))
-        self._report_tick = None
+    def _ack(self, ack: Ack | None) -> None:
+        if ack is not None:
+            self._ack_pub.publish(LockstepAck(tick=ack.tick, participant=ack.participant, next_tick=ack.next_tick,
+                                              gait_report=ack.gait_report))
 
     def _on_cpg_gait(self, msg: GaitParameters) -> None:
         """The CPG reports the gait that runs: integrity of the evaluation under way.
@@ -373,12 +367,10 @@ class OptimizerNode(Node):
         then, with the reset gait in its inbox if one came. The acknowledgement names the report's
         own tick, which the CPG's gate has released already (no frame is acknowledged by it).
         """
-        self._gait_report = report_key_of(msg)
+        self._participant.report_handled(ns_from_time(msg.header.stamp) // TICK_NS, report_key_of(msg))
         if self._lockstep and self._driver is None and self._hold:
-            self._ack(ns_from_time(msg.header.stamp) // TICK_NS)  # the held frame stays unacknowledged
+            self._ack(self._participant.report_only())  # the held frame stays unacknowledged
             return
-        if self._lockstep:
-            self._report_tick = ns_from_time(msg.header.stamp) // TICK_NS
         if self._driver is not None:
             try:
                 x = point_of(gait_from_msg(msg), self._frequency)
@@ -413,8 +405,8 @@ class OptimizerNode(Node):
     def _on_observation(self, msg: TrackerObservation) -> None:
         tick = ns_from_time(msg.header.stamp) // TICK_NS
         if self._last_obs is not None and msg.header.stamp == self._last_obs.header.stamp:
-            if self._lockstep and self._acked_tick == tick:  # the sim re-announced a frame we finished
-                self._ack(tick)
+            if self._lockstep:  # the sim re-announced the frame: acknowledged again if it was
+                self._ack(self._participant.seen(tick))
             return
         previous, self._last_obs = self._last_obs, msg
         self._obs_wall = time.monotonic()
@@ -427,7 +419,7 @@ class OptimizerNode(Node):
             self._queue.extend(self._driver.on_disturbance(
                 t_new, f"sim time went back from t = {t_old:.3f} s to {t_new:.3f} s: sim_bridge restarted"))
         if self._lockstep:
-            self._ack_tick = tick
+            self._participant.begin(tick)
         if self._driver is None:
             if not (self._hold and self._lockstep):
                 self._pump()

@@ -11,7 +11,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from lab_core.lockstep import TRACKER
+from lab_core.lockstep import TRACKER, Ack, Participant
 from lab_core.robot import NS_PER_S, TICK_NS, TRACKER_RATE_HZ
 from lab_core.ros import LATCHED, RELIABLE, ns_from_time, spin_node
 from lab_core.worlds import get_world
@@ -109,7 +109,8 @@ class TrackerNode(Node):
         bounds = world.arena
         self._pub = self.create_publisher(TrackerObservation, "/tracker/observation", RELIABLE)
         self._ack_pub = self.create_publisher(LockstepAck, "/lockstep/ack", RELIABLE)
-        self._last: tuple[int, TrackerObservation, int] | None = None  # (stamp ns, msg, next tick)
+        self._last: tuple[int, TrackerObservation] | None = None  # (stamp ns, msg) of the last frame
+        self._side = Participant(TRACKER)  # lockstep: the acknowledgement of each frame
         self._sim_ns = -1  # the latest sim time seen [ns]: earlier stamps mean a restarted sim bridge
         self._camera: CameraFrontend | None = None
         self._camera_args = (width, height, threshold, rate_hz, bounds)
@@ -156,7 +157,7 @@ class TrackerNode(Node):
         """A re-sent state of the frame just processed: answer it again (lockstep retransmission)."""
         if self._last is not None and self._last[0] == stamp_ns:
             self._pub.publish(self._last[1])
-            self._ack(stamp_ns, self._last[2])
+            self._ack(self._side.seen(stamp_ns // TICK_NS))
             return True
         return False
 
@@ -168,15 +169,15 @@ class TrackerNode(Node):
     def _emit(self, stamp_ns: int, obs: Observation) -> None:
         msg = observation_to_msg(obs)
         next_tick = self._tracker.clock.first_tick_of_frame(self._tracker.clock.last_index + 1, TICK_NS)
-        self._last = (stamp_ns, msg, next_tick)
+        self._last = (stamp_ns, msg)
         self._pub.publish(msg)
         if self._server is not None:
             self._server.update(obs)
-        self._ack(stamp_ns, next_tick)
+        self._ack(self._side.handled(stamp_ns // TICK_NS, next_tick))
 
-    def _ack(self, stamp_ns: int, next_tick: int) -> None:
-        if self._lockstep:
-            self._ack_pub.publish(LockstepAck(tick=stamp_ns // TICK_NS, participant=TRACKER, next_tick=next_tick))
+    def _ack(self, ack: Ack | None) -> None:
+        if self._lockstep and ack is not None:
+            self._ack_pub.publish(LockstepAck(tick=ack.tick, participant=ack.participant, next_tick=ack.next_tick))
 
     def _reject(self, topic: str, exc: ValueError) -> None:
         self.get_logger().warning(f"rejected {topic}, no frame from it (the frame clock is untouched): {exc}",
