@@ -77,7 +77,7 @@ def test_an_output_in_a_read_only_folder_is_refused(tmp_path, capsys):
 
 
 def test_an_existing_output_file_may_be_replaced_and_the_check_leaves_it_as_it_was(tmp_path):
-    from amphibot.video import output_problem
+    from amphibot.media.video import output_problem
 
     old = tmp_path / "old.mp4"
     old.write_bytes(b"an earlier clip")

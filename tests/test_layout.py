@@ -58,7 +58,11 @@ PACKAGES: dict[str, Package] = {
     ),
     "viewer_node": Package(ros_side=("node",), core=("scene", "foxglove_link"), node=True),
     # The entry script: the graph benchmark and the DDS optimize client are its ROS side.
-    "amphibot": Package(ros_side=("bench", "dds_probe", "drive", "optimize"), core=("argtypes", "cli", "graph", "inprocess", "reproduce", "sweep", "video")),
+    "amphibot": Package(
+        ros_side=("graph.bench", "graph.dds_probe", "drive", "optimize"),
+        core=("argtypes", "children", "cli", "graph.launch", "graph.record", "inprocess", "report", "media.video",
+              "studies.fitting", "studies.reproduce", "studies.sweep"),
+    ),
     # The ros2 CLI: its DDS verbs are ROS-side; the fast path (argument parsing, run, pkg,
     # interface show, message YAML, bag's verb table and `bag info`) must not load rclpy.
     "amphibot_ros2cli": Package(
@@ -315,7 +319,11 @@ def test_package_xml_declares_what_the_modules_import(package: str) -> None:
 # What only a study uses (fits, comparisons, switch analysis) lives in amphibot.studies, which may
 # import every node package; a node package that held one would need a second copy of what it
 # uses from another node package (as cpg_node's GA fit once copied the genetic optimizer's operators).
-STUDY_MODULES = ("fitting", "fixed_point_error", "switching")
+# (Not "oscillators": amphibot.studies.oscillators is the study, cpg_node.oscillators the models the MCU runs.)
+STUDY_MODULES = (
+    "compare", "conditions", "fitting", "fixed_point_error", "reproduce", "reproduce_report", "study_folder", "sweep",
+    "switching",
+)
 STUDIES = SRC / "amphibot" / "amphibot" / "studies"
 
 

@@ -162,7 +162,7 @@ def test_realtime_link_delays_both_directions_and_a_dead_link_acknowledges_nothi
 
 def test_the_cli_hands_the_link_to_the_cpg_node_only():
     from amphibot.cli import _link_parameters, build_parser
-    from amphibot.graph import graph_specs
+    from amphibot.graph.launch import graph_specs
 
     args = build_parser().parse_args(["launch", "--mode", "lockstep", "--link-loss", "0.3", "--link-latency-ms", "20"])
     link = _link_parameters(args)

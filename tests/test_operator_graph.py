@@ -17,7 +17,7 @@ import rclpy
 from geometry_msgs.msg import Twist
 from std_msgs.msg import String
 
-from amphibot.graph import Graph, NodeSpec, graph_specs
+from amphibot.graph.launch import Graph, NodeSpec, graph_specs
 from amphibot.library import gaits_from_reproduce
 from lab_core.lockstep import OPTIMIZER, TRACKER
 from lab_core.ros import RELIABLE

@@ -26,7 +26,7 @@ def test_each_model_crawls_forward_on_flat_ground(name: str) -> None:
     x0, y0, _ = lab.sim.head_pose()
     lab.run(3.0)
     x1, y1, _ = lab.sim.head_pose()
-    assert x1 - x0 > 0.6  # about 0.43 m/s (the phase model's 0.44) for 3 s, head first
+    assert x1 - x0 > 0.6  # 0.2 m/s for 3 s, head first: a crawl, not a drift
     assert abs(y1 - y0) < 0.5 * (x1 - x0)
 
 

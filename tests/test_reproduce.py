@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from amphibot.conditions import CONDITIONS, MEDIA, get_conditions, seed_results
+from amphibot.studies.conditions import CONDITIONS, MEDIA, get_conditions, seed_results
 from lab_core.robot import BODY_LENGTH_M
 
 SMALL = ["--runs", "2", "--budget", "3", "--grid-amplitudes", "10,40", "--grid-phase-lags", "0.75"]

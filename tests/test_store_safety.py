@@ -7,7 +7,7 @@ import json
 import subprocess
 
 from amphibot.cli import main
-from amphibot.graph import Graph, NodeSpec
+from amphibot.graph.launch import Graph, NodeSpec
 
 INPROCESS = ["optimize", "--mode", "inprocess", "--no-video", "--json", "--protocol", "simulation",
              "--protocol-settings", "settle_s=0.5,measure_s=0.5", "--budget", "2"]

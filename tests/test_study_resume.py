@@ -1,4 +1,4 @@
-"""A study's folder survives a kill and refuses what is not its own (`amphibot.study_folder`, issue 22).
+"""A study's folder survives a kill and refuses what is not its own (`amphibot.studies.study_folder`, issue 22).
 
 The end-to-end test kills `amphibot reproduce` with SIGKILL at a random unit, checks that
 no pool worker outlives it, reruns the same command and compares the report with an
@@ -21,8 +21,8 @@ from pathlib import Path
 import psutil
 import pytest
 
-from amphibot.reproduce import add_grid_arguments, environment_error
-from amphibot.study_folder import open_study, read_units
+from amphibot.studies.reproduce import add_grid_arguments, environment_error
+from amphibot.studies.study_folder import open_study, read_units
 
 CLI = [sys.executable, "-m", "amphibot.cli"]
 # One slope condition: 4 Powell runs and 6 grid cells, about 0.3 s each.

@@ -7,7 +7,7 @@ import struct
 import numpy as np
 import pytest
 
-from amphibot.video import composite
+from amphibot.media.video import composite
 from graph_util import run_cli
 
 

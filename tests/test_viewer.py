@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pytest
 
-from amphibot.graph import graph_specs
+from amphibot.graph.launch import graph_specs
 from graph_util import processes, wait_for
 from lab_core.worlds import get_world
 from sim_bridge.sim import Simulation

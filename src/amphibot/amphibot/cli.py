@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 from amphibot.argtypes import bounded, even_pixels, frequency, gait_point, jobs, seed
-from amphibot.graph import TRACKERS, Graph, graph_specs, supervise
+from amphibot.graph.launch import TRACKERS, Graph, graph_specs, supervise
 from lab_core.gait import AMPLITUDE_GAIN_MAX, AMPLITUDE_SIDE_MAX_RAD, PHASE_LAG_MAX_CYCLES
 from lab_core.robot import RUN_MODES
 from lab_core.worlds import WORLD_NAMES
@@ -56,8 +56,8 @@ _gait = gait_point("--gait", "33,0.75,0.88", GAIT_BOX, "a gait's range")
 
 
 def _output(suffixes: tuple[str, ...]):
-    """An argparse type: -o FILE whose folder exists and that can be written (amphibot.video.output_problem)."""
-    from amphibot.video import output_problem
+    """An argparse type: -o FILE whose folder exists and that can be written (amphibot.media.video.output_problem)."""
+    from amphibot.media.video import output_problem
 
     def parse(text: str) -> str:
         if (problem := output_problem(Path(text), suffixes)) is not None:
@@ -106,7 +106,7 @@ def _launch(args: argparse.Namespace) -> int:
     graph = Graph(specs, log_dir=log_dir)
     print(f"amphibot: node logs in {log_dir}/<node>.log", file=sys.stderr, flush=True)
     if args.record is not None:
-        from amphibot.record import supervise_recorded
+        from amphibot.graph.record import supervise_recorded
 
         return supervise_recorded(graph, Path(args.record))
     return supervise(graph)
@@ -124,31 +124,31 @@ def _optimize(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from amphibot.sweep import run_sweep
+    from amphibot.studies.sweep import run_sweep
 
     return run_sweep(args)
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from amphibot.reproduce import run_reproduce
+    from amphibot.studies.reproduce import run_reproduce
 
     return run_reproduce(args)
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from amphibot.compare import run_compare
+    from amphibot.studies.compare import run_compare
 
     return run_compare(args)
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from amphibot.bench import run_bench
+    from amphibot.graph.bench import run_bench
 
     return run_bench(args)
 
 
 def _oscillators(args: argparse.Namespace) -> int:
-    from amphibot.oscillators import run_oscillators
+    from amphibot.studies.oscillators import run_oscillators
 
     return run_oscillators(args)
 
@@ -164,20 +164,20 @@ def _drive(args: argparse.Namespace) -> int:
 
 
 def _video(args: argparse.Namespace) -> int:
-    from amphibot.video import run_video
+    from amphibot.media.video import run_video
 
     return run_video(args)
 
 
 def _snapshots(args: argparse.Namespace) -> int:
-    from amphibot.video import run_snapshots
+    from amphibot.media.video import run_snapshots
 
     return run_snapshots(args)
 
 
 def _add_gait_arguments(p: argparse.ArgumentParser, settle_s: float, suffixes: tuple[str, ...],
                         size: tuple[int, int]) -> None:
-    from amphibot.video import IMAGE_RANGE_PX, SECONDS_MAX_S
+    from amphibot.media.video import IMAGE_RANGE_PX, SECONDS_MAX_S
 
     p.add_argument("--world", choices=WORLD_NAMES, default="flat")
     p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
@@ -254,13 +254,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_sweep)
 
     p = sub.add_parser("reproduce", help="seed 000's whole study: ten conditions, grid and Powell runs, a report")
-    from amphibot.reproduce import add_arguments
+    from amphibot.studies.reproduce import add_arguments
 
     add_arguments(p)
     p.set_defaults(func=_reproduce)
 
     p = sub.add_parser("compare", help="the optimizers side by side against the grid, several seeds each")
-    from amphibot.compare import add_arguments as add_compare_arguments
+    from amphibot.studies.compare import add_arguments as add_compare_arguments
 
     add_compare_arguments(p)
     p.set_defaults(func=_compare)
@@ -272,7 +272,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_bench)
 
     p = sub.add_parser("oscillators", help="seed 001's oscillator models fitted by its GA (table 4.4), crawl, jumps")
-    from amphibot.oscillators import add_arguments as add_oscillator_arguments
+    from amphibot.studies.oscillators import add_arguments as add_oscillator_arguments
 
     add_oscillator_arguments(p)
     p.set_defaults(func=_oscillators)
@@ -289,7 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_drive_arguments(p)
     p.set_defaults(func=_drive)
 
-    from amphibot.video import (
+    from amphibot.media.video import (
         CAMERAS,
         EVERY_RANGE_S,
         FPS_RANGE,

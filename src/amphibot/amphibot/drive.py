@@ -209,7 +209,7 @@ def _headless(teleop: Teleop, args: argparse.Namespace, check) -> int:
 
 
 def run_drive(args: argparse.Namespace) -> int:
-    from amphibot.graph import Graph, NodeSpec, graph_specs
+    from amphibot.graph.launch import Graph, NodeSpec, graph_specs
     from lab_core.lockstep import OPTIMIZER, TRACKER
     from optimizer_node.interface import InterfaceFunctions
     from optimizer_node.library import GaitLibrary

@@ -62,7 +62,7 @@ def gaits_from_run_folder(folder: Path, environment: str | None, version: str) -
 
 def gaits_from_reproduce(folder: Path, environment: str | None, version: str) -> list[LibraryGait]:
     """Per condition of an ``amphibot reproduce`` report (results.csv), its fastest optimizer run."""
-    from amphibot.conditions import CONDITIONS
+    from amphibot.studies.conditions import CONDITIONS
 
     path = folder / "results.csv"
     try:

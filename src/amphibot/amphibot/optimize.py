@@ -70,7 +70,7 @@ def run_optimize(args: argparse.Namespace, link: dict[str, object] | None = None
 
 
 def _run_optimize(args: argparse.Namespace, link: dict[str, object] | None) -> int:
-    from amphibot.record import run_bag_dir
+    from amphibot.graph.record import run_bag_dir
     from optimizer_node.campaign import Request, parse_protocol_overrides
     from optimizer_node.store import RunStore
 
@@ -118,7 +118,7 @@ def _run_optimize(args: argparse.Namespace, link: dict[str, object] | None) -> i
     out = summary(rows, **info)
     write_run_folder(folder, rows, out)
     if out["best"] is not None and not args.no_video:
-        from amphibot.video import best_gait_media
+        from amphibot.media.video import best_gait_media
 
         media = best_gait_media(folder, args.world, args.frequency, out["best"], console=console)
     if args.json:
@@ -141,7 +141,7 @@ def _optimize_graph(args, request, store_path: Path, folder: Path, bar, task, ba
                     link: dict[str, object] | None = None):
     """Drive the Optimize action with a progress bar; launch the graph first unless --attach (its CPG with the
     radio ``link`` parameters); record into bag_dir."""
-    from amphibot.record import recording
+    from amphibot.graph.record import recording
 
     def on_status(completed: int, status: str) -> None:
         bar.update(task, status=status, **({"completed": completed} if completed >= 0 else {}))
@@ -213,7 +213,7 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
     from amphibot_msgs.action import Optimize
     from rclpy.action import ActionClient
 
-    from amphibot.graph import Graph, graph_specs
+    from amphibot.graph.launch import Graph, graph_specs
     from optimizer_node.operator_node import optimize_goal
 
     graph = None

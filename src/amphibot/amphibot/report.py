@@ -1,4 +1,4 @@
-"""Run folders: summary.json and the figure of an optimization run."""
+"""Run folders: an optimization run's evaluations as rows, its summary.json, evaluations.json and figure."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from amphibot.media.run_plot import plot_run
 from lab_core.robot import BODY_LENGTH_M
 
 
@@ -60,48 +61,9 @@ def summary(rows: list[Row], **info) -> dict:
 
 
 def write_run_folder(folder: Path, rows: list[Row], summary_dict: dict) -> None:
+    """summary.json, evaluations.json and the figure evaluations.png (:func:`~amphibot.media.run_plot.plot_run`)."""
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "summary.json").write_text(json.dumps(summary_dict, indent=2) + "\n")
     (folder / "evaluations.json").write_text(json.dumps([asdict(r) for r in rows], indent=1) + "\n")
     plot_run(rows, folder / "evaluations.png", title=f"{summary_dict.get('optimizer', '')} on "
              f"{summary_dict.get('world', '')} at {summary_dict.get('frequency_hz', '')} Hz")
-
-
-def plot_run(rows: list[Row], path: Path, title: str = "") -> None:
-    """Evaluations over the (A, Phi) plane (colour = speed, numbers = order) and speed per evaluation."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    valid = [r for r in rows if not r.voided]
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.5))
-    if valid:
-        sc = ax1.scatter([math.degrees(r.amplitude_rad) for r in valid], [r.phase_lag for r in valid],
-                         c=[r.speed_mps for r in valid], cmap="viridis", s=40, edgecolors="k", linewidths=0.3)
-        fig.colorbar(sc, ax=ax1, label="speed [m/s]")
-        ax1.plot([math.degrees(r.amplitude_rad) for r in valid], [r.phase_lag for r in valid], "-", color="0.6", lw=0.6)
-        for r in valid:
-            ax1.annotate(str(r.index), (math.degrees(r.amplitude_rad), r.phase_lag), fontsize=6,
-                         xytext=(3, 3), textcoords="offset points")
-        best = max(valid, key=lambda r: r.speed_mps)
-        ax1.plot(math.degrees(best.amplitude_rad), best.phase_lag, "r*", ms=14, label="best")
-        ax1.legend(loc="upper right")
-        idx = list(range(len(valid)))
-        speeds = [r.speed_mps for r in valid]
-        ax2.plot(idx, speeds, "o-", ms=3, label="speed")
-        ax2.plot(idx, [max(speeds[: i + 1]) for i in idx], "r-", label="best so far")
-    voided = [r for r in rows if r.voided]
-    if voided:
-        ax1.scatter([math.degrees(r.amplitude_rad) for r in voided], [r.phase_lag for r in voided], marker="x",
-                    color="red", label="voided")
-    ax1.set_xlabel("A [deg]")
-    ax1.set_ylabel("Φ [cycles]")
-    ax1.set_title("evaluations over (A, Φ)")
-    ax2.set_xlabel("evaluation")
-    ax2.set_ylabel("speed [m/s]")
-    ax2.set_title(title)
-    ax2.legend(loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)

@@ -1,6 +1,6 @@
 """The transport's own limit: the DDS round trip between two processes, as the graph's nodes spin.
 
-``python -m amphibot.dds_probe`` is the echo: a node that republishes every
+``python -m amphibot.graph.dds_probe`` is the echo: a node that republishes every
 ``/bench/ping`` on ``/bench/pong``, spun by :func:`lab_core.ros.spin_node` like
 every node of the graph. :func:`round_trip_ms` starts it, sends pings one at a
 time from this process (the same executor) and times each answer. One lockstep
@@ -43,7 +43,7 @@ def round_trip_ms(n: int = 400, warmup: int = 50, timeout_s: float = 60.0) -> di
 
     from lab_core.ros import RELIABLE
 
-    echo = subprocess.Popen([sys.executable, "-m", "amphibot.dds_probe"], stdout=subprocess.DEVNULL,
+    echo = subprocess.Popen([sys.executable, "-m", "amphibot.graph.dds_probe"], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     rclpy.init()
     node = rclpy.create_node("dds_probe")

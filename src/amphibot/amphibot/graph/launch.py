@@ -4,13 +4,12 @@ Each node is the executable `ros2 run <package> <executable>` starts, resolved
 through the ament index (``<prefix>/lib/<package>/<executable>``), with its
 parameters as ``--ros-args -p name:=value``. Children run in their own process
 groups (a terminal's Ctrl-C reaches only this supervisor, which then stops them in
-order) and get SIGTERM if the supervisor itself dies (PR_SET_PDEATHSIG), so no
-node outlives it.
+order) and get SIGTERM if the supervisor itself dies (:func:`amphibot.children.die_with_parent`),
+so no node outlives it.
 """
 
 from __future__ import annotations
 
-import ctypes
 import os
 import signal
 import subprocess
@@ -22,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
+from amphibot.children import die_with_parent
 from lab_core.lockstep import OPTIMIZER, TRACKER
 from lab_core.robot import RUN_MODES
 from tracker_node.observation import SOURCES
@@ -125,11 +125,6 @@ def open_log(path: Path, cmd: list[str]) -> IO[str]:
     return log
 
 
-def _die_with_parent() -> None:
-    libc = ctypes.CDLL("libc.so.6", use_errno=True)
-    libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-
-
 class Graph:
     """Supervised node processes with prefixed logs.
 
@@ -153,7 +148,7 @@ class Graph:
             self._log_dir.mkdir(parents=True, exist_ok=True)
         for name, cmd in commands:
             proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                    start_new_session=True, preexec_fn=_die_with_parent)
+                                    start_new_session=True, preexec_fn=die_with_parent)
             self.procs[name] = proc
             log = open_log(self._log_dir / f"{name}.log", cmd) if self._log_dir is not None else None
             t = threading.Thread(target=self._pump, args=(name, proc.stdout, log), daemon=True)

@@ -17,7 +17,7 @@ never, and a median that is "never" is reported as not reached), the final best 
 fraction of the grid maximum, and the evaluations used. Written to
 ``<out>/compare.md``, ``compare.json``, ``runs.csv`` and ``best_so_far.png`` (median and
 quartile band per optimizer). The folder resumes like ``amphibot reproduce``'s
-(``amphibot.study_folder``): run again with the same ``--out`` and settings, a stopped
+(``amphibot.studies.study_folder``): run again with the same ``--out`` and settings, a stopped
 comparison measures only its missing units.
 """
 
@@ -33,8 +33,15 @@ import time
 from pathlib import Path
 
 from amphibot.argtypes import bounded, frequency
-from amphibot.reproduce import Unit, Workers, add_grid_arguments, add_study_arguments, add_worker_arguments, grid_units
-from amphibot.study_folder import open_study, read_units
+from amphibot.studies.reproduce import (
+    Unit,
+    Workers,
+    add_grid_arguments,
+    add_study_arguments,
+    add_worker_arguments,
+    grid_units,
+)
+from amphibot.studies.study_folder import open_study, read_units
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
 
@@ -43,7 +50,7 @@ DEFAULT_OPTIMIZERS = tuple(n for n in OPTIMIZER_NAMES if n != "grid")
 
 WORLD_PROTOCOLS = {"flat": "simulation", "slope_up": "simulation", "slope_down": "simulation", "water": "swim",
                    "ground_to_water": "swim"}
-"""The protocol each world has in the seed's simulated study (``amphibot.conditions``; swimming: the aquarium's)."""
+"""The protocol each world has in the seed's simulated study (``amphibot.studies.conditions``; swimming: the aquarium's)."""
 
 TARGET_FRACTION = 0.95
 """Best-so-far must reach this share of the grid maximum."""

@@ -1,6 +1,6 @@
 """`amphibot reproduce`: seed 000's whole study (sec. VII) in one command, with a report beside the seed.
 
-For each condition (``amphibot.conditions``): the seed's grid (A 10..60 deg x Phi
+For each condition (``amphibot.studies.conditions``): the seed's grid (A 10..60 deg x Phi
 0.25..1.5 at alpha_1 = 1, each cell a fresh lab, noise-free: the landscape) and
 ``--runs`` Powell runs from the seed's start point (30 deg, 0.75, 0.5) that differ only
 by the seed of the tracker's measurement noise (run k uses seed ``--seed + k``).
@@ -20,11 +20,11 @@ through the four-node lockstep graph instead of the in-process runner (one graph
 the other; same numbers bit for bit); the grid cells stay in process (the Optimize
 action has no goal for a single cell). Every Powell run's store is kept in
 ``<report>/stores/`` and every unit's result in ``<report>/units.jsonl`` as it arrives
-(``amphibot.study_folder``): a study stopped by a crash or a kill resumes when the
+(``amphibot.studies.study_folder``): a study stopped by a crash or a kill resumes when the
 same command runs again with the same ``--out``, measuring only the units that have no
 line yet. A Powell run that was under way when the study stopped starts again from
 scratch (its store is deleted first); its numbers do not depend on that, the noise and
-the optimizer being seeded. Pool workers die with the command (``PR_SET_PDEATHSIG``).
+the optimizer being seeded. Pool workers die with the command (:func:`amphibot.children.die_with_parent`).
 A Dask scheduler is reached first (``--scheduler-timeout``, 10 s), before anything is
 written to ``--out``.
 """
@@ -36,16 +36,17 @@ import itertools
 import json
 import math
 import os
-import sys
+import signal
 import time
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 from amphibot.argtypes import bounded, jobs, numbers, seed
-from amphibot.conditions import CONDITIONS, get_conditions
-from amphibot.study_folder import open_study, read_units
-from amphibot.sweep import GRID_AMPLITUDES_DEG, GRID_PHASE_LAGS
+from amphibot.children import die_with_parent
+from amphibot.studies.conditions import CONDITIONS, get_conditions
+from amphibot.studies.study_folder import open_study, read_units
+from amphibot.studies.sweep import GRID_AMPLITUDES_DEG, GRID_PHASE_LAGS
 from optimizer_node.campaign import MAX_BUDGET
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER
 
@@ -109,7 +110,7 @@ def run_unit(unit: Unit) -> dict:
 
 
 def _grid_cell(unit: Unit) -> dict:
-    from amphibot.sweep import evaluate_cell
+    from amphibot.studies.sweep import evaluate_cell
 
     cell = evaluate_cell(unit.world, unit.frequency_hz, unit.protocol, unit.amplitude_deg, unit.phase_lag)
     return {"condition": unit.label, "kind": "grid", **cell}
@@ -172,25 +173,6 @@ def plan(conditions: list, runs: int, noise_std_m: float, seed: int, budget: int
     return sorted(units, key=lambda u: -u.cost)
 
 
-def _die_with_parent(parent_pid: int) -> None:
-    """Pool-worker initializer: the kernel kills this worker when the command dies, even by SIGKILL.
-
-    ``PR_SET_PDEATHSIG`` (Linux prctl) fires when the thread that forked the worker
-    exits; the pool forks from the command's main thread. A parent that died before the
-    prctl took effect is caught by the parent pid check.
-    """
-    if sys.platform == "linux":
-        import ctypes
-        import signal
-
-        pr_set_pdeathsig = 1
-        libc = ctypes.CDLL(None, use_errno=True)
-        if libc.prctl(pr_set_pdeathsig, signal.SIGKILL, 0, 0, 0) != 0:
-            raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
-    if os.getppid() != parent_pid:
-        os._exit(1)
-
-
 def environment_error(exc: BaseException, scheduler: str) -> ValueError | None:
     """The one-line error for a Dask scheduler or worker that cannot load the project's code, else None."""
     missing = isinstance(exc, ImportError) and (exc.name or "").split(".")[0] in PROJECT_PACKAGES
@@ -247,9 +229,10 @@ class Workers:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor, as_completed
 
-            # fork: the workers' parent is this process, which _die_with_parent checks.
+            # fork from this (main) thread: the workers' parent is this process, which die_with_parent checks;
+            # SIGKILL: a worker holds nothing to clean up.
             with ProcessPoolExecutor(self.jobs, mp_context=multiprocessing.get_context("fork"),
-                                     initializer=_die_with_parent, initargs=(os.getpid(),)) as pool:
+                                     initializer=die_with_parent, initargs=(signal.SIGKILL, os.getpid())) as pool:
                 for future in as_completed([pool.submit(run_unit, u) for u in units]):
                     yield future.result()
             return
@@ -338,7 +321,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from amphibot.reproduce_report import split_readme, write_report
+    from amphibot.studies.reproduce_report import split_readme, write_report
 
     if args.list:
         for c in CONDITIONS.values():
@@ -384,7 +367,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
 
 def _rebuild(folder: Path, conditions: list, args: argparse.Namespace) -> int:
     """The report of an earlier study, from the results it logged as they arrived."""
-    from amphibot.reproduce_report import write_report
+    from amphibot.studies.reproduce_report import write_report
 
     log, previous = folder / "units.jsonl", folder / "summary.json"
     if not log.is_file():
@@ -403,7 +386,7 @@ def _rebuild(folder: Path, conditions: list, args: argparse.Namespace) -> int:
 
 
 def _finish(summary: dict, args: argparse.Namespace, units: int, out: Path, resumed: int = 0) -> int:
-    from amphibot.reproduce_report import update_readme
+    from amphibot.studies.reproduce_report import update_readme
 
     wall_s = summary["wall_s"]
     if args.readme:

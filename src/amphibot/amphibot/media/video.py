@@ -23,7 +23,7 @@ the robot's pixels are those that differ from a render of the same view without
 the robot, and they are laid over that background from the oldest to the newest,
 the older ones more transparent (the newest opaque), each exposure shaded as rendered
 but in a colour of its own (yellow, the oldest, to purple, the newest), so bodies that
-overlap (the robot advances about half an element per 0.12 s) stay apart.
+overlap (the robot advances less than an element between snapshots) stay apart.
 
 Video: encoded with the ffmpeg that ``imageio-ffmpeg`` bundles (libx264, yuv420p),
 one frame per ``1/fps`` s of sim time (the nearest 10 ms control tick).

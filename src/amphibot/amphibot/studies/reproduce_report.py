@@ -7,7 +7,7 @@ grid cell), ``summary.json`` (what ``--json`` prints), and one figure per experi
 the style of the seed's figures 8, 10, 11, 13, 14 (``fig08_crawl.png``, ...): the grid
 landscape as a heatmap with the runs' evaluations overlaid, and speed per evaluation,
 one row per frequency; ``snapshots/<condition>.png``: each condition's optimum rendered
-as a snapshot strip like the seed's figures 7, 9, 12 (:func:`amphibot.video.write_snapshots`,
+as a snapshot strip like the seed's figures 7, 9, 12 (:func:`amphibot.media.video.write_snapshots`,
 rendered whenever the report is written, ``--rebuild`` included).
 
 A condition's optimum is the best measured gait of its runs (what an operator keeps);
@@ -23,7 +23,7 @@ import statistics
 from pathlib import Path
 from typing import Any
 
-from amphibot.conditions import CONDITIONS, MEDIA, Condition, seed_results
+from amphibot.studies.conditions import CONDITIONS, MEDIA, Condition, seed_results
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER
 
 TARGET_FRACTION = 0.95
@@ -249,7 +249,7 @@ def _figures(folder: Path, conditions: list[Condition], grid: list[dict], runs: 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from amphibot.sweep import draw_landscape
+    from amphibot.studies.sweep import draw_landscape
 
     names: dict[str, str] = {}
     for medium in dict.fromkeys(c.medium for c in conditions):
@@ -289,7 +289,7 @@ def _snapshot_strips(folder: Path, summaries: dict[str, dict]) -> dict[str, str]
     """Each condition's optimum as a snapshot strip (seed figs. 7, 9, 12): condition -> ``snapshots/<name>.png``."""
     from rich.console import Console
 
-    from amphibot.video import gait_of, write_snapshots
+    from amphibot.media.video import gait_of, write_snapshots
 
     names: dict[str, str] = {}
     quiet = Console(stderr=True, quiet=True)

@@ -33,7 +33,8 @@ from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import IO, Any
 
-from amphibot.graph import Graph, _die_with_parent, open_log, supervise
+from amphibot.children import die_with_parent
+from amphibot.graph.launch import Graph, open_log, supervise
 
 RECORDER_NAME = "rosbag2_recorder"
 SETTLE_S = 1.0
@@ -101,7 +102,7 @@ class BagRecorder:
             log = open_log(self._log_path, cmd)
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE,
                                      stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, start_new_session=True,
-                                     preexec_fn=_die_with_parent)
+                                     preexec_fn=die_with_parent)
         self._thread = threading.Thread(target=self._pump, args=(self.proc.stdout, log), daemon=True)
         self._thread.start()
         return self

@@ -13,7 +13,7 @@ Prints one JSON object (with --json) with:
   (``bare_mujoco_bridge_model_steps_per_s``); ``bare_mujoco_full_model_steps_per_s`` is
   the model with them, the one on ``/robot_description`` that renderers use;
 - ``dds_round_trip_ms`` (and ``_p90``): a ping-pong between two processes spun like the
-  graph's nodes (:mod:`amphibot.dds_probe`), the transport's own limit;
+  graph's nodes (:mod:`amphibot.graph.dds_probe`), the transport's own limit;
   ``lockstep_wall_ms_per_frame``: the lockstep graph's wall time per tracker frame (15 Hz
   of sim time, 6.67 ticks), beside ``lockstep_physics_ms_per_frame`` (bare MuJoCo for
   those ticks) and ``lockstep_frame_in_round_trips`` (one frame is three one-way hops:
@@ -98,7 +98,7 @@ def _graph_probe(mode: str, seconds: float, topic: str, lines: list[tuple[float,
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
 
-    from amphibot.graph import Graph, graph_specs
+    from amphibot.graph.launch import Graph, graph_specs
 
     def sink(line: str) -> None:
         if lines is not None:
@@ -139,7 +139,7 @@ def _graph_probe(mode: str, seconds: float, topic: str, lines: list[tuple[float,
 
 
 def run_bench(args: argparse.Namespace) -> int:
-    from amphibot.dds_probe import round_trip_ms
+    from amphibot.graph.dds_probe import round_trip_ms
     from amphibot.studies.fixed_point_error import fixed_point_max_error_deg
     from sim_bridge.sim import Simulation, bare_mujoco_steps_per_s, simulation_steps_per_s
 

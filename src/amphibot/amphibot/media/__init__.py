@@ -1,0 +1,1 @@
+"""Media: clips, snapshot strips and figures of runs, rendered headless."""
