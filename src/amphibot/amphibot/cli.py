@@ -113,14 +113,18 @@ def _launch(args: argparse.Namespace) -> int:
 
 
 def _optimize(args: argparse.Namespace) -> int:
-    from amphibot.optimize import run_optimize
+    from amphibot.optimize import OptimizeOptions, run_optimize
 
     link = _link_parameters(args)
     if link and args.attach:
         print("amphibot optimize: error: --link-* needs a graph this command starts or --mode inprocess "
               "(--attach: the running graph's CPG has its own; give them to `amphibot launch` instead)", file=sys.stderr)
         return 2
-    return run_optimize(args, link=link)
+    return run_optimize(OptimizeOptions(
+        world=args.world, frequency_hz=args.frequency, optimizer=args.optimizer, protocol=args.protocol,
+        budget=args.budget, start=args.start, protocol_settings=args.protocol_settings, mode=args.mode,
+        tracker=args.tracker, noise_std_m=args.noise, seed=args.seed, attach=args.attach, run_id=args.run_id,
+        out=Path(args.out), json=args.json, record=args.record, video=not args.no_video, link=link))
 
 
 def _sweep(args: argparse.Namespace) -> int:

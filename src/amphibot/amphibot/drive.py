@@ -134,10 +134,13 @@ def screen_lines(status: dict | None, speed: float, turn: float, message: str, e
     return lines
 
 
-def _ui(stdscr, teleop: Teleop, args: argparse.Namespace, environments: list[str], check) -> None:
+def _ui(stdscr, teleop: Teleop, speed: float, speed_step: float, turn_step: float, environments: list[str],
+        check) -> None:
+    """The terminal UI from the wanted ``speed`` [m/s]; each key moves it by ``speed_step`` [m/s], the turn by
+    ``turn_step`` (of -1..1)."""
     curses.curs_set(0)
     stdscr.timeout(50)
-    speed, turn = args.speed, 0.0
+    turn = 0.0
     last_send = 0.0
     while True:
         check()
@@ -146,13 +149,13 @@ def _ui(stdscr, teleop: Teleop, args: argparse.Namespace, environments: list[str
             teleop.send(0.0, 0.0)
             return
         if key in (ord("w"), curses.KEY_UP):
-            speed += args.speed_step
+            speed += speed_step
         elif key in (ord("s"), curses.KEY_DOWN):
-            speed = max(0.0, speed - args.speed_step)
+            speed = max(0.0, speed - speed_step)
         elif key in (ord("a"), curses.KEY_LEFT):
-            turn = min(1.0, turn + args.turn_step)
+            turn = min(1.0, turn + turn_step)
         elif key in (ord("d"), curses.KEY_RIGHT):
-            turn = max(-1.0, turn - args.turn_step)
+            turn = max(-1.0, turn - turn_step)
         elif key == ord(" "):
             turn = 0.0
         elif key == ord("x"):
@@ -177,15 +180,16 @@ def _ui(stdscr, teleop: Teleop, args: argparse.Namespace, environments: list[str
         stdscr.refresh()
 
 
-def _headless(teleop: Teleop, args: argparse.Namespace, check) -> int:
-    """No terminal UI: hold --speed straight for --seconds of sim time (or until a re-optimization's
-    gait has been measured), print the drop and the re-optimization, the last status as JSON."""
+def _headless(teleop: Teleop, speed: float, seconds: float, wall_limit_s: float, check) -> int:
+    """No terminal UI: hold ``speed`` [m/s] straight for ``seconds`` of sim time (or until a re-optimization's
+    gait has been measured, within ``wall_limit_s`` of wall time), print the drop and the re-optimization, the
+    last status as JSON."""
     start = None
     seen_drop = seen_reopt = False
-    deadline = time.monotonic() + args.wall_limit
+    deadline = time.monotonic() + wall_limit_s
     while time.monotonic() < deadline:
         check()
-        teleop.send(args.speed, 0.0)
+        teleop.send(speed, 0.0)
         teleop.spin(0.2)
         s = teleop.status
         if s is None:
@@ -202,10 +206,10 @@ def _headless(teleop: Teleop, args: argparse.Namespace, check) -> int:
             print(f"re-optimized ({r['evaluations']} evaluations, {r['protocol']}): first evaluation (the library's gait) "
                   f"{r['first_evaluation_mps']:.3f} m/s, best {r['best_speed_mps']:.3f} m/s -> {r['new_environment']}",
                   file=sys.stderr, flush=True)
-        if "after_mps" in r or s["t_s"] - start >= args.seconds:
+        if "after_mps" in r or s["t_s"] - start >= seconds:
             print(json.dumps(s))
             return 0
-    raise RuntimeError(f"--headless: no result within --wall-limit {args.wall_limit} s")
+    raise RuntimeError(f"--headless: no result within --wall-limit {wall_limit_s} s")
 
 
 def run_drive(args: argparse.Namespace) -> int:
@@ -245,8 +249,8 @@ def run_drive(args: argparse.Namespace) -> int:
     teleop = Teleop(args.turn_full_scale)
     try:
         if args.headless:
-            return _headless(teleop, args, check)
-        curses.wrapper(_ui, teleop, args, environments, check)
+            return _headless(teleop, args.speed, args.seconds, args.wall_limit, check)
+        curses.wrapper(_ui, teleop, args.speed, args.speed_step, args.turn_step, environments, check)
     finally:
         teleop.close()
         if graph is not None:

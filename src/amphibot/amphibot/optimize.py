@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
 import time
+from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -25,6 +25,46 @@ def _progress(console: Console, total: int) -> Progress:
 def _status(speed, best) -> str:
     now = "voided" if speed is None else f"{speed:.3f} m/s"
     return f"last {now} | best {best or 0.0:.3f} m/s"
+
+
+@dataclass(frozen=True)
+class OptimizeOptions:
+    """What ``amphibot optimize`` is asked to do (its flags, checked by the CLI's argparse types).
+
+    Attributes:
+        world, frequency_hz, optimizer, protocol (None: the world's), budget (0: the optimizer's
+            default), start (A rad, Φ cycles, α_1; None: the seed's), protocol_settings
+            (``name=number,...`` over the world's defaults): the request.
+        mode: ``lockstep``, ``realtime`` or ``inprocess``.
+        tracker: the tracker node's source (``head`` or ``camera``).
+        noise_std_m, seed: the tracker's measurement noise per axis [m] and its seed.
+        attach: drive a graph started by ``amphibot launch`` instead of launching one.
+        run_id: resume this run or name a new one ('': a new name from the time, world, optimizer).
+        out: the folder of run folders.
+        json: print the summary as one JSON object.
+        record: None (no bag), '' (the run folder's bag) or the bag folder.
+        video: render the best gait's clip and snapshot strip.
+        link: the CPG node's radio link parameters (empty: a perfect link).
+    """
+
+    world: str = "flat"
+    frequency_hz: float = 1.0
+    optimizer: str = "powell"
+    protocol: str | None = None
+    budget: int = 0
+    start: tuple[float, float, float] | None = None
+    protocol_settings: str = ""
+    mode: str = "lockstep"
+    tracker: str = "head"
+    noise_std_m: float = 0.0
+    seed: int = 0
+    attach: bool = False
+    run_id: str = ""
+    out: Path = Path("runs")
+    json: bool = False
+    record: str | None = None
+    video: bool = True
+    link: dict[str, object] = field(default_factory=dict)
 
 
 SERVER_TIMEOUT_S = 60.0
@@ -61,67 +101,68 @@ def _radio_link(link: dict[str, object] | None) -> RadioLink | None:
                      jitter_s=float(link["link_jitter_ms"]) / 1e3, seed=int(link["link_seed"]))
 
 
-def run_optimize(args: argparse.Namespace, link: dict[str, object] | None = None) -> int:
+def run_optimize(options: OptimizeOptions) -> int:
+    """One whole optimization as ``options`` say; 0 when it found a valid gait, 1 when not or a node died."""
     try:
-        return _run_optimize(args, link)
+        return _run_optimize(options)
     except GraphFailure as exc:
         print(f"amphibot: error: {exc}", file=sys.stderr)
         return 1
 
 
-def _run_optimize(args: argparse.Namespace, link: dict[str, object] | None) -> int:
+def _run_optimize(o: OptimizeOptions) -> int:
     from amphibot.graph.record import run_bag_dir
     from optimizer_node.campaign import Request, parse_protocol_overrides
     from optimizer_node.store import RunStore
 
-    run_id = args.run_id or datetime.now(timezone.utc).strftime(f"%Y%m%d-%H%M%S-{args.world}-{args.optimizer}")
-    overrides = parse_protocol_overrides(getattr(args, "protocol_settings", "") or "")
-    request = Request(world=args.world, frequency_hz=args.frequency, optimizer=args.optimizer,
-                      protocol=args.protocol, budget=args.budget, start=args.start, run_id=run_id,
+    run_id = o.run_id or datetime.now(timezone.utc).strftime(f"%Y%m%d-%H%M%S-{o.world}-{o.optimizer}")
+    overrides = parse_protocol_overrides(o.protocol_settings)
+    request = Request(world=o.world, frequency_hz=o.frequency_hz, optimizer=o.optimizer,
+                      protocol=o.protocol, budget=o.budget, start=o.start, run_id=run_id,
                       protocol_overrides=overrides)
-    folder = Path(args.out) / run_id
+    folder = Path(o.out) / run_id
     store_path = folder / "store.sqlite"
-    if not args.attach:
+    if not o.attach:
         check_resume(folder, store_path, run_id)
     folder.mkdir(parents=True, exist_ok=True)
-    bag_dir = run_bag_dir(args.record, args.mode, folder)
+    bag_dir = run_bag_dir(o.record, o.mode, folder)
     console = Console(stderr=True)
-    total = args.budget or (36 if args.optimizer == "grid" else 40)
-    info = {"run_id": run_id, "world": args.world, "frequency_hz": args.frequency, "optimizer": args.optimizer,
-            "protocol": request.protocol_name, "mode": args.mode, "run_dir": str(folder.resolve())}
+    total = o.budget or (36 if o.optimizer == "grid" else 40)
+    info = {"run_id": run_id, "world": o.world, "frequency_hz": o.frequency_hz, "optimizer": o.optimizer,
+            "protocol": request.protocol_name, "mode": o.mode, "run_dir": str(folder.resolve())}
     if bag_dir is not None:
         info["bag"] = str(bag_dir.resolve())
     t0 = time.monotonic()
     with _progress(console, total) as bar:
-        task = bar.add_task(f"{args.optimizer} on {args.world}", total=total, status="starting")
+        task = bar.add_task(f"{o.optimizer} on {o.world}", total=total, status="starting")
 
         def on_progress(p) -> None:
             bar.update(task, completed=p.evaluations, status=_status(p.speed_mps, p.best_speed_mps))
 
-        if args.mode == "inprocess":
+        if o.mode == "inprocess":
             from amphibot.inprocess import optimize_inprocess
 
             with RunStore(store_path) as store:
-                outcome = optimize_inprocess(store, request, noise_std_m=args.noise, seed=args.seed,
-                                             on_progress=on_progress, link=_radio_link(link))
+                outcome = optimize_inprocess(store, request, noise_std_m=o.noise_std_m, seed=o.seed,
+                                             on_progress=on_progress, link=_radio_link(o.link))
                 rows = rows_from_store(store, run_id)
             result = outcome.finished.result
             info.update(status=result.status.name, message=result.message, sim_s=outcome.sim_s,
                         store=str(store_path.resolve()))
         else:
-            result_msg = _optimize_graph(args, request, store_path, folder, bar, task, bag_dir, link)
+            result_msg = _optimize_graph(o, request, store_path, folder, bar, task, bag_dir)
             rows = rows_from_msgs(result_msg.evaluations)
             info.update(status="SUCCEEDED" if result_msg.success else "FAILED", message=result_msg.message)
-            if not args.attach:
+            if not o.attach:
                 info["store"] = str(store_path.resolve())
     info["wall_s"] = time.monotonic() - t0
     out = summary(rows, **info)
     write_run_folder(folder, rows, out)
-    if out["best"] is not None and not args.no_video:
+    if out["best"] is not None and o.video:
         from amphibot.media.video import best_gait_media
 
-        media = best_gait_media(folder, args.world, args.frequency, out["best"], console=console)
-    if args.json:
+        media = best_gait_media(folder, o.world, o.frequency_hz, out["best"], console=console)
+    if o.json:
         print(json.dumps(out))
     else:
         b = out["best"]
@@ -132,26 +173,26 @@ def _run_optimize(args: argparse.Namespace, link: dict[str, object] | None) -> i
                   f"alpha_1 = {b['amplitude_gain']:.3f}: {b['speed_mps']:.3f} m/s ({b['speed_blps']:.3f} BL/s)")
         print(f"{out['evaluations']} evaluations ({out['voided']} voided), {out['sim_s']:.0f} s sim, "
               f"{out['wall_s']:.0f} s wall; run folder {folder}")
-        if out["best"] is not None and not args.no_video:
+        if out["best"] is not None and o.video:
             print(f"best gait rendered: {', '.join(m.name for m in media)}")
     return 0 if out["best"] is not None else 1
 
 
-def _optimize_graph(args, request, store_path: Path, folder: Path, bar, task, bag_dir: Path | None = None,
-                    link: dict[str, object] | None = None):
-    """Drive the Optimize action with a progress bar; launch the graph first unless --attach (its CPG with the
-    radio ``link`` parameters); record into bag_dir."""
+def _optimize_graph(o: OptimizeOptions, request, store_path: Path, folder: Path, bar, task,
+                    bag_dir: Path | None = None):
+    """Drive the Optimize action with a progress bar; launch the graph first unless ``o.attach`` (its CPG with
+    the radio ``o.link`` parameters); record into bag_dir."""
     from amphibot.graph.record import recording
 
     def on_status(completed: int, status: str) -> None:
         bar.update(task, status=status, **({"completed": completed} if completed >= 0 else {}))
 
     with recording(bag_dir, log_path=folder / "logs" / "rosbag2_recorder.log") as recorder:
-        return optimize_graph(request, mode=args.mode, tracker=args.tracker, noise_std_m=args.noise, seed=args.seed,
-                              store_path=store_path, log_dir=folder / "logs", attach=args.attach, on_status=on_status,
+        return optimize_graph(request, mode=o.mode, tracker=o.tracker, noise_std_m=o.noise_std_m, seed=o.seed,
+                              store_path=store_path, log_dir=folder / "logs", attach=o.attach, on_status=on_status,
                               before_goal=None if recorder is None else recorder.wait_until_recording,
-                              wait_for_hold=recorder is not None and args.mode == "lockstep" and not args.attach,
-                              link=link)
+                              wait_for_hold=recorder is not None and o.mode == "lockstep" and not o.attach,
+                              link=o.link)
 
 
 def _last_line(path: Path) -> str:

@@ -348,14 +348,9 @@ def best_gait_media(folder: Path, world: str, frequency_hz: float, best: dict, *
 
 
 # --- the commands ----------------------------------------------------------------------------------------
-def _gait(args: argparse.Namespace) -> GaitParams:
-    a_rad, phi, gain = args.gait
-    return gait_of(a_rad, phi, gain, args.frequency)
-
-
 def run_video(args: argparse.Namespace) -> int:
     out = Path(args.output)
-    n = write_video(out, args.world, _gait(args), seconds=args.seconds, fps=args.fps, settle_s=args.settle,
+    n = write_video(out, args.world, gait_of(*args.gait, args.frequency), seconds=args.seconds, fps=args.fps, settle_s=args.settle,
                     camera=args.camera, width=args.width, height=args.height)
     print(f"{out}: {n} frames at {args.fps:g} fps ({args.width} x {args.height}, camera {args.camera})")
     return 0
@@ -363,7 +358,7 @@ def run_video(args: argparse.Namespace) -> int:
 
 def run_snapshots(args: argparse.Namespace) -> int:
     out = Path(args.output)
-    n = write_snapshots(out, args.world, _gait(args), seconds=args.seconds, every_s=args.every,
+    n = write_snapshots(out, args.world, gait_of(*args.gait, args.frequency), seconds=args.seconds, every_s=args.every,
                         settle_s=args.settle, camera=args.camera, width=args.width, height=args.height)
     print(f"{out}: {n} snapshots every {args.every:g} s ({args.width} x {args.height}, camera {args.camera})")
     return 0

@@ -136,7 +136,7 @@ def run_compare(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     if args.rebuild:
-        return _rebuild(Path(args.rebuild), args)
+        return _rebuild(Path(args.rebuild), args.json)
     optimizers = _optimizer_list(args.optimizers)
     protocol = args.protocol or WORLD_PROTOCOLS[args.world]
     jobs = args.jobs or os.cpu_count() or 1
@@ -170,10 +170,10 @@ def run_compare(args: argparse.Namespace) -> int:
     meta = {"world": args.world, "frequency_hz": args.frequency, "protocol": protocol, "seeds": args.seeds,
             "budget": args.budget, "noise_std_m": args.noise, "wall_s": time.monotonic() - t0,
             "grid_cells": sum(u.kind == "grid" for u in units)}
-    return _finish(out, optimizers, results, meta, args)
+    return _finish(out, optimizers, results, meta, args.json)
 
 
-def _rebuild(folder: Path, args: argparse.Namespace) -> int:
+def _rebuild(folder: Path, as_json: bool) -> int:
     """The tables and figure of an earlier comparison, from the results it logged as they arrived."""
     log, previous = folder / "units.jsonl", folder / "compare.json"
     if log.is_file() and not previous.is_file() and (folder / "study.json").is_file():
@@ -185,10 +185,10 @@ def _rebuild(folder: Path, args: argparse.Namespace) -> int:
     keys = ("world", "frequency_hz", "protocol", "seeds", "budget", "noise_std_m", "wall_s", "grid_cells")
     meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in keys}
     optimizers = list(dict.fromkeys(r["optimizer"] for r in results if r["kind"] == "run"))
-    return _finish(folder, optimizers, results, meta, args)
+    return _finish(folder, optimizers, results, meta, as_json)
 
 
-def _finish(out: Path, optimizers: list[str], results: list[dict], meta: dict, args: argparse.Namespace) -> int:
+def _finish(out: Path, optimizers: list[str], results: list[dict], meta: dict, as_json: bool) -> int:
     cells = [r for r in results if r["kind"] == "grid" and r["speed_mps"] is not None]
     grid_best = max(cells, key=lambda r: r["speed_mps"]) if cells else None
     runs = [r for r in results if r["kind"] == "run"]
@@ -196,7 +196,7 @@ def _finish(out: Path, optimizers: list[str], results: list[dict], meta: dict, a
     summary = {**meta, "grid_best": grid_best, "optimizers": summarize(optimizers, runs, grid_max),
                "out": str(out.resolve())}
     _write(out, summary, runs)
-    if args.json:
+    if as_json:
         print(json.dumps(summary, allow_nan=False))
     else:
         print(_markdown_table(summary))

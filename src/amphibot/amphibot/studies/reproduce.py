@@ -310,11 +310,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="also rewrite the measured block of this README (between its reproduce markers)")
 
 
-def study_settings(conditions: list, args: argparse.Namespace) -> dict:
-    """What decides a reproduce study's units and numbers, by flag (``study.json``; a resume must match it)."""
-    return {"--conditions": ",".join(c.name for c in conditions), "--runs": args.runs, "--budget": args.budget,
-            "--noise": args.noise, "--seed": args.seed, "--mode": args.mode,
-            "--grid-amplitudes": list(args.grid_amplitudes), "--grid-phase-lags": list(args.grid_phase_lags)}
 
 
 def run_reproduce(args: argparse.Namespace) -> int:
@@ -332,17 +327,21 @@ def run_reproduce(args: argparse.Namespace) -> int:
     if args.readme:
         split_readme(Path(args.readme))  # fail now, not after the study
     if args.rebuild:
-        return _rebuild(Path(args.rebuild), conditions, args)
+        return _rebuild(Path(args.rebuild), conditions, args.readme, args.json)
     jobs = args.jobs or os.cpu_count() or 1
     out = Path(args.out or time.strftime("runs/reproduce-%Y%m%d-%H%M%S"))
     store_dir = out / "stores"
     units = plan(conditions, args.runs, args.noise, args.seed, args.budget, store_dir,
                  args.grid_amplitudes, args.grid_phase_lags)
+    # What decides the study's units and numbers, by flag (study.json: a resume must match it).
+    settings = {"--conditions": ",".join(c.name for c in conditions), "--runs": args.runs, "--budget": args.budget,
+                "--noise": args.noise, "--seed": args.seed, "--mode": args.mode,
+                "--grid-amplitudes": list(args.grid_amplitudes), "--grid-phase-lags": list(args.grid_phase_lags)}
     t0 = time.monotonic()
     console = Console(stderr=True)
     # The scheduler first: a study that cannot run leaves no folder behind.
     with Workers(jobs, args.scheduler, args.scheduler_timeout) as workers, \
-            open_study(out, "reproduce", study_settings(conditions, args), [u.key for u in units]) as study:
+            open_study(out, "reproduce", settings, [u.key for u in units]) as study:
         store_dir.mkdir(exist_ok=True)
         todo = study.missing(units)
         if study.resumed:
@@ -362,10 +361,10 @@ def run_reproduce(args: argparse.Namespace) -> int:
     summary = write_report(out, conditions, results, {
         "wall_s": wall_s, "jobs": jobs, "scheduler": args.scheduler or "process pool", "mode": args.mode,
         "runs": args.runs, "budget": args.budget, "noise_std_m": args.noise, "seed": args.seed})
-    return _finish(summary, args, len(results), out, study.resumed)
+    return _finish(summary, args.readme, args.json, len(results), out, study.resumed)
 
 
-def _rebuild(folder: Path, conditions: list, args: argparse.Namespace) -> int:
+def _rebuild(folder: Path, conditions: list, readme: str | None, as_json: bool) -> int:
     """The report of an earlier study, from the results it logged as they arrived."""
     from amphibot.studies.reproduce_report import write_report
 
@@ -382,16 +381,17 @@ def _rebuild(folder: Path, conditions: list, args: argparse.Namespace) -> int:
         raise ValueError(f"--rebuild {folder}: summary.json is missing or lacks {sorted(set(meta_keys) - set(meta))}")
     present = {r["condition"] for r in results}
     summary = write_report(folder, [c for c in conditions if c.name in present], results, meta)
-    return _finish(summary, args, len(results), folder)
+    return _finish(summary, readme, as_json, len(results), folder)
 
 
-def _finish(summary: dict, args: argparse.Namespace, units: int, out: Path, resumed: int = 0) -> int:
+def _finish(summary: dict, readme: str | None, as_json: bool, units: int, out: Path, resumed: int = 0) -> int:
+    """Print the study's summary (``as_json``: as one JSON object), rewrite ``readme``'s measured block if given."""
     from amphibot.studies.reproduce_report import update_readme
 
     wall_s = summary["wall_s"]
-    if args.readme:
-        update_readme(Path(args.readme), summary)
-    if args.json:
+    if readme:
+        update_readme(Path(readme), summary)
+    if as_json:
         print(json.dumps(summary))
     else:
         for c in summary["conditions"]:
