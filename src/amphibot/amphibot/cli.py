@@ -114,16 +114,18 @@ def _launch(args: argparse.Namespace) -> int:
 
 def _optimize(args: argparse.Namespace) -> int:
     from amphibot.optimize import OptimizeOptions, run_optimize
+    from optimizer_node.campaign import Request, parse_protocol_overrides
 
     link = _link_parameters(args)
     if link and args.attach:
         print("amphibot optimize: error: --link-* needs a graph this command starts or --mode inprocess "
               "(--attach: the running graph's CPG has its own; give them to `amphibot launch` instead)", file=sys.stderr)
         return 2
+    request = Request(world=args.world, frequency_hz=args.frequency, optimizer=args.optimizer, protocol=args.protocol,
+                      budget=args.budget, start=args.start, run_id=args.run_id or None,
+                      protocol_overrides=parse_protocol_overrides(args.protocol_settings))
     return run_optimize(OptimizeOptions(
-        world=args.world, frequency_hz=args.frequency, optimizer=args.optimizer, protocol=args.protocol,
-        budget=args.budget, start=args.start, protocol_settings=args.protocol_settings, mode=args.mode,
-        tracker=args.tracker, noise_std_m=args.noise, seed=args.seed, attach=args.attach, run_id=args.run_id,
+        request, mode=args.mode, tracker=args.tracker, noise_std_m=args.noise, seed=args.seed, attach=args.attach,
         out=Path(args.out), json=args.json, record=args.record, video=not args.no_video, link=link))
 
 
@@ -143,6 +145,12 @@ def _compare(args: argparse.Namespace) -> int:
     from amphibot.studies.compare import run_compare
 
     return run_compare(args)
+
+
+def _calibrate(args: argparse.Namespace) -> int:
+    from amphibot.studies.calibrate import run_calibrate
+
+    return run_calibrate(args)
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -268,6 +276,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_compare_arguments(p)
     p.set_defaults(func=_compare)
+
+    p = sub.add_parser("calibrate", help="fit the real preset to the seed's real-robot figures (CMA-ES, in stages)")
+    from amphibot.studies.calibrate import add_arguments as add_calibrate_arguments
+
+    add_calibrate_arguments(p)
+    p.set_defaults(func=_calibrate)
 
     p = sub.add_parser("bench", help="speed and accuracy ratios measured side by side")
     p.add_argument("--json", action="store_true")

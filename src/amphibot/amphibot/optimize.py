@@ -6,7 +6,7 @@ import json
 import math
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -15,6 +15,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from amphibot.report import rows_from_msgs, rows_from_store, summary, write_run_folder
 from lab_core.link import RadioLink
+from optimizer_node.campaign import Request
 
 
 def _progress(console: Console, total: int) -> Progress:
@@ -32,14 +33,11 @@ class OptimizeOptions:
     """What ``amphibot optimize`` is asked to do (its flags, checked by the CLI's argparse types).
 
     Attributes:
-        world, frequency_hz, optimizer, protocol (None: the world's), budget (0: the optimizer's
-            default), start (A rad, Φ cycles, α_1; None: the seed's), protocol_settings
-            (``name=number,...`` over the world's defaults): the request.
+        request: the optimization; its ``run_id`` None for a new name from the time, world and optimizer.
         mode: ``lockstep``, ``realtime`` or ``inprocess``.
         tracker: the tracker node's source (``head`` or ``camera``).
         noise_std_m, seed: the tracker's measurement noise per axis [m] and its seed.
         attach: drive a graph started by ``amphibot launch`` instead of launching one.
-        run_id: resume this run or name a new one ('': a new name from the time, world, optimizer).
         out: the folder of run folders.
         json: print the summary as one JSON object.
         record: None (no bag), '' (the run folder's bag) or the bag folder.
@@ -47,19 +45,12 @@ class OptimizeOptions:
         link: the CPG node's radio link parameters (empty: a perfect link).
     """
 
-    world: str = "flat"
-    frequency_hz: float = 1.0
-    optimizer: str = "powell"
-    protocol: str | None = None
-    budget: int = 0
-    start: tuple[float, float, float] | None = None
-    protocol_settings: str = ""
+    request: Request
     mode: str = "lockstep"
     tracker: str = "head"
     noise_std_m: float = 0.0
     seed: int = 0
     attach: bool = False
-    run_id: str = ""
     out: Path = Path("runs")
     json: bool = False
     record: str | None = None
@@ -112,14 +103,11 @@ def run_optimize(options: OptimizeOptions) -> int:
 
 def _run_optimize(o: OptimizeOptions) -> int:
     from amphibot.graph.record import run_bag_dir
-    from optimizer_node.campaign import Request, parse_protocol_overrides
     from optimizer_node.store import RunStore
 
-    run_id = o.run_id or datetime.now(timezone.utc).strftime(f"%Y%m%d-%H%M%S-{o.world}-{o.optimizer}")
-    overrides = parse_protocol_overrides(o.protocol_settings)
-    request = Request(world=o.world, frequency_hz=o.frequency_hz, optimizer=o.optimizer,
-                      protocol=o.protocol, budget=o.budget, start=o.start, run_id=run_id,
-                      protocol_overrides=overrides)
+    request = o.request
+    run_id = request.run_id or datetime.now(timezone.utc).strftime(f"%Y%m%d-%H%M%S-{request.world}-{request.optimizer}")
+    request = replace(request, run_id=run_id)
     folder = Path(o.out) / run_id
     store_path = folder / "store.sqlite"
     if not o.attach:
@@ -127,14 +115,15 @@ def _run_optimize(o: OptimizeOptions) -> int:
     folder.mkdir(parents=True, exist_ok=True)
     bag_dir = run_bag_dir(o.record, o.mode, folder)
     console = Console(stderr=True)
-    total = o.budget or (36 if o.optimizer == "grid" else 40)
-    info = {"run_id": run_id, "world": o.world, "frequency_hz": o.frequency_hz, "optimizer": o.optimizer,
-            "protocol": request.protocol_name, "mode": o.mode, "run_dir": str(folder.resolve())}
+    total = request.budget or (36 if request.optimizer == "grid" else 40)
+    info = {"run_id": run_id, "world": request.world, "frequency_hz": request.frequency_hz,
+            "optimizer": request.optimizer, "protocol": request.protocol_name, "mode": o.mode,
+            "run_dir": str(folder.resolve())}
     if bag_dir is not None:
         info["bag"] = str(bag_dir.resolve())
     t0 = time.monotonic()
     with _progress(console, total) as bar:
-        task = bar.add_task(f"{o.optimizer} on {o.world}", total=total, status="starting")
+        task = bar.add_task(f"{request.optimizer} on {request.world}", total=total, status="starting")
 
         def on_progress(p) -> None:
             bar.update(task, completed=p.evaluations, status=_status(p.speed_mps, p.best_speed_mps))
@@ -161,7 +150,7 @@ def _run_optimize(o: OptimizeOptions) -> int:
     if out["best"] is not None and o.video:
         from amphibot.media.video import best_gait_media
 
-        media = best_gait_media(folder, o.world, o.frequency_hz, out["best"], console=console)
+        media = best_gait_media(folder, request.world, request.frequency_hz, out["best"], console=console)
     if o.json:
         print(json.dumps(out))
     else:

@@ -35,13 +35,13 @@ from pathlib import Path
 from amphibot.argtypes import bounded, frequency
 from amphibot.studies.reproduce import (
     Unit,
-    Workers,
     add_grid_arguments,
     add_study_arguments,
     add_worker_arguments,
     grid_units,
+    open_workers_and_study,
 )
-from amphibot.studies.study_folder import open_study, read_units
+from amphibot.studies.study_folder import read_units
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
 
@@ -152,14 +152,9 @@ def run_compare(args: argparse.Namespace) -> int:
                 "--grid-amplitudes": list(args.grid_amplitudes), "--grid-phase-lags": list(args.grid_phase_lags)}
     t0 = time.monotonic()
     console = Console(stderr=True)
-    # The scheduler first: a comparison that cannot run leaves no folder behind.
-    with Workers(jobs, args.scheduler, args.scheduler_timeout) as workers, \
-            open_study(out, "compare", settings, [u.key for u in units]) as study:
+    with open_workers_and_study(out, "compare", settings, units, jobs, args.scheduler, args.scheduler_timeout,
+                                console) as (workers, study, todo):
         stores.mkdir(exist_ok=True)
-        todo = study.missing(units)
-        if study.resumed:
-            console.print(f"resuming {out}: {study.resumed} of {len(units)} units from its units.jsonl, "
-                          f"measuring {len(todo)}", soft_wrap=True, markup=False, highlight=False)
         with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                       console=console) as bar:
             task = bar.add_task(f"compare on {label} ({protocol})", total=len(units), completed=study.resumed)

@@ -39,13 +39,14 @@ import os
 import signal
 import time
 from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 from amphibot.argtypes import bounded, jobs, numbers, seed
 from amphibot.children import die_with_parent
 from amphibot.studies.conditions import CONDITIONS, get_conditions
-from amphibot.studies.study_folder import open_study, read_units
+from amphibot.studies.study_folder import Study, open_study, read_units
 from amphibot.studies.sweep import GRID_AMPLITUDES_DEG, GRID_PHASE_LAGS
 from optimizer_node.campaign import MAX_BUDGET
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER
@@ -250,6 +251,24 @@ class Workers:
             yield result
 
 
+@contextmanager
+def open_workers_and_study(out: Path, command: str, settings: dict, units: list[Unit], jobs: int,
+                           scheduler: str | None, scheduler_timeout_s: float,
+                           console) -> Iterator[tuple[Workers, Study, list[Unit]]]:
+    """The workers, then the study folder ``out`` (:func:`~amphibot.studies.study_folder.open_study`):
+    yields them and the units still to measure, and says on ``console`` when the study resumes.
+
+    The scheduler first: a study that cannot run leaves no folder behind.
+    """
+    with Workers(jobs, scheduler, scheduler_timeout_s) as workers, \
+            open_study(out, command, settings, [u.key for u in units]) as study:
+        todo = study.missing(units)
+        if study.resumed:
+            console.print(f"resuming {out}: {study.resumed} of {len(units)} units from its units.jsonl, "
+                          f"measuring {len(todo)}", soft_wrap=True, markup=False, highlight=False)
+        yield workers, study, todo
+
+
 def scheduler_address(text: str) -> str:
     """An argparse type: ``tcp://HOST:PORT`` or ``local``."""
     if text != "local" and not text.startswith("tcp://"):
@@ -339,14 +358,9 @@ def run_reproduce(args: argparse.Namespace) -> int:
                 "--grid-amplitudes": list(args.grid_amplitudes), "--grid-phase-lags": list(args.grid_phase_lags)}
     t0 = time.monotonic()
     console = Console(stderr=True)
-    # The scheduler first: a study that cannot run leaves no folder behind.
-    with Workers(jobs, args.scheduler, args.scheduler_timeout) as workers, \
-            open_study(out, "reproduce", settings, [u.key for u in units]) as study:
+    with open_workers_and_study(out, "reproduce", settings, units, jobs, args.scheduler, args.scheduler_timeout,
+                                console) as (workers, study, todo):
         store_dir.mkdir(exist_ok=True)
-        todo = study.missing(units)
-        if study.resumed:
-            console.print(f"resuming {out}: {study.resumed} of {len(units)} units from its units.jsonl, "
-                          f"measuring {len(todo)}", soft_wrap=True, markup=False, highlight=False)
         pooled = [u for u in todo if u.kind == "grid" or args.mode == "inprocess"]
         graphed = [replace(u, mode="lockstep") for u in todo if u not in pooled]
         with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
