@@ -71,7 +71,7 @@ def test_head_mcu_runs_each_model_within_the_joint_limits_and_switches_smoothly(
     assert excess.size == len(JUMP_SCHEDULE) - 1 and excess.max() <= SWITCH_EXCESS_BOUND_RAD
     # Smooth, but the limit-cycle models without a forcing lose their wave in the big Φ jump (gait 4:
     # Φ = −1 → −2): the mismatched dissipative coupling damps faster (≈ (k/2)(1 − cos 51°) per link)
-    # than Van der Pol/Rayleigh grow back (a p²/2 = 0.5 /s), so the tail ends gaits 4 and 5 near 0.1 A.
+    # than Van der Pol/Rayleigh grow back (a p²/2 = 0.5 /s), so the tail ends gait 4 far below A.
     ratios = segment_amplitude_ratios(rows, JUMP_SCHEDULE, ticks_per_gait)
     if name in ("van_der_pol", "rayleigh"):
         assert ratios[4] < 0.3 and ratios[:4].min() > 0.9
