@@ -17,6 +17,7 @@
   <exec_depend>lab_core</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-mujoco-pip</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

@@ -148,16 +148,18 @@ class InProcessOutcome:
 
 def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float = 0.0, seed: int = 0,
                        on_progress: Callable[[Progress], None] | None = None,
-                       max_sim_s: float = 3600.0, link: RadioLink | None = None) -> InProcessOutcome:
+                       max_sim_s: float = 3600.0, link: RadioLink | None = None,
+                       spec: RobotSpec | None = None) -> InProcessOutcome:
     """One whole optimization run in process: the optimizer node's logic on the lab loop.
 
     Starts at tick 0 like a lockstep graph whose optimizer holds the sim while idle. The
     MCU's reports of the gait that runs (``HeadMcu.on_apply``, the graph's /cpg/gait) reach
     the driver at the next frame, before its observation, as they do in the graph. ``link``: the radio
     between the optimizer and the MCU (none: a perfect one), decided as in the lockstep graph.
+    ``spec``: the robot's physical parameters (a preset's; None: the ``sim`` preset's, the defaults).
     """
     driver = open_driver(store, request)
-    lab = InProcessLab(request.world, noise_std_m=noise_std_m, seed=seed, follow=not driver.protocol.voids,
+    lab = InProcessLab(request.world, noise_std_m=noise_std_m, seed=seed, follow=not driver.protocol.voids, spec=spec,
                        link=link)
     reports: list[tuple[int, object, bool]] = []
     lab.mcu.on_apply = lambda tick_ns, gait, restart: reports.append((tick_ns, gait, restart))

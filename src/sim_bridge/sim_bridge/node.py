@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -22,7 +23,7 @@ from lab_core.lockstep import SetpointBuffer
 from lab_core.robot import JOINT_NAMES, NS_PER_S, RUN_MODES, TICK_NS
 from lab_core.ros import LATCHED, RELIABLE, SERVICE_QOS, SETPOINT_LIMIT_RAD, batch_from_msg, spin_node, time_from_ns
 from lab_core.worlds import WORLD_NAMES
-from sim_bridge.robot import RobotSpec
+from sim_bridge.presets import DEFAULT_PRESET, load_preset, preset_names
 from sim_bridge.sim import Simulation
 
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -87,8 +88,9 @@ class SimBridgeNode(Node):
         /sim/reposition (amphibot_msgs/srv/Reposition): robot to the world's start pose (sim time
         and the CPG untouched); a queue of 1000 requests, so a burst of callers is answered.
     Parameters:
-        world, mode (realtime|lockstep), physics_dt_s (0.001), mu_parallel (0.05),
-        mu_perpendicular (1.0), blocked_joint (0: none; 1..7: that servo holds 0 rad), watchdog_s (0.1 s of sim time without setpoints: hold and log),
+        world, mode (realtime|lockstep), physics_dt_s (0.001), preset (sim: the robot's physical
+        parameters, sim_bridge.presets: sim | real | a preset .yaml file), mu_parallel and
+        mu_perpendicular (the preset's unless given), blocked_joint (0: none; 1..7: that servo holds 0 rad), watchdog_s (0.1 s of sim time without setpoints: hold and log),
         realtime_factor (1.0), lockstep_resend_s (1.0 s wall: re-announce a tick nobody answered).
     The lockstep barrier itself is the CPG's (lab_core.lockstep.CpgGate): this bridge steps
     through every tick it has setpoints for and waits where it has none.
@@ -103,8 +105,10 @@ class SimBridgeNode(Node):
         world = d("world", "flat", " | ".join(WORLD_NAMES))
         self._mode = d("mode", "realtime", "realtime: paced to the wall clock; lockstep: one tick per setpoint row")
         physics_dt = d("physics_dt_s", 0.001, "physics step [s]; must divide the 10 ms control period")
-        mu_par = d("mu_parallel", 0.05, "wheel friction along each element [1]")
-        mu_perp = d("mu_perpendicular", 1.0, "wheel friction across each element [1]")
+        preset = load_preset(d("preset", DEFAULT_PRESET, f"robot parameters: {' | '.join(preset_names())} | a "
+                                                          "preset .yaml file (sim_bridge.presets)"))
+        mu_par = d("mu_parallel", preset.spec.mu_parallel, "wheel friction along each element [1]")
+        mu_perp = d("mu_perpendicular", preset.spec.mu_perpendicular, "wheel friction across each element [1]")
         blocked = d("blocked_joint", 0, "a damaged module: this joint's servo holds 0 rad (1..7; 0 = none)")
         if not (isinstance(blocked, int) and 0 <= blocked <= len(JOINT_NAMES)):
             raise ValueError(f"blocked_joint = {blocked!r}, allowed 0 (none) or 1..{len(JOINT_NAMES)}")
@@ -117,9 +121,9 @@ class SimBridgeNode(Node):
             raise ValueError(f"realtime_factor = {self._factor!r}, allowed 0.01..100")
         # Nobody renders the bridge's own model: it steps the model without the visual-only geoms
         # (the same dynamics to the bit) and publishes the one with them for renderers.
-        self.sim = Simulation(world, RobotSpec(mu_parallel=mu_par, mu_perpendicular=mu_perp,
-                                               blocked_joints=(blocked,) if blocked else ()), physics_dt_s=physics_dt,
-                              visuals=False)
+        spec = replace(preset.spec, mu_parallel=mu_par, mu_perpendicular=mu_perp,
+                       blocked_joints=(blocked,) if blocked else ())
+        self.sim = Simulation(world, spec, physics_dt_s=physics_dt, visuals=False)
         model = self.sim.model
         # every joint of the model, in qpos order (all are 1-dof: slides and hinges)
         self._dof_names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]

@@ -61,6 +61,27 @@ shapes the servo's bandwidth. No passive joint damping: the motor's back-EMF
 damping is lumped into the servo's kd, as the seed's PD acts on the motor
 voltage.
 
+Model terms beyond the seed's simulator, each off (zero, MuJoCo's default) in the ``sim``
+preset and fitted in ``real`` (``sim_bridge.presets``):
+
+- back-EMF: the seed's PD acts on the motor *voltage*, which saturates; the motor's back-EMF
+  then opposes the joint speed outside that limit. Written as a joint damping ``b``
+  (``back_emf_damping_nm_s_per_rad``) beside the clipped PD, the torque at full voltage is
+  ``tau_max - b dq/dt``: the motor's torque-speed line, stall torque ``tau_max`` (4.2 mNm x 125
+  x the gearbox efficiency), no-load joint speed ``tau_max / b``;
+- viscous wheel terms ``F_axis = -c_axis v_axis`` per element beside eq. 6's Coulomb terms
+  (``wheel_viscous_*_n_s_per_m``): velocity-dependent friction, which eq. 6 lacks (the seed
+  calls eq. 6 "a first approximation"), scaled like eq. 6 by an element's dry share;
+- the casings' fluid coefficients (``fluid_coefficients``: MuJoCo's ellipsoid model's blunt
+  drag, slender drag, angular drag, Kutta lift, Magnus lift; None keeps MuJoCo's 0.5, 0.25,
+  1.5, 1.0, 1.0);
+- the tether's drag (``tether_drag_n_s_per_m``): the aquarium runs had an air tube on the
+  robot (seed sec. VII-B), a linear drag on the head, ``F = -c v``.
+
+Rolling resistance is eq. 6's ``mu_parallel`` itself (a Coulomb force along the wheels), and
+series compliance at the connection pieces is not modelled (it would need a second joint per
+module).
+
 Lengths m, masses kg, angles rad, torques Nm.
 """
 
@@ -114,6 +135,15 @@ def wheel_actuator_names(element: str) -> tuple[str, str]:
     return (f"{element}_wheel_along", f"{element}_wheel_across")
 
 
+def viscous_actuator_names(element: str) -> tuple[str, str]:
+    """Names of the (along-axis, across-axis) viscous wheel terms of element body ``element``."""
+    return (f"{element}_viscous_along", f"{element}_viscous_across")
+
+
+TETHER_ACTUATOR_NAMES = ("tether_along", "tether_across")
+"""The tether's drag on the head, along and across it."""
+
+
 def _default_gains(middle: float, end: float) -> tuple[float, ...]:
     """Seven gains rising linearly from the end joints to the middle one (seed sec. IV: middle elements need more)."""
     centre = (N_JOINTS - 1) / 2
@@ -139,6 +169,13 @@ class RobotSpec:
         blocked_joints: joint numbers (1 = head joint .. 7) of damaged modules whose
             servo holds zero whatever the CPG sends (the PD servo still acts: it holds
             the joint straight against the body's forces).
+        back_emf_damping_nm_s_per_rad: the motor's back-EMF as a joint damping beside the clipped
+            PD, Nm s/rad (0: none; the torque-speed line's no-load speed is torque_limit_nm / it).
+        wheel_viscous_parallel_n_s_per_m, wheel_viscous_perpendicular_n_s_per_m: viscous wheel
+            terms per element along and across it, N s/m (0: none).
+        fluid_coefficients: the casings' (blunt drag, slender drag, angular drag, Kutta lift,
+            Magnus lift) in MuJoCo's ellipsoid fluid model [1]; None: MuJoCo's defaults.
+        tether_drag_n_s_per_m: linear drag of the air tube on the head, N s/m (0: none).
     """
 
     total_length_m: float = BODY_LENGTH_M
@@ -155,6 +192,11 @@ class RobotSpec:
     armature_kg_m2: float = 1.0e-7 * 125**2
     joint_limit_rad: float = math.pi / 2
     blocked_joints: tuple[int, ...] = ()
+    back_emf_damping_nm_s_per_rad: float = 0.0
+    wheel_viscous_parallel_n_s_per_m: float = 0.0
+    wheel_viscous_perpendicular_n_s_per_m: float = 0.0
+    fluid_coefficients: tuple[float, float, float, float, float] | None = None
+    tether_drag_n_s_per_m: float = 0.0
 
     def __post_init__(self) -> None:
         bounds: dict[str, tuple[float, float]] = {
@@ -168,6 +210,10 @@ class RobotSpec:
             "torque_limit_nm": (1e-4, 100.0),
             "armature_kg_m2": (0.0, 1.0),
             "joint_limit_rad": (0.1, math.pi),
+            "back_emf_damping_nm_s_per_rad": (0.0, 10.0),
+            "wheel_viscous_parallel_n_s_per_m": (0.0, 100.0),
+            "wheel_viscous_perpendicular_n_s_per_m": (0.0, 100.0),
+            "tether_drag_n_s_per_m": (0.0, 100.0),
         }
         for name, (lo, hi) in bounds.items():
             value = getattr(self, name)
@@ -181,6 +227,12 @@ class RobotSpec:
         if not isinstance(blocked, tuple) or not all(
                 isinstance(j, int) and not isinstance(j, bool) and 1 <= j <= N_JOINTS for j in blocked):
             raise ValueError(f"RobotSpec.blocked_joints must be a tuple of joint numbers in [1, {N_JOINTS}], got {blocked!r}")
+        coefs = self.fluid_coefficients
+        if coefs is not None and not (isinstance(coefs, tuple) and len(coefs) == 5 and all(
+                isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) and 0.0 <= c <= 100.0
+                for c in coefs)):
+            raise ValueError(f"RobotSpec.fluid_coefficients must be None or 5 numbers in [0, 100] (blunt, slender, "
+                             f"angular drag, Kutta, Magnus lift), got {coefs!r}")
         for name in ("kp_nm_per_rad", "kd_nm_s_per_rad"):
             gains = getattr(self, name)
             if (
@@ -252,6 +304,7 @@ def element_contents_xml(spec: RobotSpec, element: str, *, wheels: bool, fluid: 
         'conaffinity="0" '
         f'size="{_v(half_len - _CASING_GAP_M / 2, spec.element_width_m / 2, spec.element_height_m / 2)}"'
         + (' fluidshape="ellipsoid"' if fluid else "")
+        + (f' fluidcoef="{_v(*spec.fluid_coefficients)}"' if fluid and spec.fluid_coefficients is not None else "")
         + "/>",
         f'<site name="{centre_site_name(element)}" pos="0 0 0" size="0.005"/>',
     ]
@@ -308,6 +361,27 @@ def wheel_actuators_xml(spec: RobotSpec, element: str, normal_force_n: float, re
             (across, "0 1 0 0 0 0", spec.mu_perpendicular),
         )
     )
+
+
+def has_viscous_wheels(spec: RobotSpec) -> bool:
+    """Whether the model has the viscous wheel terms (a nonzero coefficient)."""
+    return bool(spec.wheel_viscous_parallel_n_s_per_m or spec.wheel_viscous_perpendicular_n_s_per_m)
+
+
+def _linear_drag_xml(site: str, names: tuple[str, str], coefficients_n_s_per_m: tuple[float, float],
+                     scaled: bool) -> str:
+    """Two actuators on ``site`` with force ``-c v_axis`` along its x and y axes, N (c in N s/m).
+
+    ``scaled``: the force is multiplied by ``ctrl`` in [0, 1] (``gain = -c v``: the dry share the sim
+    sets each tick); else it always acts (``bias = -c v``), whatever ``ctrl``.
+    """
+    out = []
+    for name, gear, c in zip(names, ("1 0 0 0 0 0", "0 1 0 0 0 0"), coefficients_n_s_per_m, strict=True):
+        law = (f'gaintype="affine" gainprm="0 0 {_f(-c)}" biastype="none" ctrllimited="true" ctrlrange="0 1"' if scaled
+               else f'gaintype="fixed" gainprm="0" biastype="affine" biasprm="0 0 {_f(-c)}" ctrllimited="true" '
+                    'ctrlrange="0 1"')
+        out.append(f'<general name="{name}" site="{site}" gear="{gear}" {law}/>')
+    return "\n".join(out)
 
 
 def asset_xml() -> str:
@@ -379,7 +453,9 @@ def _robot_xml(spec: RobotSpec, world: World, visuals: bool = True) -> str:
         out += [
             f'<body name="{BODY_NAMES[i]}" pos="{_v(pitch, 0, 0)}">',
             f'<joint name="{JOINT_NAMES[i]}" type="hinge" axis="0 0 1" pos="{_v(-pitch / 2, 0, 0)}" '
-            f'range="{_v(-lim, lim)}" armature="{_f(spec.armature_kg_m2)}"/>',
+            f'range="{_v(-lim, lim)}" armature="{_f(spec.armature_kg_m2)}"'
+            + (f' damping="{_f(spec.back_emf_damping_nm_s_per_rad)}"' if spec.back_emf_damping_nm_s_per_rad else "")
+            + "/>",
             element_contents_xml(spec, BODY_NAMES[i], wheels=wheels, fluid=fluid, walls=walls),
         ]
     out.append(f'<site name="{LED_SITE}" pos="{_v(0, 0, led_z)}" size="{_f(_LED_RADIUS_M / 2)}"/>')
@@ -483,6 +559,14 @@ def build_mjcf(spec: RobotSpec, world: World, physics_dt_s: float = 0.001, visua
         normal = wheel_normal_force_n(spec, world)
         v_reg = wheel_regularization_m_s(spec, world, physics_dt_s)
         servos += [wheel_actuators_xml(spec, b, normal, v_reg) for b in BODY_NAMES]
+        if has_viscous_wheels(spec):
+            servos += [_linear_drag_xml(centre_site_name(b), viscous_actuator_names(b),
+                                        (spec.wheel_viscous_parallel_n_s_per_m,
+                                         spec.wheel_viscous_perpendicular_n_s_per_m), scaled=True)
+                       for b in BODY_NAMES]
+    if spec.tether_drag_n_s_per_m:
+        c = spec.tether_drag_n_s_per_m
+        servos.append(_linear_drag_xml(centre_site_name(BODY_NAMES[0]), TETHER_ACTUATOR_NAMES, (c, c), scaled=False))
     actuators = "\n".join(servos)
     key_qpos = _v(*root_joint_values(spec, world, world.start_pose), *([0.0] * N_JOINTS))
     return "\n".join(

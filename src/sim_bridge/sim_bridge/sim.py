@@ -46,7 +46,9 @@ from sim_bridge.robot import (
     ROOT_JOINT_NAMES,
     RobotSpec,
     build_mjcf,
+    has_viscous_wheels,
     root_joint_values,
+    viscous_actuator_names,
     wheel_regularization_m_s,
 )
 
@@ -149,6 +151,13 @@ class Simulation:
             else None
         )
         self._servo_ctrl = memoryview(d.ctrl[:N_JOINTS])  # float64, written once per tick
+        # The viscous wheel terms' scale: each element's dry share (1 on the ground), along and across.
+        self._viscous_ctrl = None
+        if self._wheels is not None and has_viscous_wheels(self._spec):
+            ids = [m.actuator(n).id for b in BODY_NAMES for n in viscous_actuator_names(b)]
+            if ids != list(range(ids[0], ids[0] + len(ids))):
+                raise RuntimeError(f"the viscous wheel terms must be consecutive actuators, got {ids}")
+            self._viscous_ctrl = memoryview(d.ctrl[ids[0]:ids[0] + len(ids)])
         # Only a world with both ground and water needs per-element immersion.
         self._pool = self._world.water_x_m if self._world.floor_contact else None
         # Views kept for the per-tick immersion update (MuJoCo never reallocates its buffers).
@@ -270,6 +279,8 @@ class Simulation:
             d.time = 0.0
         else:
             d.time = keep
+        if self._viscous_ctrl is not None:
+            self._viscous_ctrl[:] = _array("d", [1.0] * len(self._viscous_ctrl))
         mujoco.mj_forward(self._model, d)
         self._stale = self._com_stale = False
         self._update_environment()
@@ -319,7 +330,10 @@ class Simulation:
             fluid = self._geom_fluid_flat
             for i, share in zip(self._fluid_scale_idx, f, strict=True):
                 fluid[i] = share if share >= _DRY_FLUID_SCALE or share != share else _DRY_FLUID_SCALE
-            self._wheels.update([1.0 - share for share in f])
+            dry = [1.0 - share for share in f]
+            self._wheels.update(dry)
+            if self._viscous_ctrl is not None:
+                self._viscous_ctrl[:] = _array("d", [v for share in dry for v in (share, share)])
         elif self._wheels is not None and self._tick >= self._friction_change_tick:
             c = self._friction_change
             self._wheels.update_scaled(c.mu_parallel_scale, c.mu_perpendicular_scale)

@@ -20,6 +20,7 @@ from pathlib import Path
 from amphibot.report import rows_from_store
 from lab_core.robot import BODY_LENGTH_M
 from optimizer_node.grid import SEED_AMPLITUDE_GAIN, SEED_AMPLITUDES_RAD, SEED_PHASE_LAGS
+from sim_bridge.robot import RobotSpec
 
 GRID_AMPLITUDES_DEG = tuple(round(math.degrees(a), 9) for a in SEED_AMPLITUDES_RAD)
 GRID_PHASE_LAGS = SEED_PHASE_LAGS
@@ -27,8 +28,9 @@ GRID_GAIN = SEED_AMPLITUDE_GAIN
 
 
 def evaluate_cell(world: str, frequency_hz: float, protocol: str | None, amplitude_deg: float,
-                  phase_lag: float, gain: float = GRID_GAIN) -> dict:
-    """Speed of one gait, evaluated in process (one-cell grid through the optimizer driver)."""
+                  phase_lag: float, gain: float = GRID_GAIN, spec: RobotSpec | None = None) -> dict:
+    """Speed of one gait, evaluated in process (one-cell grid through the optimizer driver); ``spec``: the
+    robot's parameters (a preset's; None: the ``sim`` preset's)."""
     from amphibot.inprocess import optimize_inprocess
     from optimizer_node.campaign import Request
     from optimizer_node.store import RunStore
@@ -37,7 +39,7 @@ def evaluate_cell(world: str, frequency_hz: float, protocol: str | None, amplitu
                       extra_settings=(("amplitudes_rad", (math.radians(amplitude_deg),)),
                                       ("phase_lags", (phase_lag,)), ("amplitude_gain", gain)))
     with tempfile.TemporaryDirectory() as tmp, RunStore(Path(tmp) / "cell.sqlite") as store:
-        outcome = optimize_inprocess(store, request)
+        outcome = optimize_inprocess(store, request, spec=spec)
         rows = rows_from_store(store, outcome.driver.run_id)
     valid = [r for r in rows if not r.voided]
     speed = valid[0].speed_mps if valid else None

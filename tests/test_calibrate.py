@@ -1,0 +1,102 @@
+"""`amphibot calibrate` (issue 19): residuals against the seed's targets, and a killed calibration resumes.
+
+The physics is replaced here by a closed-form landscape of the candidate's parameters (the
+command's own pool, replay and log are what is tested; the model terms have tests of their own
+in src/sim_bridge/test/test_sim_model_terms.py, the fit itself runs in `amphibot calibrate`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from amphibot.cli import main
+from amphibot.studies import calibrate
+
+ARGS = ["calibrate", "--budget", "6", "--popsize", "3", "--stages", "crawl", "--jobs", "1", "--json"]
+
+
+def fake_speed(job):
+    """A smooth landscape: the grid peaks where A and Phi meet the candidate's mu_perp and torque limit."""
+    spec, g = job
+    a0 = 20.0 + 40.0 * spec.torque_limit_nm
+    return 0.3 * math.exp(-((g.amplitude_deg - a0) / 25.0) ** 2 - (g.phase_lag - spec.mu_perpendicular) ** 2) * g.gain
+
+
+KILL_AT: list[float] = []
+"""The torque limit of the candidate whose scoring dies (set before the command forks its workers)."""
+
+
+def dying_speed(job):
+    """fake_speed, except for the candidate in KILL_AT: its workers die as under a kill."""
+    if KILL_AT and job[0].torque_limit_nm == KILL_AT[0]:
+        raise RuntimeError("killed")
+    return fake_speed(job)
+
+
+def test_residuals_of_a_perfect_emulator_are_zero():
+    seed = calibrate.CONDITIONS["crawl_0.4"].seed()
+    gaits = calibrate.gaits_of("crawl_0.4")
+    speeds = [0.0] * len(gaits)
+    cells = [i for i, g in enumerate(gaits) if not g.optimum]
+    best = min(cells, key=lambda i: abs(gaits[i].amplitude_deg - 50) + abs(gaits[i].phase_lag - 1.0))
+    speeds[best] = seed["grid_max"]["speed_mps"]
+    optima = [i for i, g in enumerate(gaits) if g.optimum]
+    for i, o in zip(optima, [seed["optimum"], *seed["other_optima"]], strict=True):
+        speeds[i] = o["speed_mps"]
+    terms = calibrate.residuals("crawl_0.4", gaits, speeds)
+    assert calibrate.loss(terms) == pytest.approx(0.0, abs=1e-24), terms
+    speeds[best] = None  # a voided cell is never the grid's best
+    assert calibrate.residuals("crawl_0.4", gaits, speeds)["crawl_0.4/grid_max_mps"][1] < seed["grid_max"]["speed_mps"]
+
+
+def test_a_killed_calibration_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(calibrate, "_speed", fake_speed)
+    assert main([*ARGS, "--out", str(tmp_path / "whole")]) == 0
+    whole = json.loads(capsys.readouterr().out)
+    fourth = json.loads((tmp_path / "whole" / "units.jsonl").read_text().splitlines()[3])["x"]
+    KILL_AT[:] = [fourth[3]]  # the torque limit, the candidate's 4th parameter
+    monkeypatch.setattr(calibrate, "_speed", dying_speed)
+    with pytest.raises(RuntimeError, match="killed"):
+        main([*ARGS, "--out", str(tmp_path / "cut")])
+    KILL_AT.clear()
+    logged = (tmp_path / "cut" / "units.jsonl").read_text().splitlines()
+    assert len(logged) == 3
+    monkeypatch.setattr(calibrate, "_speed", fake_speed)
+    assert main([*ARGS, "--out", str(tmp_path / "cut")]) == 0
+    captured = capsys.readouterr()
+    resumed = json.loads(captured.out)
+    assert "resuming" in captured.err and "3 candidates" in captured.err
+    for key in ("targets", "parameters"):
+        assert resumed[key] == whole[key]
+    assert (tmp_path / "cut" / "real.yaml").read_text().split("date:")[0] == \
+        (tmp_path / "whole" / "real.yaml").read_text().split("date:")[0]
+    assert main([*ARGS[:-1], "--budget", "7", "--out", str(tmp_path / "cut")]) == 2  # other settings: refused
+    assert "holds another calibrate study (--budget 6 there, 7 now)" in capsys.readouterr().err
+
+
+def test_the_preset_it_writes_loads(tmp_path, monkeypatch, capsys):
+    from sim_bridge.presets import load_preset
+
+    monkeypatch.setattr(calibrate, "_speed", fake_speed)
+    assert main([*ARGS, "--out", str(tmp_path / "p")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    preset = load_preset(tmp_path / "p" / "real.yaml")
+    fitted = {p["name"]: p["value"] for p in out["parameters"]}
+    assert preset.spec.torque_limit_nm == fitted["torque_limit_nm"]
+    assert preset.spec.kp_nm_per_rad[3] == pytest.approx(12.0 * fitted["gain_scale"])
+    for key in ("targets", "optimizer", "evaluations", "date", "code_version", "residuals"):
+        assert key in preset.provenance
+    assert (tmp_path / "p" / "report.md").is_file() and (tmp_path / "p" / "heatmaps.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("args, message", [
+    (["calibrate", "--stages", "wheels"], "--stages 'wheels': allowed a comma-separated list of crawl, swim"),
+    (["calibrate", "--start", "rael"], "unknown preset 'rael'"),
+])
+def test_bad_calibrate_inputs_are_one_line(args, message, capsys, tmp_path):
+    assert main([*args, "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and not (tmp_path / "x").exists()
