@@ -14,7 +14,7 @@ centre; ``WheelFriction.update`` sets their ``ctrl = v_reg / max(|v|, v_reg)``
 once per control tick. The direction of the force then follows the velocity
 at every physics step, in C, and only the speed normalisation |v| is held for
 the tick; below the regularisation speed v_reg
-(``sim_bridge.robot.wheel_regularization_m_s``) the law becomes the viscous
+(``sim_bridge.mjcf.wheel_regularization_m_s``) the law becomes the viscous
 ``-mu N v / v_reg``, which stands in for static friction.
 
 |v| comes from the dampers' own ``actuator_velocity``, i.e. from the state at

@@ -41,16 +41,8 @@ from numpy.typing import NDArray
 from lab_core.robot import JOINT_NAMES, LED_SITE, N_ELEMENTS, N_JOINTS, START_KEY
 from lab_core.worlds import World, get_world
 from sim_bridge.friction import WheelFriction
-from sim_bridge.robot import (
-    BODY_NAMES,
-    ROOT_JOINT_NAMES,
-    RobotSpec,
-    build_mjcf,
-    has_viscous_wheels,
-    root_joint_values,
-    viscous_actuator_names,
-    wheel_regularization_m_s,
-)
+from sim_bridge.mjcf import build_mjcf, has_viscous_wheels, root_joint_values, wheel_regularization_m_s
+from sim_bridge.robot import BODY_NAMES, ROOT_JOINT_NAMES, RobotSpec, viscous_actuator_names
 
 # MuJoCo switches a body whose geoms all have geom_fluid[0] == 0 from the
 # ellipsoid model to the inertia-box model, which would then apply the global

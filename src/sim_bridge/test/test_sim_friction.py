@@ -10,15 +10,14 @@ import pytest
 
 from lab_core.worlds import GRAVITY_M_S2, WORLDS
 from sim_bridge.friction import WheelFriction, eq6_friction
-from sim_bridge.robot import (
-    BODY_NAMES,
+from sim_bridge.mjcf import (
     MIN_WHEEL_REGULARIZATION_M_S,
-    RobotSpec,
     asset_xml,
     element_contents_xml,
     wheel_actuators_xml,
     wheel_regularization_m_s,
 )
+from sim_bridge.robot import BODY_NAMES, RobotSpec
 from sim_bridge.sim import Simulation
 
 SPEC = RobotSpec()

@@ -11,7 +11,8 @@ import pytest
 
 from lab_core.robot import CAMERA_NAME, JOINT_NAMES, LED_SITE
 from lab_core.worlds import WORLDS, FluidModel, World, get_world
-from sim_bridge.robot import BODY_NAMES, CAMERA_ASPECT, LED_GEOM, SERVO_NAMES, RobotSpec, build_mjcf
+from sim_bridge.mjcf import CAMERA_ASPECT, LED_GEOM, build_mjcf
+from sim_bridge.robot import BODY_NAMES, SERVO_NAMES, RobotSpec
 
 
 def _compiled(world: str = "flat", spec: RobotSpec | None = None) -> tuple[mujoco.MjModel, mujoco.MjData]:

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from lab_core.worlds import get_world
-from sim_bridge.robot import RobotSpec, build_mjcf
+from sim_bridge.mjcf import build_mjcf
+from sim_bridge.robot import RobotSpec
 from sim_bridge.sim import Simulation
 
 FRICTIONLESS = RobotSpec(mu_parallel=0.0, mu_perpendicular=0.0)

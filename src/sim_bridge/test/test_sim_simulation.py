@@ -10,6 +10,7 @@ import pytest
 
 from lab_core.worlds import WORLDS
 from sim_bridge import robot as sim_robot
+from sim_bridge.mjcf import wheel_regularization_m_s
 from sim_bridge.sim import Simulation, bare_mujoco_steps_per_s, compute_n_substeps, simulation_steps_per_s
 
 
@@ -184,7 +185,7 @@ def test_immersion_fluid_and_wheel_scales_are_the_numpy_formulas_bit_for_bit() -
             v = sim.data.actuator_velocity[7:].reshape(-1, 2)
             sim._update_environment()
             assert sim.model.geom_fluid[casings, 0].tobytes() == np.maximum(f, 1e-12).tobytes()
-            reg = sim_robot.wheel_regularization_m_s(sim.spec, sim.world, sim.physics_dt_s)
+            reg = wheel_regularization_m_s(sim.spec, sim.world, sim.physics_dt_s)
             scale = reg / np.maximum(np.hypot(v[:, 0], v[:, 1]), reg) * (1.0 - f)
             assert sim.data.ctrl[7:].tobytes() == np.repeat(scale, 2).tobytes()
             sim.step(wave)
