@@ -132,3 +132,14 @@ seed = bounded("--seed", 0, SEED_MAX, integer=True)
 """--seed: a random generator's seed, 0..SEED_MAX."""
 jobs = bounded("--jobs", 0, JOBS_MAX, integer=True)
 """--jobs: parallel worker processes, 0 (one per core)..JOBS_MAX."""
+
+
+def preset_name(text: str) -> str:
+    """--preset: a robot preset shipped with sim_bridge (``sim``, ``real``) or a preset .yaml file, checked now."""
+    from sim_bridge.presets import load_preset
+
+    try:
+        load_preset(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"--preset {text!r}: {exc}") from None
+    return text

@@ -227,7 +227,8 @@ class _HoldWatch:
 
 def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed: int, store_path: Path,
                    log_dir: Path, attach: bool = False, on_status=lambda completed, status: None,
-                   before_goal=None, wait_for_hold: bool = False, link: dict[str, object] | None = None):
+                   before_goal=None, wait_for_hold: bool = False, link: dict[str, object] | None = None,
+                   preset: str = "sim"):
     """Run ``request`` through the Optimize action of a graph and return the action's result.
 
     Launches the four nodes in ``mode`` first (their logs in ``log_dir``) unless ``attach``; the
@@ -237,6 +238,7 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
     the launched nodes and a check that raises when one died (the bag recorder waits there).
     With ``wait_for_hold`` (lockstep), the graph is stopped only once the bridge holds at the
     frame after the run, so that a recording of the run ends at the same frame every time.
+    ``preset``: the sim bridge's robot preset (sim_bridge.presets).
     """
     import rclpy
     from action_msgs.msg import GoalStatus
@@ -252,7 +254,8 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
         specs = graph_specs(mode, request.world, tracker, optimizer=True, optimizer_parameters={
             "store_path": str(store_path.resolve()), "hold_when_idle": mode == "lockstep",
             **({"protocol_settings": protocol_settings} if protocol_settings else {})},
-            extra={"tracker_node": {"noise_std_m": noise_std_m, "seed": seed, "follow": request.tracker_follows}},
+            extra={"tracker_node": {"noise_std_m": noise_std_m, "seed": seed, "follow": request.tracker_follows},
+                   **({"sim_bridge": {"preset": preset}} if preset != "sim" else {})},
             link=link)
         graph = Graph(specs, sink=lambda _line: None, log_dir=log_dir).start()
     rclpy.init()

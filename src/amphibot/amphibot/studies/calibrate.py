@@ -83,12 +83,12 @@ class Stage:
 
 STAGES: tuple[Stage, ...] = (
     Stage("crawl", ("crawl_0.4", "crawl_1.0"), (
-        Parameter("mu_parallel", 0.02, 0.15, 0.05, "1", "eq. 6 along the wheels (rolling resistance)"),
-        Parameter("mu_perpendicular", 0.3, 1.5, 1.0, "1", "eq. 6 across the wheels"),
-        Parameter("wheel_viscous_perpendicular_n_s_per_m", 0.0, 2.0, 0.0, "N s/m", "viscous term across the wheels"),
-        Parameter("torque_limit_nm", 0.03, 0.525, 0.3, "Nm", "servo stall torque (4.2 mNm x 125 x efficiency)"),
+        Parameter("mu_parallel", 0.02, 0.3, 0.12, "1", "eq. 6 along the wheels (rolling resistance)"),
+        Parameter("mu_perpendicular", 0.3, 3.0, 1.5, "1", "eq. 6 across the wheels"),
+        Parameter("wheel_viscous_perpendicular_n_s_per_m", 0.0, 2.0, 0.2, "N s/m", "viscous term across the wheels"),
+        Parameter("torque_limit_nm", 0.03, 0.525, 0.15, "Nm", "servo stall torque (4.2 mNm x 125 x efficiency)"),
         Parameter("back_emf_damping_nm_s_per_rad", 0.0, 0.1, 0.02, "Nm s/rad", "back-EMF: the torque-speed line"),
-        Parameter("gain_scale", 0.1, 1.0, 0.5, "1", "scale on the PD gains kp, kd of every servo"),
+        Parameter("gain_scale", 0.1, 1.0, 0.55, "1", "scale on the PD gains kp, kd of every servo"),
     )),
     Stage("swim", ("swim_0.4", "swim_1.0"), (
         Parameter("fluid_drag_scale", 0.2, 3.0, 1.0, "1", "scale on the casings' blunt, slender, angular drag"),

@@ -49,6 +49,12 @@ class Condition:
         """Registry name, e.g. ``sim_up_0.4``."""
         return f"{self.medium}_{self.frequency_hz:.1f}"
 
+    @property
+    def preset(self) -> str:
+        """The robot preset it runs on (sim_bridge.presets): the seed's simulator (``sim``) for the seed's
+        simulated conditions, the fit to its robot (``real``, ``amphibot calibrate``) for the real-robot ones."""
+        return "sim" if self.protocol == "simulation" else "real"
+
     def seed(self) -> dict[str, Any]:
         """What the seed reports for this condition (see ``seed_results.yaml``)."""
         return seed_results()["conditions"][self.name]

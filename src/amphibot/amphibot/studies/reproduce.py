@@ -41,15 +41,18 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, replace
+from functools import cache
 from pathlib import Path
 
-from amphibot.argtypes import bounded, jobs, numbers, seed
+from amphibot.argtypes import bounded, jobs, numbers, preset_name, seed
 from amphibot.children import die_with_parent
 from amphibot.studies.conditions import CONDITIONS, get_conditions
 from amphibot.studies.study_folder import Study, open_study, read_units
 from amphibot.studies.sweep import GRID_AMPLITUDES_DEG, GRID_PHASE_LAGS
 from optimizer_node.campaign import MAX_BUDGET
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER
+from sim_bridge.presets import load_preset
+from sim_bridge.robot import RobotSpec
 
 DEFAULT_NOISE_STD_M = 0.01
 """Default tracker noise per axis [m] (see the module docstring)."""
@@ -86,6 +89,8 @@ class Unit:
     budget: int = DEFAULT_BUDGET
     store_dir: str = ""
     mode: str = "inprocess"
+    preset: str = "sim"
+    """The robot preset (sim_bridge.presets) its physics runs on."""
 
     @property
     def key(self) -> str:
@@ -113,8 +118,15 @@ def run_unit(unit: Unit) -> dict:
 def _grid_cell(unit: Unit) -> dict:
     from amphibot.studies.sweep import evaluate_cell
 
-    cell = evaluate_cell(unit.world, unit.frequency_hz, unit.protocol, unit.amplitude_deg, unit.phase_lag)
-    return {"condition": unit.label, "kind": "grid", **cell}
+    cell = evaluate_cell(unit.world, unit.frequency_hz, unit.protocol, unit.amplitude_deg, unit.phase_lag,
+                         spec=preset_spec(unit.preset))
+    return {"condition": unit.label, "kind": "grid", "preset": unit.preset, **cell}
+
+
+@cache
+def preset_spec(name: str) -> RobotSpec:
+    """The robot parameters of preset ``name``, loaded once per process."""
+    return load_preset(name).spec
 
 
 def _run(unit: Unit) -> dict:
@@ -136,18 +148,20 @@ def _run(unit: Unit) -> dict:
         from amphibot.optimize import optimize_graph
 
         optimize_graph(request, mode="lockstep", tracker="head", noise_std_m=unit.noise_std_m, seed=unit.seed,
-                       store_path=store_path, log_dir=store_path.parent / f"{run_id}-logs")
+                       store_path=store_path, log_dir=store_path.parent / f"{run_id}-logs", preset=unit.preset)
     else:
         from amphibot.inprocess import optimize_inprocess
 
         with RunStore(store_path) as store:
-            optimize_inprocess(store, request, noise_std_m=unit.noise_std_m, seed=unit.seed)
+            optimize_inprocess(store, request, noise_std_m=unit.noise_std_m, seed=unit.seed,
+                               spec=preset_spec(unit.preset))
     with RunStore(store_path) as store:
         info = store.run(run_id)
         rows = rows_from_store(store, run_id)
         iterations = getattr(resume_optimizer(store, run_id), "iterations", None)
     out = summary(rows, status=info.status.name, message=info.message)
-    return {"condition": unit.label, "kind": "run", "optimizer": unit.optimizer, "run": unit.run, "seed": unit.seed,
+    return {"condition": unit.label, "kind": "run", "preset": unit.preset, "optimizer": unit.optimizer, "run": unit.run,
+            "seed": unit.seed,
             "noise_std_m": unit.noise_std_m, "status": out["status"], "message": out["message"],
             "best": out["best"], "evaluations": out["evaluations"], "voided": out["voided"],
             "iterations": iterations, "sim_s": out["sim_s"], "store": str(store_path.resolve()),
@@ -156,21 +170,23 @@ def _run(unit: Unit) -> dict:
 
 def grid_units(label: str, world: str, frequency_hz: float, protocol: str,
                amplitudes_deg: tuple[float, ...] = GRID_AMPLITUDES_DEG,
-               phase_lags: tuple[float, ...] = GRID_PHASE_LAGS) -> list[Unit]:
-    """The seed's grid (or the given cells) of one world, frequency and protocol."""
-    return [Unit(label, world, frequency_hz, protocol, "grid", amplitude_deg=a, phase_lag=p)
+               phase_lags: tuple[float, ...] = GRID_PHASE_LAGS, preset: str = "sim") -> list[Unit]:
+    """The seed's grid (or the given cells) of one world, frequency and protocol, on robot ``preset``."""
+    return [Unit(label, world, frequency_hz, protocol, "grid", amplitude_deg=a, phase_lag=p, preset=preset)
             for a in amplitudes_deg for p in phase_lags]
 
 
 def plan(conditions: list, runs: int, noise_std_m: float, seed: int, budget: int, store_dir: Path,
          amplitudes_deg: tuple[float, ...] = GRID_AMPLITUDES_DEG,
-         phase_lags: tuple[float, ...] = GRID_PHASE_LAGS) -> list[Unit]:
-    """Every unit of the study, longest first (so the pool's last units are short)."""
+         phase_lags: tuple[float, ...] = GRID_PHASE_LAGS, preset: str | None = None) -> list[Unit]:
+    """Every unit of the study, longest first (so the pool's last units are short); each condition on its own
+    preset (:attr:`Condition.preset`) unless ``preset`` names one for all."""
     units = []
     for c in conditions:
+        on = preset or c.preset
         units += [Unit(c.name, c.world, c.frequency_hz, c.protocol, "run", run=k, noise_std_m=noise_std_m,
-                       seed=seed + k, budget=budget, store_dir=str(store_dir)) for k in range(runs)]
-        units += grid_units(c.name, c.world, c.frequency_hz, c.protocol, amplitudes_deg, phase_lags)
+                       seed=seed + k, budget=budget, store_dir=str(store_dir), preset=on) for k in range(runs)]
+        units += grid_units(c.name, c.world, c.frequency_hz, c.protocol, amplitudes_deg, phase_lags, on)
     return sorted(units, key=lambda u: -u.cost)
 
 
@@ -319,6 +335,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_worker_arguments(p)
     p.add_argument("--mode", choices=("inprocess", "lockstep"), default="inprocess",
                    help="lockstep: the Powell runs go through the four-node lockstep graph")
+    p.add_argument("--preset", type=preset_name, default=None,
+                   help="robot preset for every condition (default: sim for the simulated conditions, real for the "
+                        "real-robot ones)")
     add_grid_arguments(p)
     p.add_argument("--out", default="", help="report folder (default: runs/reproduce-<time>); a study stopped "
                    "there resumes when run again with the same settings")
@@ -351,11 +370,13 @@ def run_reproduce(args: argparse.Namespace) -> int:
     out = Path(args.out or time.strftime("runs/reproduce-%Y%m%d-%H%M%S"))
     store_dir = out / "stores"
     units = plan(conditions, args.runs, args.noise, args.seed, args.budget, store_dir,
-                 args.grid_amplitudes, args.grid_phase_lags)
+                 args.grid_amplitudes, args.grid_phase_lags, args.preset)
     # What decides the study's units and numbers, by flag (study.json: a resume must match it).
     settings = {"--conditions": ",".join(c.name for c in conditions), "--runs": args.runs, "--budget": args.budget,
                 "--noise": args.noise, "--seed": args.seed, "--mode": args.mode,
                 "--grid-amplitudes": list(args.grid_amplitudes), "--grid-phase-lags": list(args.grid_phase_lags)}
+    if args.preset:  # (a study folder from before presets has no such setting)
+        settings["--preset"] = args.preset
     t0 = time.monotonic()
     console = Console(stderr=True)
     with open_workers_and_study(out, "reproduce", settings, units, jobs, args.scheduler, args.scheduler_timeout,

@@ -51,6 +51,7 @@ def summarize_condition(cond: Condition, grid: list[dict], runs: list[dict]) -> 
              and median_evals <= TARGET_EVALUATIONS)
     return {
         "name": cond.name, "medium": cond.medium, "world": cond.world, "frequency_hz": cond.frequency_hz,
+        "preset": next((u.get("preset", "sim") for u in [*grid, *runs]), cond.preset),
         "protocol": cond.protocol, "description": cond.description,
         "grid_best": None if grid_best is None else {k: grid_best[k] for k in ("amplitude_deg", "phase_lag", "amplitude_gain", "speed_mps", "speed_blps")},
         "grid_cells": len(grid), "grid_voided": sum(g["voided"] for g in grid),
@@ -370,14 +371,14 @@ def readme_block(out: dict) -> str:
     lines = [README_BEGIN, "",
              f"`amphibot reproduce` ({len(out['conditions'])} conditions × (grid + {out['runs']} Powell runs), "
              f"{out['jobs']} workers, {out['scheduler']}): **{out['wall_s']:.0f} s wall**.", "",
-             "| condition | grid max [m/s] | Powell median best [m/s] (/ grid) | median evaluations | "
+             "| condition | preset | grid max [m/s] | Powell median best [m/s] (/ grid) | median evaluations | "
              "best gait A°, Φ, α₁ | seed: optimum [m/s], grid max [m/s], evaluations | target |",
-             "|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|"]
     for c in out["conditions"]:
         g, b, sd = c["grid_best"], c["best"], c["seed"]
         ratio = "" if c["median_vs_grid"] is None else f" ({c['median_vs_grid']:.3f})"
         gait = "–" if b is None else f"{b['amplitude_deg']:.1f}, {b['phase_lag']:.2f}, {b['amplitude_gain']:.2f}"
-        lines.append(f"| {c['name']} | {_num(g and g['speed_mps'])} | {_num(c['median_best_speed_mps'])}{ratio} | "
+        lines.append(f"| {c['name']} | {c['preset']} | {_num(g and g['speed_mps'])} | {_num(c['median_best_speed_mps'])}{ratio} | "
                      f"{_num(c['median_evaluations'], 'g')} | {gait} | {sd['optimum']['speed_mps']}, "
                      f"{sd['grid_max']['speed_mps']}, {sd['evaluations']} | {'met' if c['meets_target'] else 'missed'} |")
     lines += ["", "Findings of seed sec. VIII on these results:", ""]
