@@ -22,9 +22,11 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import re
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from amphibot.argtypes import bounded, even_pixels, frequency, gait_point, jobs, seed
@@ -129,62 +131,25 @@ def _optimize(args: argparse.Namespace) -> int:
         out=Path(args.out), json=args.json, record=args.record, video=not args.no_video, link=link))
 
 
-def _sweep(args: argparse.Namespace) -> int:
-    from amphibot.studies.sweep import run_sweep
+def _lazy(handler: str) -> Callable[[argparse.Namespace], int]:
+    """The command handler ``module:function``, imported only when its command runs (a fast start)."""
+    module, function = handler.split(":")
 
-    return run_sweep(args)
+    def run(args: argparse.Namespace) -> int:
+        return getattr(importlib.import_module(module), function)(args)
 
-
-def _reproduce(args: argparse.Namespace) -> int:
-    from amphibot.studies.reproduce import run_reproduce
-
-    return run_reproduce(args)
+    return run
 
 
-def _compare(args: argparse.Namespace) -> int:
-    from amphibot.studies.compare import run_compare
-
-    return run_compare(args)
-
-
-def _calibrate(args: argparse.Namespace) -> int:
-    from amphibot.studies.calibrate import run_calibrate
-
-    return run_calibrate(args)
-
-
-def _bench(args: argparse.Namespace) -> int:
-    from amphibot.graph.bench import run_bench
-
-    return run_bench(args)
-
-
-def _oscillators(args: argparse.Namespace) -> int:
-    from amphibot.studies.oscillators import run_oscillators
-
-    return run_oscillators(args)
+def _module_command(sub, name: str, module: str, text: str) -> None:
+    """The command ``name`` of a module that declares its flags (``add_arguments``) and runs it (``run_<name>``)."""
+    p = sub.add_parser(name, help=text)
+    importlib.import_module(module).add_arguments(p)
+    p.set_defaults(func=_lazy(f"{module}:run_{name}"))
 
 
 def _library(args: argparse.Namespace) -> int:
     return args.library_func(args)
-
-
-def _drive(args: argparse.Namespace) -> int:
-    from amphibot.drive import run_drive
-
-    return run_drive(args)
-
-
-def _video(args: argparse.Namespace) -> int:
-    from amphibot.media.video import run_video
-
-    return run_video(args)
-
-
-def _snapshots(args: argparse.Namespace) -> int:
-    from amphibot.media.video import run_snapshots
-
-    return run_snapshots(args)
 
 
 def _add_gait_arguments(p: argparse.ArgumentParser, settle_s: float, suffixes: tuple[str, ...],
@@ -263,37 +228,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overlay", default=None, help="run folder whose evaluations are drawn on the heatmap")
     p.add_argument("--out", default="runs", help="folder for the sweep folder")
     p.add_argument("--json", action="store_true")
-    p.set_defaults(func=_sweep)
+    p.set_defaults(func=_lazy("amphibot.studies.sweep:run_sweep"))
 
-    p = sub.add_parser("reproduce", help="seed 000's whole study: ten conditions, grid and Powell runs, a report")
-    from amphibot.studies.reproduce import add_arguments
+    _module_command(sub, "reproduce", "amphibot.studies.reproduce",
+                    "seed 000's whole study: ten conditions, grid and Powell runs, a report")
 
-    add_arguments(p)
-    p.set_defaults(func=_reproduce)
+    _module_command(sub, "compare", "amphibot.studies.compare",
+                    "the optimizers side by side against the grid, several seeds each")
 
-    p = sub.add_parser("compare", help="the optimizers side by side against the grid, several seeds each")
-    from amphibot.studies.compare import add_arguments as add_compare_arguments
-
-    add_compare_arguments(p)
-    p.set_defaults(func=_compare)
-
-    p = sub.add_parser("calibrate", help="fit the real preset to the seed's real-robot figures (CMA-ES, in stages)")
-    from amphibot.studies.calibrate import add_arguments as add_calibrate_arguments
-
-    add_calibrate_arguments(p)
-    p.set_defaults(func=_calibrate)
+    _module_command(sub, "calibrate", "amphibot.studies.calibrate",
+                    "fit the real preset to the seed's real-robot figures (CMA-ES, in stages)")
 
     p = sub.add_parser("bench", help="speed and accuracy ratios measured side by side")
     p.add_argument("--json", action="store_true")
     p.add_argument("--seconds", type=bounded("--seconds", 0.0, 3600.0, " s", above_lo=True, symbol="S"), default=60.0,
                    help="length of the realtime and fixed-point runs [s]")
-    p.set_defaults(func=_bench)
+    p.set_defaults(func=_lazy("amphibot.graph.bench:run_bench"))
 
-    p = sub.add_parser("oscillators", help="seed 001's oscillator models fitted by its GA (table 4.4), crawl, jumps")
-    from amphibot.studies.oscillators import add_arguments as add_oscillator_arguments
-
-    add_oscillator_arguments(p)
-    p.set_defaults(func=_oscillators)
+    _module_command(sub, "oscillators", "amphibot.studies.oscillators",
+                    "seed 001's oscillator models fitted by its GA (table 4.4), crawl, jumps")
 
     p = sub.add_parser("library", help="the gait library per environment and frequency, its interface functions")
     from amphibot.library import add_arguments as add_library_arguments
@@ -301,11 +254,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_library_arguments(p)
     p.set_defaults(func=_library)
 
-    p = sub.add_parser("drive", help="terminal teleop: steer the robot by speed and direction (operator node)")
-    from amphibot.drive import add_arguments as add_drive_arguments
-
-    add_drive_arguments(p)
-    p.set_defaults(func=_drive)
+    _module_command(sub, "drive", "amphibot.drive",
+                    "terminal teleop: steer the robot by speed and direction (operator node)")
 
     from amphibot.media.video import (
         CAMERAS,
@@ -325,7 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
                    default=10.0, help="length of the clip [s of sim time]")
     p.add_argument("--camera", choices=CAMERAS, default="follow")
     p.add_argument("--fps", type=bounded("--fps", *FPS_RANGE), default=30.0, help="frames per second of sim time")
-    p.set_defaults(func=_video)
+    p.set_defaults(func=_lazy("amphibot.media.video:run_video"))
 
     p = sub.add_parser("snapshots", help="the body every 0.12 s on one image (seed fig. 7 style), a PNG")
     _add_gait_arguments(p, settle_s=2.0, suffixes=SNAPSHOT_SUFFIXES, size=(1200, 400))
@@ -334,7 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--every", type=bounded("--every", *EVERY_RANGE_S, " s"), default=SNAPSHOT_EVERY_S,
                    help="time between snapshots [s]")
     p.add_argument("--camera", choices=SNAPSHOT_CAMERAS, default="top")
-    p.set_defaults(func=_snapshots)
+    p.set_defaults(func=_lazy("amphibot.media.video:run_snapshots"))
     return ap
 
 
