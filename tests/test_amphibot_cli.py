@@ -96,7 +96,7 @@ def test_optimize_json_schema_and_run_folder(tmp_path):
 
 def test_bad_arguments_get_a_clear_error():
     out = run_cli(["amphibot", "optimize", "--mode", "inprocess", "--frequency", "9", "--json"])
-    assert out.returncode == 2 and "frequency_hz" in out.stderr and "3 Hz" in out.stderr
+    assert out.returncode == 2 and "--frequency '9'" in out.stderr and "3 Hz" in out.stderr  # the flag the user typed
 
 
 @pytest.mark.graph
