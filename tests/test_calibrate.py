@@ -95,8 +95,31 @@ def test_the_preset_it_writes_loads(tmp_path, monkeypatch, capsys):
 @pytest.mark.parametrize("args, message", [
     (["calibrate", "--stages", "wheels"], "--stages 'wheels': allowed a comma-separated list of crawl, swim"),
     (["calibrate", "--start", "rael"], "unknown preset 'rael'"),
+    (["optimize", "--preset", "rael"], "--preset 'rael': unknown preset 'rael', allowed: real, sim"),
+    (["reproduce", "--preset", "/nonexistent/p.yaml"], "/nonexistent/p.yaml: not a readable preset"),
 ])
 def test_bad_calibrate_inputs_are_one_line(args, message, capsys, tmp_path):
-    assert main([*args, "--out", str(tmp_path / "x")]) == 2
+    try:
+        code = main([*args, "--out", str(tmp_path / "x")])
+    except SystemExit as exc:  # argparse's own errors
+        code = exc.code
+    assert code == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err and not (tmp_path / "x").exists()
+
+
+@pytest.mark.graph
+def test_the_real_preset_runs_the_same_in_process_and_in_the_lockstep_graph(tmp_path):
+    """The sim bridge's `preset` parameter and the in-process lab's spec are the same robot, to the bit."""
+    from graph_util import run_cli
+
+    runs = {}
+    for mode in ("inprocess", "lockstep"):
+        out = run_cli(["amphibot", "optimize", "--mode", mode, "--preset", "real", "--protocol", "simulation",
+                       "--protocol-settings", "settle_s=1,measure_s=2", "--budget", "2", "--no-video", "--json",
+                       "--out", str(tmp_path), "--run-id", mode], timeout=240)
+        assert out.returncode == 0, out.stderr[-2000:]
+        runs[mode] = json.loads((tmp_path / mode / "evaluations.json").read_text())
+    assert runs["inprocess"] == runs["lockstep"]
+    log = (tmp_path / "lockstep" / "logs" / "sim_bridge.log").read_text()
+    assert "preset:=real" in log

@@ -29,7 +29,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from amphibot.argtypes import bounded, even_pixels, frequency, gait_point, jobs, seed
+from amphibot.argtypes import bounded, even_pixels, frequency, gait_point, jobs, preset_name, seed
 from amphibot.graph.launch import TRACKERS, Graph, graph_specs, supervise
 from lab_core.gait import AMPLITUDE_GAIN_MAX, AMPLITUDE_SIDE_MAX_RAD, PHASE_LAG_MAX_CYCLES
 from lab_core.robot import RUN_MODES
@@ -101,9 +101,16 @@ def _link_parameters(args: argparse.Namespace) -> dict[str, object]:
             "link_jitter_ms": args.link_jitter_ms, "link_seed": args.link_seed}
 
 
+def _add_preset_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--preset", type=preset_name, default="sim",
+                   help="robot preset (sim_bridge.presets): sim (the seed's simulator, default), real (the fit to its "
+                        "robot: amphibot calibrate) or a preset .yaml file")
+
+
 def _launch(args: argparse.Namespace) -> int:
     specs = graph_specs(args.mode, args.world, args.tracker, optimizer=not args.no_optimizer, viewer=args.viewer,
-                        foxglove_port=-1 if args.foxglove is None else args.foxglove, link=_link_parameters(args))
+                        foxglove_port=-1 if args.foxglove is None else args.foxglove, link=_link_parameters(args),
+                        extra={"sim_bridge": {"preset": args.preset}} if args.preset != "sim" else None)
     log_dir = Path(args.log_dir or time.strftime("runs/launch-%Y%m%d-%H%M%S/logs"))
     graph = Graph(specs, log_dir=log_dir)
     print(f"amphibot: node logs in {log_dir}/<node>.log", file=sys.stderr, flush=True)
@@ -128,7 +135,8 @@ def _optimize(args: argparse.Namespace) -> int:
                       protocol_overrides=parse_protocol_overrides(args.protocol_settings))
     return run_optimize(OptimizeOptions(
         request, mode=args.mode, tracker=args.tracker, noise_std_m=args.noise, seed=args.seed, attach=args.attach,
-        out=Path(args.out), json=args.json, record=args.record, video=not args.no_video, link=link))
+        out=Path(args.out), json=args.json, record=args.record, video=not args.no_video, link=link,
+        preset=args.preset))
 
 
 def _lazy(handler: str) -> Callable[[argparse.Namespace], int]:
@@ -175,6 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("launch", help="start the four nodes (Ctrl-C stops them all)")
     p.add_argument("--mode", choices=RUN_MODES, default="realtime")
+    _add_preset_argument(p)
     p.add_argument("--world", choices=WORLD_NAMES, default="flat")
     p.add_argument("--tracker", choices=TRACKERS, default="head")
     p.add_argument("--no-optimizer", action="store_true", help="start only the sim bridge, CPG and tracker")
@@ -190,6 +199,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("optimize", help="run one online gait optimization")
     p.add_argument("--world", choices=WORLD_NAMES, default="flat")
+    _add_preset_argument(p)
     p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--optimizer", choices=OPTIMIZER_NAMES, default="powell")
     p.add_argument("--mode", choices=("lockstep", "realtime", "inprocess"), default="lockstep")

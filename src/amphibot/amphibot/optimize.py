@@ -16,6 +16,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from amphibot.report import rows_from_msgs, rows_from_store, summary, write_run_folder
 from lab_core.link import RadioLink
 from optimizer_node.campaign import Request
+from sim_bridge.presets import load_preset
 
 
 def _progress(console: Console, total: int) -> Progress:
@@ -43,6 +44,7 @@ class OptimizeOptions:
         record: None (no bag), '' (the run folder's bag) or the bag folder.
         video: render the best gait's clip and snapshot strip.
         link: the CPG node's radio link parameters (empty: a perfect link).
+        preset: the robot preset the sim runs (sim_bridge.presets: ``sim``, ``real`` or a preset file).
     """
 
     request: Request
@@ -56,6 +58,7 @@ class OptimizeOptions:
     record: str | None = None
     video: bool = True
     link: dict[str, object] = field(default_factory=dict)
+    preset: str = "sim"
 
 
 SERVER_TIMEOUT_S = 60.0
@@ -133,7 +136,8 @@ def _run_optimize(o: OptimizeOptions) -> int:
 
             with RunStore(store_path) as store:
                 outcome = optimize_inprocess(store, request, noise_std_m=o.noise_std_m, seed=o.seed,
-                                             on_progress=on_progress, link=_radio_link(o.link))
+                                             on_progress=on_progress, link=_radio_link(o.link),
+                                             spec=load_preset(o.preset).spec)
                 rows = rows_from_store(store, run_id)
             result = outcome.finished.result
             info.update(status=result.status.name, message=result.message, sim_s=outcome.sim_s,
@@ -181,7 +185,7 @@ def _optimize_graph(o: OptimizeOptions, request, store_path: Path, folder: Path,
                               store_path=store_path, log_dir=folder / "logs", attach=o.attach, on_status=on_status,
                               before_goal=None if recorder is None else recorder.wait_until_recording,
                               wait_for_hold=recorder is not None and o.mode == "lockstep" and not o.attach,
-                              link=o.link)
+                              link=o.link, preset=o.preset)
 
 
 def _last_line(path: Path) -> str:
