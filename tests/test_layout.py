@@ -23,6 +23,7 @@ from __future__ import annotations
 import ast
 import json
 import os
+import re
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -349,3 +350,20 @@ def test_package_xml_is_valid_format_3(xml: Path) -> None:
     expected = MSGS_PACKAGE if xml.parent == MSGS else xml.parent.name
     assert manifest.name == expected, f"{rel(xml)}: <name>{manifest.name}</name>, folder {xml.parent.name}"
     assert all(m.email for m in manifest.maintainers), f"{rel(xml)}: a maintainer without e-mail"
+
+
+def _outside_lab_core() -> list[Path]:
+    # dds_probe sends LockstepAck only as the payload of its round-trip timing (amphibot bench), to no gate
+    return [p for p in SRC.rglob("*.py") if "lab_core" not in p.parts and "test" not in p.parts
+            and p.name != "dds_probe.py"]
+
+
+def test_the_lockstep_participant_and_the_radio_live_in_lab_core_only():
+    """Issue 18: one participant (lab_core.lockstep.Participant) and one radio (lab_core.link): outside lab_core a
+    /lockstep/ack is only ever built from a Participant's Ack, and no module decides a radio copy's fate itself."""
+    for path in _outside_lab_core():
+        text = path.read_text()
+        for call in re.findall(r"LockstepAck\((.*?)\)", text):
+            assert call.startswith("tick=ack.tick"), f"{path.relative_to(REPO)}: LockstepAck({call}) not from an Ack"
+        assert not re.search(r"\.(decide|draw)\(\s*(UPLINK|DOWNLINK|rng|self\._link_rng)", text), path
+        assert "blake2b" not in text, f"{path.relative_to(REPO)}: hashes of its own for the link or the reports"

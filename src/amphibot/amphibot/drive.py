@@ -214,7 +214,7 @@ def _headless(teleop: Teleop, speed: float, seconds: float, wall_limit_s: float,
 
 def run_drive(args: argparse.Namespace) -> int:
     from amphibot.graph.launch import Graph, NodeSpec, graph_specs
-    from lab_core.lockstep import OPTIMIZER, TRACKER
+    from lab_core.lockstep import OPERATOR, OPTIMIZER, TRACKER
     from optimizer_node.interface import InterfaceFunctions
     from optimizer_node.library import GaitLibrary
 
@@ -233,7 +233,7 @@ def run_drive(args: argparse.Namespace) -> int:
         specs = graph_specs(args.mode, args.world, "head", optimizer=True,
                             extra={"sim_bridge": {"blocked_joint": args.blocked_joint},
                                    "tracker_node": {"follow": args.follow},
-                                   "cpg_node": {"lockstep_participants": [TRACKER, OPTIMIZER, "operator"]} if lockstep else {}})
+                                   "cpg_node": {"lockstep_participants": [TRACKER, OPTIMIZER, OPERATOR]} if lockstep else {}})
         options = {"drop_window_s": args.drop_window, "drop_ratio": args.drop_ratio, "reoptimize_budget": args.budget}
         specs.append(NodeSpec("optimizer_node", "operator", {
             "library_path": str(library.resolve()), "world": args.world, "environment": args.environment,

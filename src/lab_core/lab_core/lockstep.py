@@ -54,6 +54,8 @@ TRACKER = "tracker_node"
 """The participant that takes frames and announces the next frame tick."""
 OPTIMIZER = "optimizer_node"
 """The participant that reacts to each observation."""
+OPERATOR = "operator"
+"""The operator node (optimizer_node's ``operator``), a participant where it drives a lockstep graph."""
 
 REPORT_READERS = frozenset({OPTIMIZER})
 """Participants that must have handled the CPG's report of a gait change before the sim steps past it."""

@@ -18,6 +18,7 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
+from lab_core.lockstep import OPERATOR, Ack, Participant
 from lab_core.robot import NS_PER_S, TICK_NS
 from lab_core.ros import RELIABLE, SERVICE_QOS, gait_from_msg, gait_to_msg, ns_from_time, spin_node
 from optimizer_node.campaign import Request, gait_of
@@ -93,7 +94,7 @@ class OperatorNode(Node):
     """
 
     def __init__(self) -> None:
-        super().__init__("operator")
+        super().__init__(OPERATOR)
 
         def ro(name, default, text):
             return self.declare_parameter(name, default, ParameterDescriptor(description=text, read_only=True)).value
@@ -141,8 +142,7 @@ class OperatorNode(Node):
         self._gait_pub = self.create_publisher(GaitParameters, "/gait", RELIABLE)
         self._measured_pub = self.create_publisher(TwistStamped, "/operator/measured", RELIABLE)
         self._ack_pub = self.create_publisher(LockstepAck, "/lockstep/ack", RELIABLE)
-        self._ack_tick: int | None = None  # lockstep: the frame to acknowledge once the CPG has our gait
-        self._acked_tick: int | None = None
+        self._participant = Participant(OPERATOR)  # lockstep: a frame acknowledged once the CPG has our gait
         self._status_pub = self.create_publisher(String, "/operator/status", RELIABLE)
         self.create_subscription(Twist, "/operator/command", self._on_command, RELIABLE)
         self.create_subscription(TrackerObservation, "/tracker/observation", self._on_observation, RELIABLE)
@@ -208,13 +208,13 @@ class OperatorNode(Node):
         t = ns_from_time(msg.header.stamp) / NS_PER_S
         tick = ns_from_time(msg.header.stamp) // TICK_NS
         if self._last_obs_t is not None and t == self._last_obs_t:
-            if self._lockstep and self._acked_tick == tick:  # a frame the lockstep bridge announced again
-                self._ack_pub.publish(LockstepAck(tick=tick, participant="operator"))
+            if self._lockstep:  # a frame the lockstep bridge announced again: acknowledged again if it was
+                self._publish_ack(self._participant.seen(tick))
             return
         self._last_obs_t = t
         self._last_t = t
         result = self._core.on_frame(t, msg.position.x, msg.position.y, msg.visible)
-        self._ack_tick = tick
+        self._participant.begin(tick)
         if result.gait is not None:
             self._send(result.gait, (tick + 1) * TICK_NS)  # from the next tick, as the optimizer's gaits
         else:
@@ -260,9 +260,13 @@ class OperatorNode(Node):
 
     def _ack(self) -> None:
         """Lockstep: frame done (its gait, if any, is in the CPG's inbox); the CPG may compute on."""
-        if self._lockstep and self._ack_tick is not None:
-            self._ack_pub.publish(LockstepAck(tick=self._ack_tick, participant="operator"))
-            self._acked_tick, self._ack_tick = self._ack_tick, None
+        if self._lockstep:
+            self._publish_ack(self._participant.done())
+
+    def _publish_ack(self, ack: Ack | None) -> None:
+        if ack is not None:
+            self._ack_pub.publish(LockstepAck(tick=ack.tick, participant=ack.participant, next_tick=ack.next_tick,
+                                              gait_report=ack.gait_report))
 
     def _on_ack(self, msg: GaitParameters) -> None:
         if self._awaited is not None and msg == self._awaited:
