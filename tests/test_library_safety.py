@@ -64,7 +64,7 @@ def _foreign(kind: str, path: Path) -> str:
         data = bytearray(path.read_bytes())
         data[4096 + 8: 2 * 4096] = b"\xff" * (4096 - 8)  # page 2 (the gaits table) overwritten
         path.write_bytes(bytes(data))
-        return "not a usable gait library (database disk image is malformed)"
+        return "not a usable gait library ("  # SQLite says "malformed" on open or quick_check names the pages
     if kind == "newer":
         _library(path)
         db = sqlite3.connect(path)

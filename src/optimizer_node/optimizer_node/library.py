@@ -210,7 +210,8 @@ def _check(path: str, db: sqlite3.Connection) -> None:
                            f"expected {SCHEMA_VERSION})")
     problems = [r[0] for r in db.execute("PRAGMA quick_check")]
     if problems != ["ok"]:
-        raise LibraryError(f"{path}: the gait library is damaged ({'; '.join(problems[:3])})")
+        found = "; ".join(" ".join(str(p).split()) for p in problems[:3])  # one line: SQLite's reports span several
+        raise LibraryError(f"{path}: not a usable gait library (damaged: {found})")
 
 
 def _vet(path: str, mode: str) -> sqlite3.Connection | None:

@@ -216,6 +216,7 @@ def run_calibrate(args: argparse.Namespace) -> int:
     settings = {"--budget": args.budget, "--popsize": args.popsize, "--seed": args.seed, "--stages": args.stages,
                 "--start": args.start}
     keys = [f"{s.name}/{i}" for s in stages for i in range(args.budget)]
+    code_version = _code_version()  # the code the candidates are scored with
     t0 = time.monotonic()
     fitted: dict[str, tuple[float, str, str]] = {}
     final_terms: dict[str, tuple[float, float, float]] = {}
@@ -277,7 +278,7 @@ def run_calibrate(args: argparse.Namespace) -> int:
         "evaluations": sum(len(gaits_of(c)) for s in stages for c in s.conditions) * args.budget,
         "stages": [s.name for s in stages],
         "date": datetime.now(timezone.utc).strftime("%Y-%m-%d"),
-        "code_version": _code_version(),
+        "code_version": code_version,
         "command": "amphibot calibrate " + " ".join(f"{k} {v}" for k, v in settings.items()),
     }
     (out / "real.yaml").write_text(preset_document("real", spec, "fitted to seed 000's real-robot figures "
