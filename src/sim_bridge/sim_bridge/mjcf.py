@@ -339,7 +339,7 @@ def build_mjcf(spec: RobotSpec, world: World, physics_dt_s: float = 0.001, visua
                                         (spec.wheel_viscous_parallel_n_s_per_m,
                                          spec.wheel_viscous_perpendicular_n_s_per_m), scaled=True)
                        for b in BODY_NAMES]
-    if spec.tether_drag_n_s_per_m:
+    if spec.tether_drag_n_s_per_m and has_walls(world):  # the air tube of the aquarium runs only
         c = spec.tether_drag_n_s_per_m
         servos.append(_linear_drag_xml(centre_site_name(BODY_NAMES[0]), TETHER_ACTUATOR_NAMES, (c, c), scaled=False))
     actuators = "\n".join(servos)

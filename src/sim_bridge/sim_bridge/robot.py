@@ -76,7 +76,8 @@ preset and fitted in ``real`` (``sim_bridge.presets``):
   drag, slender drag, angular drag, Kutta lift, Magnus lift; None keeps MuJoCo's 0.5, 0.25,
   1.5, 1.0, 1.0);
 - the tether's drag (``tether_drag_n_s_per_m``): the aquarium runs had an air tube on the
-  robot (seed sec. VII-B), a linear drag on the head, ``F = -c v``.
+  robot (seed sec. VII-B), a linear drag on the head, ``F = -c v``, in the worlds with water only
+  (the crawling runs had no tube).
 
 Rolling resistance is eq. 6's ``mu_parallel`` itself (a Coulomb force along the wheels), and
 series compliance at the connection pieces is not modelled (it would need a second joint per
@@ -148,7 +149,7 @@ class RobotSpec:
             terms per element along and across it, N s/m (0: none).
         fluid_coefficients: the casings' (blunt drag, slender drag, angular drag, Kutta lift,
             Magnus lift) in MuJoCo's ellipsoid fluid model [1]; None: MuJoCo's defaults.
-        tether_drag_n_s_per_m: linear drag of the air tube on the head, N s/m (0: none).
+        tether_drag_n_s_per_m: linear drag of the air tube on the head in the worlds with water, N s/m (0: none).
     """
 
     total_length_m: float = BODY_LENGTH_M

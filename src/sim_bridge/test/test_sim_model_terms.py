@@ -52,9 +52,12 @@ def test_a_straight_body_coasting_on_viscous_wheels_slows_exponentially(axis, fi
     assert sim.data.qvel[_dof(sim, axis)] == pytest.approx(expected, rel=0.01)
 
 
-def test_the_tether_drags_the_head_linearly():
+def test_the_tether_drags_the_head_linearly_in_water_only():
+    """In the aquarium with the fluid model's coefficients zero, only the tube acts: v(t) = v0 exp(-c t / M)."""
     c = 0.8
-    sim = Simulation("flat", replace(FRICTIONLESS, tether_drag_n_s_per_m=c), visuals=False)
+    assert "tether" not in build_mjcf(replace(RobotSpec(), tether_drag_n_s_per_m=c), get_world("flat"))
+    sim = Simulation("water", replace(FRICTIONLESS, tether_drag_n_s_per_m=c, fluid_coefficients=(0.0,) * 5),
+                     visuals=False)
     sim.data.qvel[_dof(sim, "root_x")] = 0.4
     for _ in range(50):
         sim.step(np.zeros(7))
