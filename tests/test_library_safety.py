@@ -240,3 +240,18 @@ def test_the_library_modes_and_read_only_add(tmp_path):
             assert len(lib.best("flat")) == 2
     finally:
         os.chmod(path, 0o644)
+
+
+@pytest.mark.graph
+def test_drive_that_runs_out_of_its_wall_limit_says_so_in_one_line(tmp_path):
+    """Regression (issue 22): a node that died under `amphibot drive --headless`, or its --wall-limit running
+    out, reached the user as a RuntimeError traceback."""
+    import subprocess
+
+    path = _library(tmp_path / "lib.sqlite")
+    out = subprocess.run(["amphibot", "drive", "--headless", "--mode", "lockstep", "--wall-limit", "1",
+                          "--library", str(path), "--out", str(tmp_path / "runs")],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 1, out.stderr[-2000:]
+    assert "Traceback" not in out.stderr
+    assert "amphibot: error: --headless: no result within --wall-limit 1" in out.stderr, out.stderr[-2000:]

@@ -30,7 +30,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from amphibot.argtypes import bounded, even_pixels, frequency, gait_point, jobs, preset_name, seed
-from amphibot.graph.launch import TRACKERS, Graph, graph_specs, supervise
+from amphibot.graph.launch import TRACKERS, Graph, GraphFailure, graph_specs, supervise
 from lab_core.gait import AMPLITUDE_GAIN_MAX, AMPLITUDE_SIDE_MAX_RAD, PHASE_LAG_MAX_CYCLES
 from lab_core.robot import RUN_MODES
 from lab_core.worlds import WORLD_NAMES
@@ -305,6 +305,9 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"amphibot: error: {exc}", file=sys.stderr)
         return 2
+    except GraphFailure as exc:  # a node died or did not answer: one line, as `amphibot optimize` says it
+        print(f"amphibot: error: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from amphibot.argtypes import bounded
+from amphibot.graph.launch import GraphFailure
 from lab_core.robot import RUN_MODES
 from lab_core.worlds import WORLD_NAMES
 from optimizer_node.operator_core import REOPTIMIZE_BUDGET_RANGE, SETTING_RANGES
@@ -209,7 +210,7 @@ def _headless(teleop: Teleop, speed: float, seconds: float, wall_limit_s: float,
         if "after_mps" in r or s["t_s"] - start >= seconds:
             print(json.dumps(s))
             return 0
-    raise RuntimeError(f"--headless: no result within --wall-limit {wall_limit_s} s")
+    raise GraphFailure(f"--headless: no result within --wall-limit {wall_limit_s} s")
 
 
 def run_drive(args: argparse.Namespace) -> int:
@@ -244,7 +245,7 @@ def run_drive(args: argparse.Namespace) -> int:
 
     def check() -> None:
         if graph is not None and (dead := graph.dead()) is not None:
-            raise RuntimeError(f"node {dead[0]} exited with code {dead[1]} (logs in {folder / 'logs'})")
+            raise GraphFailure(f"node {dead[0]} exited with code {dead[1]} (logs in {folder / 'logs'})")
 
     teleop = Teleop(args.turn_full_scale)
     try:

@@ -13,6 +13,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from amphibot.graph.launch import GraphFailure
 from amphibot.report import rows_from_msgs, rows_from_store, summary, write_run_folder
 from lab_core.link import RadioLink
 from optimizer_node.campaign import Request
@@ -63,10 +64,6 @@ class OptimizeOptions:
 
 SERVER_TIMEOUT_S = 60.0
 """Wall time [s] the client waits for the optimizer node's action server (to appear, answer, come back)."""
-
-
-class GraphFailure(RuntimeError):
-    """A node of the launched graph died (or the goal was refused); the message is one line for the user."""
 
 
 def check_resume(folder: Path, store_path: Path, run_id: str) -> bool:

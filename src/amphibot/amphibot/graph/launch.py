@@ -42,6 +42,10 @@ class NodeSpec:
         return self.executable
 
 
+
+class GraphFailure(RuntimeError):
+    """A node of the launched graph died, or the graph did not answer in time: one line for the user (exit 1)."""
+
 def resolve_executable(package: str, executable: str) -> Path:
     """``<prefix>/lib/<package>/<executable>`` from the ament index, as ros2run does."""
     from ament_index_python.packages import PackageNotFoundError, get_package_prefix
