@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from cpg_node.mcu import HeadMcu
 from cpg_node.oscillators import OscillatorConfig
 from lab_core.gait import OPERATOR_GAIT, GaitParams
-from lab_core.link import RadioInbox, RadioLink, gait_key
+from lab_core.link import RadioInbox, RadioLink, apply_time_ns, gait_key
 from lab_core.lockstep import TRACKER, Batch, CpgGate, Participant, SetpointBuffer
 from lab_core.robot import NS_PER_S, TICK_NS, TRACKER_RATE_HZ
 from lab_core.worlds import get_world
@@ -73,24 +73,25 @@ class InProcessLab:
         """Step 3: the radio link; by default the gait applies from the next tick. ``restart``: the
         oscillators restart from their power-on state at that tick (``not_before_tick`` = the current
         tick: the tick of a reposition in this step, which step 4 has not computed yet)."""
-        tick = self.sim.tick + 1 if not_before_tick is None else not_before_tick
-        self.mcu.receive(gait, tick * TICK_NS, restart)
+        self.mcu.receive(gait, self._stamp_ns(not_before_tick), restart)
+
+    def _stamp_ns(self, not_before_tick: int | None) -> int:
+        return (self.sim.tick + 1 if not_before_tick is None else not_before_tick) * TICK_NS
 
     def send_gait_by_radio(self, gait: GaitParams, not_before_tick: int | None = None, restart: bool = False) -> None:
         """:meth:`send_gait` through :attr:`radio`, as the PC's optimizer sends it: each copy lost or delayed as
         the lockstep graph's CPG decides (its hash of stamp, copy and payload), resent until a copy and its
         acknowledgement get through (sim time stands still meanwhile, as the lockstep graph holds it). The
         gait applies from its stamp, or, with a latency, that much after the MCU's clock or its stamp."""
-        stamp_ns = (self.sim.tick + 1 if not_before_tick is None else not_before_tick) * TICK_NS
+        stamp_ns = self._stamp_ns(not_before_tick)
         key = gait_key(stamp_ns, gait, restart)
         while True:
             arrived = self.radio.uplink(key, stamp_ns)
             if arrived.lost:
                 continue  # the sender's next resend is the next copy
             if not self.radio.duplicate(key):
-                clock_ns = self.sim.tick * TICK_NS  # the next tick the MCU computes
-                apply_ns = max(stamp_ns, clock_ns) + arrived.delay_ns if arrived.delay_ns else stamp_ns
-                self.mcu.receive(gait, apply_ns, restart)
+                # the MCU's clock: the next tick it computes
+                self.mcu.receive(gait, apply_time_ns(stamp_ns, self.sim.tick * TICK_NS, arrived.delay_ns), restart)
                 self.radio.accepted(key)
             if not self.radio.downlink(key, stamp_ns, arrived.copy).lost:
                 return

@@ -88,8 +88,8 @@ def _radio_link(link: dict[str, object] | None) -> RadioLink | None:
     """The in-process radio from the CPG node's link parameters (the same link the graph's CPG would run)."""
     if not link:
         return None
-    return RadioLink(loss=float(link["link_loss"]), latency_s=float(link["link_latency_ms"]) / 1e3,
-                     jitter_s=float(link["link_jitter_ms"]) / 1e3, seed=int(link["link_seed"]))
+    return RadioLink.from_ms(float(link["link_loss"]), float(link["link_latency_ms"]), float(link["link_jitter_ms"]),
+                             int(link["link_seed"]))
 
 
 def run_optimize(options: OptimizeOptions) -> int:

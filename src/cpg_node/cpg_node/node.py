@@ -28,7 +28,7 @@ from lab_core.gait import (
     PHASE_LAG_MAX_CYCLES,
     GaitParams,
 )
-from lab_core.link import LATENCY_MAX_S, DelayQueue, RadioInbox, RadioLink, gait_key
+from lab_core.link import LATENCY_MAX_S, DelayQueue, RadioInbox, RadioLink, apply_time_ns, gait_key
 from lab_core.lockstep import TRACKER, CpgGate
 from lab_core.robot import JOINT_NAMES, NS_PER_S, RUN_MODES, TICK_NS
 from lab_core.ros import (
@@ -163,12 +163,12 @@ class CpgNode(Node):
                                                      read_only=True)).value
         if isinstance(seed, bool) or not isinstance(seed, int):
             raise ValueError(f"link_seed = {seed!r}, allowed an integer")
-        link = RadioLink(
+        link = RadioLink.from_ms(
             loss=number("link_loss", 0.0, "radio link: probability that one copy of a /gait or /cpg/gait_ack is "
                         "lost [1]", 0.0, 1.0),
-            latency_s=number("link_latency_ms", 0.0, "radio link: one-way latency [ms]", 0.0, ms_max) / 1e3,
-            jitter_s=number("link_jitter_ms", 0.0, "radio link: extra one-way delay, uniform in [0, jitter) [ms]",
-                            0.0, ms_max) / 1e3,
+            latency_ms=number("link_latency_ms", 0.0, "radio link: one-way latency [ms]", 0.0, ms_max),
+            jitter_ms=number("link_jitter_ms", 0.0, "radio link: extra one-way delay, uniform in [0, jitter) [ms]",
+                             0.0, ms_max),
             seed=seed,
         )
         g = OPERATOR_GAIT
@@ -321,8 +321,7 @@ class CpgNode(Node):
             self.get_logger().warning(f"rejected gait on /gait, not acknowledged, keeping the last good one: {exc}",
                                       throttle_duration_sec=REJECT_LOG_S)
             return
-        apply_ns = max(stamp_ns, self._clock_ns()) + delay_ns if delay_ns else stamp_ns
-        self._accept(gait, apply_ns, msg.restart)
+        self._accept(gait, apply_time_ns(stamp_ns, self._clock_ns(), delay_ns), msg.restart)
         self._radio.accepted(key)
         self._acknowledge(msg, key, copy)
         a = gait.amplitude_rad

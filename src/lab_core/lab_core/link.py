@@ -86,6 +86,12 @@ class RadioLink:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise ValueError(f"seed = {self.seed!r}, allowed: an integer")
 
+    @classmethod
+    def from_ms(cls, loss: float, latency_ms: float, jitter_ms: float, seed: int) -> RadioLink:
+        """The link of the CPG node's parameters (``link_loss``, ``link_latency_ms``, ``link_jitter_ms``,
+        ``link_seed``): latency and jitter in ms, as users give them."""
+        return cls(loss=loss, latency_s=latency_ms / 1e3, jitter_s=jitter_ms / 1e3, seed=seed)
+
     @property
     def perfect(self) -> bool:
         """No loss, no delay: the link changes nothing."""
@@ -131,6 +137,12 @@ def gait_key(stamp_ns: int, gait, restart: bool) -> bytes:
               *(float(getattr(gait, f)) for f in ("frequency_hz", "amplitude_left_rad", "amplitude_right_rad",
                                                   "phase_lag_cycles", "amplitude_gain")), bool(restart))
     return repr(fields).encode()
+
+
+def apply_time_ns(stamp_ns: int, clock_ns: int, delay_ns: int) -> int:
+    """When a gait stamped ``stamp_ns`` that arrived ``delay_ns`` late (lockstep: sim time) applies [ns]: from its
+    stamp on a link without delay, else that much after the later of its stamp and the MCU's clock ``clock_ns``."""
+    return max(stamp_ns, clock_ns) + delay_ns if delay_ns else stamp_ns
 
 
 @dataclass(frozen=True)

@@ -63,13 +63,6 @@ def preset_path(name_or_path: str | Path) -> Path:
     return path
 
 
-def _field_value(name: str, value: Any) -> Any:
-    """A YAML value as the RobotSpec field wants it (lists become tuples)."""
-    if isinstance(value, list):
-        return tuple(value)
-    return value
-
-
 def load_preset(name_or_path: str | Path = DEFAULT_PRESET) -> Preset:
     """The preset ``name_or_path`` (a shipped name or a file), checked; ValueError naming the file and field."""
     path = preset_path(name_or_path)
@@ -98,7 +91,7 @@ def load_preset(name_or_path: str | Path = DEFAULT_PRESET) -> Preset:
         if isinstance(value, float) and not math.isfinite(value):
             raise ValueError(f"{path}: parameter {name} = {value!r} is not finite")
     try:
-        spec = replace(RobotSpec(), **{k: _field_value(k, v) for k, v in parameters.items()})
+        spec = replace(RobotSpec(), **{k: tuple(v) if isinstance(v, list) else v for k, v in parameters.items()})
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{path}: {exc}") from None
     provenance = data.get("provenance") or {}
