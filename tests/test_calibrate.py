@@ -97,6 +97,10 @@ def test_the_preset_it_writes_loads(tmp_path, monkeypatch, capsys):
     (["calibrate", "--start", "rael"], "unknown preset 'rael'"),
     (["optimize", "--preset", "rael"], "--preset 'rael': unknown preset 'rael', allowed: real, sim"),
     (["reproduce", "--preset", "/nonexistent/p.yaml"], "/nonexistent/p.yaml: not a readable preset"),
+    *[([*cmd, "--preset", "rael"], "--preset 'rael': unknown preset 'rael', allowed: real, sim")
+      for cmd in (["sweep"], ["compare"], ["library", "build"], ["drive"], ["launch"],
+                  ["video", "--gait", "30,0.75,0.5", "-o", "/tmp/x.mp4"],
+                  ["snapshots", "--gait", "30,0.75,0.5", "-o", "/tmp/x.png"])],
 ])
 def test_bad_calibrate_inputs_are_one_line(args, message, capsys, tmp_path):
     try:
@@ -123,3 +127,16 @@ def test_the_real_preset_runs_the_same_in_process_and_in_the_lockstep_graph(tmp_
     assert runs["inprocess"] == runs["lockstep"]
     log = (tmp_path / "lockstep" / "logs" / "sim_bridge.log").read_text()
     assert "preset:=real" in log
+
+
+def test_the_media_commands_render_the_preset_they_are_given():
+    """`amphibot video/snapshots --preset real` simulate the real preset's robot, not the seed's simulator."""
+    from amphibot.media.video import gait_of, record
+    from sim_bridge.presets import load_preset
+
+    gait = gait_of(0.5, 0.75, 0.5, 1.0)
+    sim = record("flat", gait, [0.5, 1.0])
+    real = record("flat", gait, [0.5, 1.0], spec=load_preset("real").spec)
+    assert sim.qpos.shape == real.qpos.shape
+    assert not (sim.qpos == real.qpos).all()  # the real preset's weaker servos and wheels move it otherwise
+    assert (record("flat", gait, [0.5, 1.0], spec=load_preset("sim").spec).qpos == sim.qpos).all()

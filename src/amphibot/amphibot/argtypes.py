@@ -143,3 +143,10 @@ def preset_name(text: str) -> str:
     except ValueError as exc:
         raise argparse.ArgumentTypeError(f"--preset {text!r}: {exc}") from None
     return text
+
+
+def add_preset_argument(p: argparse.ArgumentParser) -> None:
+    """--preset: the robot preset a command's physics runs on (every command that simulates takes it)."""
+    p.add_argument("--preset", type=preset_name, default="sim",
+                   help="robot preset (sim_bridge.presets): sim (the seed's simulator, default), real (the fit to its "
+                        "robot: amphibot calibrate) or a preset .yaml file")

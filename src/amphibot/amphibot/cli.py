@@ -29,7 +29,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from amphibot.argtypes import bounded, even_pixels, frequency, gait_point, jobs, preset_name, seed
+from amphibot.argtypes import add_preset_argument, bounded, even_pixels, frequency, gait_point, jobs, seed
 from amphibot.graph.launch import TRACKERS, Graph, GraphFailure, graph_specs, supervise
 from lab_core.gait import AMPLITUDE_GAIN_MAX, AMPLITUDE_SIDE_MAX_RAD, PHASE_LAG_MAX_CYCLES
 from lab_core.robot import RUN_MODES
@@ -101,12 +101,6 @@ def _link_parameters(args: argparse.Namespace) -> dict[str, object]:
             "link_jitter_ms": args.link_jitter_ms, "link_seed": args.link_seed}
 
 
-def _add_preset_argument(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--preset", type=preset_name, default="sim",
-                   help="robot preset (sim_bridge.presets): sim (the seed's simulator, default), real (the fit to its "
-                        "robot: amphibot calibrate) or a preset .yaml file")
-
-
 def _launch(args: argparse.Namespace) -> int:
     specs = graph_specs(args.mode, args.world, args.tracker, optimizer=not args.no_optimizer, viewer=args.viewer,
                         foxglove_port=-1 if args.foxglove is None else args.foxglove, link=_link_parameters(args),
@@ -165,6 +159,7 @@ def _add_gait_arguments(p: argparse.ArgumentParser, settle_s: float, suffixes: t
     from amphibot.media.video import IMAGE_RANGE_PX, SECONDS_MAX_S
 
     p.add_argument("--world", choices=WORLD_NAMES, default="flat")
+    add_preset_argument(p)
     p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--gait", type=_gait, required=True, metavar="A_DEG,PHI,ALPHA1",
                    help="the gait: amplitude A [deg], phase lag Phi [cycles], head amplitude gain alpha_1")
@@ -183,7 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("launch", help="start the four nodes (Ctrl-C stops them all)")
     p.add_argument("--mode", choices=RUN_MODES, default="realtime")
-    _add_preset_argument(p)
+    add_preset_argument(p)
     p.add_argument("--world", choices=WORLD_NAMES, default="flat")
     p.add_argument("--tracker", choices=TRACKERS, default="head")
     p.add_argument("--no-optimizer", action="store_true", help="start only the sim bridge, CPG and tracker")
@@ -199,7 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("optimize", help="run one online gait optimization")
     p.add_argument("--world", choices=WORLD_NAMES, default="flat")
-    _add_preset_argument(p)
+    add_preset_argument(p)
     p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--optimizer", choices=OPTIMIZER_NAMES, default="powell")
     p.add_argument("--mode", choices=("lockstep", "realtime", "inprocess"), default="lockstep")
@@ -231,6 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("sweep", help="the seed's systematic grid through the in-process runner")
     p.add_argument("--world", choices=WORLD_NAMES, default="flat")
+    add_preset_argument(p)
     p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None)
     p.add_argument("--jobs", type=jobs, default=0,

@@ -24,7 +24,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from amphibot.argtypes import bounded
+from amphibot.argtypes import add_preset_argument, bounded
 from amphibot.graph.launch import GraphFailure
 from lab_core.robot import RUN_MODES
 from lab_core.worlds import WORLD_NAMES
@@ -232,7 +232,8 @@ def run_drive(args: argparse.Namespace) -> int:
         lockstep = args.mode == "lockstep"
         # In lockstep the operator is a participant too: the graph waits for its gaits.
         specs = graph_specs(args.mode, args.world, "head", optimizer=True,
-                            extra={"sim_bridge": {"blocked_joint": args.blocked_joint},
+                            extra={"sim_bridge": {"blocked_joint": args.blocked_joint,
+                                                  **({"preset": args.preset} if args.preset != "sim" else {})},
                                    "tracker_node": {"follow": args.follow},
                                    "cpg_node": {"lockstep_participants": [TRACKER, OPTIMIZER, OPERATOR]} if lockstep else {}})
         options = {"drop_window_s": args.drop_window, "drop_ratio": args.drop_ratio, "reoptimize_budget": args.budget}
@@ -261,6 +262,7 @@ def run_drive(args: argparse.Namespace) -> int:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--world", choices=WORLD_NAMES, default="flat", help="the world the sim runs")
+    add_preset_argument(p)
     p.add_argument("--environment", default="flat", help="the library environment to start with")
     p.add_argument("--library", default="runs/gait_library.sqlite", help="the gait library (amphibot library build)")
     p.add_argument("--mode", choices=RUN_MODES, default="realtime",

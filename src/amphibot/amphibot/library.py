@@ -18,7 +18,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from amphibot.argtypes import bounded, jobs, numbers
+from amphibot.argtypes import add_preset_argument, bounded, jobs, numbers
 from lab_core.gait import FREQUENCY_MAX_HZ
 from lab_core.worlds import WORLD_NAMES
 from optimizer_node.campaign import MAX_BUDGET
@@ -105,17 +105,19 @@ def gaits_from_path(path: Path, environment: str | None, version: str) -> list[L
 
 
 def optimize_frequency(world: str, frequency_hz: float, optimizer: str, protocol: str | None, budget: int,
-                       store_path: str, run_id: str) -> dict:
-    """One in-process optimization (a worker process); returns its best gait and counts as plain data."""
+                       store_path: str, run_id: str, preset: str = "sim") -> dict:
+    """One in-process optimization (a worker process) on robot ``preset``; returns its best gait and counts as
+    plain data."""
     from amphibot.inprocess import optimize_inprocess
     from optimizer_node.campaign import Request
     from optimizer_node.store import RunStore
+    from sim_bridge.presets import load_preset
 
     request = Request(world=world, frequency_hz=frequency_hz, optimizer=optimizer, protocol=protocol,
                       budget=budget, run_id=run_id)
     t0 = time.monotonic()
     with RunStore(store_path) as store:
-        outcome = optimize_inprocess(store, request)
+        outcome = optimize_inprocess(store, request, spec=load_preset(preset).spec)
         records = store.evaluations(outcome.driver.run_id)
     result = outcome.finished.result
     valid = [r for r in records if not r.voided]
@@ -125,6 +127,10 @@ def optimize_frequency(world: str, frequency_hz: float, optimizer: str, protocol
             "best_speed_mps": None if result.best_value is None else float(result.best_value),
             "evaluations": len(valid), "voided": len(records) - len(valid), "sim_s": outcome.sim_s,
             "wall_s": time.monotonic() - t0}
+
+
+def _build_label(preset: str) -> str:
+    return "build" if preset == "sim" else f"build-{Path(preset).stem}"
 
 
 def run_build(args: argparse.Namespace) -> int:
@@ -143,7 +149,7 @@ def run_build(args: argparse.Namespace) -> int:
     with Progress(console=Console(stderr=True)) as bar, ProcessPoolExecutor(jobs) as pool:
         task = bar.add_task(f"library build: {environment}", total=len(args.frequencies))
         futures = [pool.submit(optimize_frequency, args.world, f, args.optimizer, args.protocol, args.budget,
-                               str(folder / f"{f:g}Hz.sqlite"), f"library-{stamp}-{environment}-{f:g}Hz")
+                               str(folder / f"{f:g}Hz.sqlite"), f"library-{stamp}-{environment}-{f:g}Hz", args.preset)
                    for f in args.frequencies]
         for fut in futures:
             results.append(fut.result())
@@ -157,7 +163,8 @@ def run_build(args: argparse.Namespace) -> int:
             added.append(lib.add(LibraryGait(environment=environment, frequency_hz=r["frequency_hz"], amplitude_rad=a,
                                              phase_lag_cycles=phi, amplitude_gain=gain, speed_mps=r["best_speed_mps"],
                                              world=r["world"], optimizer=r["optimizer"], protocol=r["protocol"],
-                                             preset=args.preset, run_id=r["run_id"], source=r["store"],
+                                             preset=args.label or _build_label(args.preset), run_id=r["run_id"],
+                                             source=r["store"],
                                              evaluations=r["evaluations"], code_version=version)))
     out = {"environment": environment, "library": str(Path(args.library).resolve()), "runs_dir": str(folder.resolve()),
            "jobs": jobs, "wall_s": time.monotonic() - t0, "runs": results}
@@ -352,7 +359,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     q.add_argument("--budget", type=bounded("--budget", 0, MAX_BUDGET, integer=True), default=0,
                    help=f"max valid evaluations per frequency, 0..{MAX_BUDGET} (0: optimizer default)")
     q.add_argument("--jobs", type=jobs, default=0, help="parallel processes (0: one per core)")
-    q.add_argument("--preset", default="build", help="label stored with each gait")
+    add_preset_argument(q)
+    q.add_argument("--label", default=None,
+                   help="label stored with each gait (default: build, or build-<preset> on a preset other than sim)")
     q.add_argument("--runs-dir", default="runs", help="folder for the build's run stores")
     q.add_argument("--json", action="store_true")
     q = command("plot", "plot the interface functions (A, Phi, alpha_1, speed over nu; turning)", run_plot)

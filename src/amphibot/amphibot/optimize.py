@@ -151,7 +151,8 @@ def _run_optimize(o: OptimizeOptions) -> int:
     if out["best"] is not None and o.video:
         from amphibot.media.video import best_gait_media
 
-        media = best_gait_media(folder, request.world, request.frequency_hz, out["best"], console=console)
+        media = best_gait_media(folder, request.world, request.frequency_hz, out["best"], console=console,
+                                spec=load_preset(o.preset).spec)
     if o.json:
         print(json.dumps(out))
     else:

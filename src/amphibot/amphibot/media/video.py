@@ -47,6 +47,8 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from amphibot.inprocess import InProcessLab
 from lab_core.gait import GaitParams
 from lab_core.robot import CONTROL_PERIOD_S
+from sim_bridge.presets import load_preset
+from sim_bridge.robot import RobotSpec
 from sim_bridge.sim import Simulation
 
 CAMERAS = ("top", "side", "follow")
@@ -134,12 +136,14 @@ def gait_of(amplitude_rad: float, phase_lag_cycles: float, amplitude_gain: float
     return GaitParams.straight(frequency_hz, amplitude_rad, phase_lag_cycles, amplitude_gain)
 
 
-def record(world: str, gait: GaitParams, times_s: Sequence[float], progress: Progress | None = None) -> Recording:
-    """Run ``gait`` from the world's start pose and keep qpos at each of ``times_s`` (nearest control tick)."""
+def record(world: str, gait: GaitParams, times_s: Sequence[float], progress: Progress | None = None,
+           spec: RobotSpec | None = None) -> Recording:
+    """Run ``gait`` from the world's start pose and keep qpos at each of ``times_s`` (nearest control tick);
+    ``spec``: the robot's physical parameters (a preset's; None: the ``sim`` preset's)."""
     ticks = [round(t / CONTROL_PERIOD_S) for t in times_s]
     if any(k < 0 for k in ticks) or ticks != sorted(ticks):
         raise ValueError(f"sample times must be >= 0 s and increasing, got {list(times_s)[:5]}...")
-    lab = InProcessLab(world, gait)
+    lab = InProcessLab(world, gait, spec=spec)
     task = progress.add_task("simulating", total=ticks[-1] if ticks else 0) if progress else None
     rows = []
     for k in ticks:
@@ -148,7 +152,7 @@ def record(world: str, gait: GaitParams, times_s: Sequence[float], progress: Pro
         rows.append(lab.sim.data.qpos.copy())
         if progress is not None:
             progress.update(task, completed=k)
-    mjcf = Simulation(world).mjcf  # the same model with the geoms a renderer needs
+    mjcf = Simulation(world, spec or RobotSpec()).mjcf  # the same model with the geoms a renderer needs
     return Recording(mjcf, np.asarray([k * CONTROL_PERIOD_S for k in ticks]), np.asarray(rows))
 
 
@@ -227,7 +231,7 @@ def _trajectory_centres(stage: Stage, qpos: NDArray[np.float64]) -> NDArray[np.f
 
 def write_video(path: Path, world: str, gait: GaitParams, *, seconds: float = 10.0, fps: float = 30.0,
                 settle_s: float = 0.0, camera: str = "follow", width: int = 640, height: int = 480,
-                console: Console | None = None) -> int:
+                console: Console | None = None, spec: RobotSpec | None = None) -> int:
     """Render ``seconds`` of ``gait`` in ``world`` (after ``settle_s``) to an MP4 at ``path``; returns the frame count."""
     import imageio_ffmpeg
 
@@ -242,7 +246,7 @@ def write_video(path: Path, world: str, gait: GaitParams, *, seconds: float = 10
     path.parent.mkdir(parents=True, exist_ok=True)  # a run folder's own subfolders; the CLI checked -o's folder
     _check_output(path, VIDEO_SUFFIXES)
     with _progress(console) as progress:
-        rec = record(world, gait, [settle_s + i / fps for i in range(n)], progress)
+        rec = record(world, gait, [settle_s + i / fps for i in range(n)], progress, spec)
         stage = Stage(rec.mjcf, width, height)
         try:
             fovy = float(stage.model.vis.global_.fovy)
@@ -294,7 +298,8 @@ def composite(background: NDArray[np.uint8], frames: Sequence[NDArray[np.uint8]]
 
 def write_snapshots(path: Path, world: str, gait: GaitParams, *, seconds: float | None = None,
                     every_s: float = SNAPSHOT_EVERY_S, settle_s: float = 2.0, camera: str = "top",
-                    width: int = 1200, height: int = 400, console: Console | None = None) -> int:
+                    width: int = 1200, height: int = 400, console: Console | None = None,
+                    spec: RobotSpec | None = None) -> int:
     """The body every ``every_s`` over ``seconds`` (after ``settle_s``) on one PNG at ``path``; returns the count.
 
     ``seconds`` None: one period of the gait, rounded up to whole snapshot steps (10 snapshots at 1 Hz).
@@ -314,7 +319,7 @@ def write_snapshots(path: Path, world: str, gait: GaitParams, *, seconds: float 
     path.parent.mkdir(parents=True, exist_ok=True)  # a report's snapshots/ folder; the CLI checked -o's folder
     _check_output(path, SNAPSHOT_SUFFIXES)
     with _progress(console) as progress:
-        rec = record(world, gait, [settle_s + i * every_s for i in range(n)], progress)
+        rec = record(world, gait, [settle_s + i * every_s for i in range(n)], progress, spec)
         stage = Stage(rec.mjcf, width, height)
         try:
             cam = framing(camera, _trajectory_centres(stage, rec.qpos), width / height,
@@ -333,7 +338,7 @@ def write_snapshots(path: Path, world: str, gait: GaitParams, *, seconds: float 
 
 
 def best_gait_media(folder: Path, world: str, frequency_hz: float, best: dict, *, seconds: float = 6.0,
-                    console: Console | None = None) -> list[Path]:
+                    console: Console | None = None, spec: RobotSpec | None = None) -> list[Path]:
     """A short follow-camera clip (``best.mp4``) and a snapshot strip (``best_snapshots.png``) of a run's best gait.
 
     ``best`` is a summary's best evaluation (``amplitude_deg``, ``phase_lag``, ``amplitude_gain``). Small
@@ -342,8 +347,8 @@ def best_gait_media(folder: Path, world: str, frequency_hz: float, best: dict, *
     gait = gait_of(math.radians(best["amplitude_deg"]), best["phase_lag"], best["amplitude_gain"], frequency_hz)
     video, strip = folder / "best.mp4", folder / "best_snapshots.png"
     write_video(video, world, gait, seconds=seconds, fps=10.0, camera="follow", width=240, height=180,
-                console=console)
-    write_snapshots(strip, world, gait, width=600, height=200, console=console)
+                console=console, spec=spec)
+    write_snapshots(strip, world, gait, width=600, height=200, console=console, spec=spec)
     return [video, strip]
 
 
@@ -351,7 +356,7 @@ def best_gait_media(folder: Path, world: str, frequency_hz: float, best: dict, *
 def run_video(args: argparse.Namespace) -> int:
     out = Path(args.output)
     n = write_video(out, args.world, gait_of(*args.gait, args.frequency), seconds=args.seconds, fps=args.fps, settle_s=args.settle,
-                    camera=args.camera, width=args.width, height=args.height)
+                    camera=args.camera, width=args.width, height=args.height, spec=load_preset(args.preset).spec)
     print(f"{out}: {n} frames at {args.fps:g} fps ({args.width} x {args.height}, camera {args.camera})")
     return 0
 
@@ -359,6 +364,7 @@ def run_video(args: argparse.Namespace) -> int:
 def run_snapshots(args: argparse.Namespace) -> int:
     out = Path(args.output)
     n = write_snapshots(out, args.world, gait_of(*args.gait, args.frequency), seconds=args.seconds, every_s=args.every,
-                        settle_s=args.settle, camera=args.camera, width=args.width, height=args.height)
+                        settle_s=args.settle, camera=args.camera, width=args.width, height=args.height,
+                        spec=load_preset(args.preset).spec)
     print(f"{out}: {n} snapshots every {args.every:g} s ({args.width} x {args.height}, camera {args.camera})")
     return 0

@@ -32,7 +32,7 @@ import statistics
 import time
 from pathlib import Path
 
-from amphibot.argtypes import bounded, frequency
+from amphibot.argtypes import add_preset_argument, bounded, frequency
 from amphibot.studies.reproduce import (
     Unit,
     add_grid_arguments,
@@ -59,6 +59,7 @@ TARGET_FRACTION = 0.95
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``amphibot compare`` options."""
     p.add_argument("--world", choices=tuple(WORLD_PROTOCOLS), default="flat")
+    add_preset_argument(p)
     p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--optimizers", default=",".join(DEFAULT_OPTIMIZERS), help="comma-separated optimizer names")
     p.add_argument("--seeds", type=bounded("--seeds", 1, 100, integer=True), default=5,
@@ -143,13 +144,16 @@ def run_compare(args: argparse.Namespace) -> int:
     label = f"{args.world}_{args.frequency:g}"
     out = Path(args.out or time.strftime(f"runs/compare-%Y%m%d-%H%M%S-{label}"))
     stores = out / "stores"
-    units = grid_units(label, args.world, args.frequency, protocol, args.grid_amplitudes, args.grid_phase_lags) + [
+    units = grid_units(label, args.world, args.frequency, protocol, args.grid_amplitudes, args.grid_phase_lags,
+                       preset=args.preset) + [
         Unit(label, args.world, args.frequency, protocol, "run", optimizer=o, run=k, noise_std_m=args.noise, seed=k,
-             budget=args.budget, store_dir=str(stores)) for o in optimizers for k in range(args.seeds)]
+             budget=args.budget, store_dir=str(stores), preset=args.preset) for o in optimizers for k in range(args.seeds)]
     units.sort(key=lambda u: -u.cost)
     settings = {"--world": args.world, "--frequency": args.frequency, "--optimizers": ",".join(optimizers),
                 "--seeds": args.seeds, "--budget": args.budget, "--noise": args.noise, "--protocol": protocol,
                 "--grid-amplitudes": list(args.grid_amplitudes), "--grid-phase-lags": list(args.grid_phase_lags)}
+    if args.preset != "sim":  # (a comparison folder from before presets has no such setting)
+        settings["--preset"] = args.preset
     t0 = time.monotonic()
     console = Console(stderr=True)
     with open_workers_and_study(out, "compare", settings, units, jobs, args.scheduler, args.scheduler_timeout,
@@ -162,7 +166,7 @@ def run_compare(args: argparse.Namespace) -> int:
                 study.record(result)
                 bar.advance(task)
         results = study.results(units)
-    meta = {"world": args.world, "frequency_hz": args.frequency, "protocol": protocol, "seeds": args.seeds,
+    meta = {"world": args.world, "frequency_hz": args.frequency, "preset": args.preset, "protocol": protocol, "seeds": args.seeds,
             "budget": args.budget, "noise_std_m": args.noise, "wall_s": time.monotonic() - t0,
             "grid_cells": sum(u.kind == "grid" for u in units)}
     return _finish(out, optimizers, results, meta, args.json)
@@ -177,7 +181,7 @@ def _rebuild(folder: Path, as_json: bool) -> int:
     if not (log.is_file() and previous.is_file()):
         raise ValueError(f"--rebuild {folder}: units.jsonl and compare.json must both be there")
     results, _ = read_units(log)
-    keys = ("world", "frequency_hz", "protocol", "seeds", "budget", "noise_std_m", "wall_s", "grid_cells")
+    keys = ("world", "frequency_hz", "preset", "protocol", "seeds", "budget", "noise_std_m", "wall_s", "grid_cells")
     meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in keys}
     optimizers = list(dict.fromkeys(r["optimizer"] for r in results if r["kind"] == "run"))
     return _finish(folder, optimizers, results, meta, as_json)
@@ -206,6 +210,7 @@ def _fmt(v, fmt: str) -> str:
 def _markdown_table(summary: dict) -> str:
     g = summary["grid_best"]
     head = (f"{summary['world']} at {summary['frequency_hz']:g} Hz, protocol {summary['protocol']}, "
+            f"preset {summary.get('preset', 'sim')}, "
             f"{summary['seeds']} seeds, budget {summary['budget']}; grid maximum"
             + (f" ({summary['grid_cells']} cells) " if "grid_cells" in summary else " ")
             + ("none" if g is None else f"{g['speed_mps']:.3f} m/s at A = {g['amplitude_deg']:.0f} deg, "

@@ -20,6 +20,7 @@ from pathlib import Path
 from amphibot.report import rows_from_store
 from lab_core.robot import BODY_LENGTH_M
 from optimizer_node.grid import SEED_AMPLITUDE_GAIN, SEED_AMPLITUDES_RAD, SEED_PHASE_LAGS
+from sim_bridge.presets import load_preset
 from sim_bridge.robot import RobotSpec
 
 GRID_AMPLITUDES_DEG = tuple(round(math.degrees(a), 9) for a in SEED_AMPLITUDES_RAD)
@@ -59,7 +60,9 @@ def run_sweep(args: argparse.Namespace) -> int:
 
     with Progress(console=Console(stderr=True)) as bar, ProcessPoolExecutor(jobs) as pool:
         task = bar.add_task(f"grid on {args.world}", total=len(cells))
-        futures = [pool.submit(evaluate_cell, args.world, args.frequency, args.protocol, a, p) for a, p in cells]
+        spec = load_preset(args.preset).spec
+        futures = [pool.submit(evaluate_cell, args.world, args.frequency, args.protocol, a, p, spec=spec)
+                   for a, p in cells]
         results = []
         for f in futures:
             results.append(f.result())
@@ -71,8 +74,8 @@ def run_sweep(args: argparse.Namespace) -> int:
     valid = [r for r in results if r["speed_mps"] is not None]
     best = max(valid, key=lambda r: r["speed_mps"]) if valid else None
     overlay = _overlay_rows(args.overlay) if args.overlay else []
-    plot_landscape(results, folder / "heatmap.png", f"{args.world}, {args.frequency:g} Hz, α1 = {GRID_GAIN}", overlay)
-    out = {"world": args.world, "frequency_hz": args.frequency, "cells": len(results), "best": best,
+    plot_landscape(results, folder / "heatmap.png", f"{args.world}, {args.frequency:g} Hz, α1 = {GRID_GAIN}, preset {args.preset}", overlay)
+    out = {"world": args.world, "frequency_hz": args.frequency, "preset": args.preset, "cells": len(results), "best": best,
            "wall_s": time.monotonic() - t0, "jobs": jobs, "sweep_dir": str(folder.resolve())}
     (folder / "summary.json").write_text(json.dumps(out, indent=2) + "\n")
     if args.json:
