@@ -57,7 +57,7 @@ def test_a_killed_calibration_resumes_to_the_uninterrupted_result(tmp_path, monk
     assert main([*ARGS, "--out", str(tmp_path / "whole")]) == 0
     whole = json.loads(capsys.readouterr().out)
     fourth = json.loads((tmp_path / "whole" / "units.jsonl").read_text().splitlines()[3])["x"]
-    KILL_AT[:] = [fourth[3]]  # the torque limit, the candidate's 4th parameter
+    KILL_AT[:] = [fourth[[p.name for p in calibrate.STAGES[0].parameters].index("torque_limit_nm")]]
     monkeypatch.setattr(calibrate, "_speed", dying_speed)
     with pytest.raises(RuntimeError, match="killed"):
         main([*ARGS, "--out", str(tmp_path / "cut")])
@@ -140,3 +140,14 @@ def test_the_media_commands_render_the_preset_they_are_given():
     assert sim.qpos.shape == real.qpos.shape
     assert not (sim.qpos == real.qpos).all()  # the real preset's weaker servos and wheels move it otherwise
     assert (record("flat", gait, [0.5, 1.0], spec=load_preset("sim").spec).qpos == sim.qpos).all()
+
+
+def test_the_workers_map_in_order_on_the_pool_and_on_a_dask_cluster():
+    """`calibrate --scheduler local|ADDR` scores a candidate's gaits through the same Workers as reproduce."""
+    from amphibot.studies.reproduce import Workers
+
+    items = [9.0, 1.0, 4.0, 16.0, 0.25]
+    for scheduler in (None, "local"):
+        with Workers(2, scheduler) as workers:
+            assert workers.map(math.sqrt, items) == [3.0, 1.0, 2.0, 4.0, 0.5]
+            assert workers.map(math.sqrt, []) == []

@@ -99,7 +99,7 @@ def test_a_scheduler_or_worker_without_the_project_maps_to_one_line():
     assert environment_error(RuntimeError("a unit failed"), addr) is None
 
 
-@pytest.mark.parametrize("command", ["reproduce", "compare"])
+@pytest.mark.parametrize("command", ["reproduce", "compare", "calibrate"])
 def test_an_unreachable_scheduler_is_one_line_before_anything_is_written(tmp_path, command):
     out = tmp_path / "study"
     t0 = time.monotonic()

@@ -38,11 +38,12 @@ import math
 import os
 import signal
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, replace
 from functools import cache
 from pathlib import Path
+from typing import TypeVar
 
 from amphibot.argtypes import bounded, jobs, numbers, preset_name, seed
 from amphibot.children import die_with_parent
@@ -201,6 +202,10 @@ def environment_error(exc: BaseException, scheduler: str) -> ValueError | None:
     return None
 
 
+T = TypeVar("T")
+R = TypeVar("R")
+
+
 class Workers:
     """Where units run: a local process pool of ``jobs`` workers (``scheduler`` None), a Dask
     LocalCluster of ``jobs`` single-threaded worker processes (``local``), or an existing Dask
@@ -240,7 +245,14 @@ class Workers:
 
     def run(self, units: list[Unit]) -> Iterator[dict]:
         """Run ``units`` in parallel and yield their results as they complete."""
-        if not units:
+        yield from self._completed(run_unit, units, ordered=False)
+
+    def map(self, fn: Callable[[T], R], items: list[T]) -> list[R]:
+        """``[fn(x) for x in items]``, computed in parallel (``fn`` a module-level function the workers import)."""
+        return list(self._completed(fn, items, ordered=True))
+
+    def _completed(self, fn: Callable[[T], R], items: list[T], ordered: bool) -> Iterator[R]:
+        if not items:
             return
         if self._client is None:
             import multiprocessing
@@ -248,15 +260,17 @@ class Workers:
 
             # fork from this (main) thread: the workers' parent is this process, which die_with_parent checks;
             # SIGKILL: a worker holds nothing to clean up.
-            with ProcessPoolExecutor(self.jobs, mp_context=multiprocessing.get_context("fork"),
+            with ProcessPoolExecutor(self.jobs or None, mp_context=multiprocessing.get_context("fork"),
                                      initializer=die_with_parent, initargs=(signal.SIGKILL, os.getpid())) as pool:
-                for future in as_completed([pool.submit(run_unit, u) for u in units]):
+                futures = [pool.submit(fn, x) for x in items]
+                for future in futures if ordered else as_completed(futures):
                     yield future.result()
             return
         from dask.distributed import as_completed
 
         # pure=False: two equal units (never planned, but cheap to allow) must both run.
-        for future in as_completed([self._client.submit(run_unit, u, pure=False) for u in units]):
+        futures = [self._client.submit(fn, x, pure=False) for x in items]
+        for future in futures if ordered else as_completed(futures):
             try:
                 result = future.result()
             except (RuntimeError, ImportError) as exc:
