@@ -35,20 +35,17 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import multiprocessing
 import os
-import signal
 import subprocess
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from datetime import datetime, timezone
 from pathlib import Path
 
 from amphibot import argtypes
-from amphibot.children import die_with_parent
 from amphibot.studies.conditions import CONDITIONS
+from amphibot.studies.reproduce import Workers, add_worker_arguments
 from amphibot.studies.study_folder import open_study
 from amphibot.studies.sweep import GRID_AMPLITUDES_DEG, GRID_GAIN, GRID_PHASE_LAGS, evaluate_cell
 from sim_bridge.presets import load_preset, preset_document
@@ -83,10 +80,11 @@ class Stage:
 
 STAGES: tuple[Stage, ...] = (
     Stage("crawl", ("crawl_0.4", "crawl_1.0"), (
-        Parameter("mu_parallel", 0.02, 0.3, 0.12, "1", "eq. 6 along the wheels (rolling resistance)"),
+        Parameter("mu_parallel", 0.0, 0.3, 0.06, "1", "eq. 6 along the wheels (rolling resistance)"),
         Parameter("mu_perpendicular", 0.3, 3.0, 1.5, "1", "eq. 6 across the wheels"),
+        Parameter("wheel_viscous_parallel_n_s_per_m", 0.0, 2.0, 0.3, "N s/m", "viscous term along the wheels"),
         Parameter("wheel_viscous_perpendicular_n_s_per_m", 0.0, 2.0, 0.2, "N s/m", "viscous term across the wheels"),
-        Parameter("torque_limit_nm", 0.03, 0.525, 0.15, "Nm", "servo stall torque (4.2 mNm x 125 x efficiency)"),
+        Parameter("torque_limit_nm", 0.2, 0.525, 0.3, "Nm", "servo stall torque (4.2 mNm x 125 x a gearbox efficiency of 40-100 %)"),
         Parameter("back_emf_damping_nm_s_per_rad", 0.0, 0.1, 0.02, "Nm s/rad", "back-EMF: the torque-speed line"),
         Parameter("gain_scale", 0.1, 1.0, 0.55, "1", "scale on the PD gains kp, kd of every servo"),
     )),
@@ -189,7 +187,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="CMA-ES population (default 8)")
     p.add_argument("--seed", type=argtypes.seed, default=0, help="CMA-ES seed (default 0)")
     p.add_argument("--stages", default="crawl,swim", help="stages to fit, in order (default crawl,swim)")
-    p.add_argument("--jobs", type=argtypes.jobs, default=0, help="worker processes (0: one per core)")
+    add_worker_arguments(p)
     p.add_argument("--start", default="sim", help="the preset the fit starts from (default sim)")
     p.add_argument("--out", default=None, help="folder (default runs/calibrate-<time>); rerun to resume")
     p.add_argument("--json", action="store_true", help="print targets and parameters as JSON")
@@ -221,9 +219,9 @@ def run_calibrate(args: argparse.Namespace) -> int:
     fitted: dict[str, tuple[float, str, str]] = {}
     final_terms: dict[str, tuple[float, float, float]] = {}
     best_speeds: dict[str, list[float]] = {}
-    with open_study(out, "calibrate", settings, keys) as study, \
-            ProcessPoolExecutor(args.jobs or None, mp_context=multiprocessing.get_context("fork"),
-                                initializer=die_with_parent, initargs=(signal.SIGKILL, os.getpid())) as pool, \
+    # The workers first: a calibration whose scheduler does not answer leaves no folder behind.
+    with Workers(args.jobs or os.cpu_count() or 1, args.scheduler, args.scheduler_timeout) as workers, \
+            open_study(out, "calibrate", settings, keys) as study, \
             Progress(console=Console(stderr=True)) as bar:
         if study.resumed:
             print(f"resuming {out}: {study.resumed} candidates from its log", file=sys.stderr)
@@ -249,7 +247,7 @@ def run_calibrate(args: argparse.Namespace) -> int:
                     speeds = logged["speeds"]
                 else:
                     candidate = apply(spec, values)
-                    speeds = list(pool.map(_speed, [(candidate, g) for g in gaits]))
+                    speeds = workers.map(_speed, [(candidate, g) for g in gaits])
                 terms = {}
                 for c in stage.conditions:
                     idx = [j for j, g in enumerate(gaits) if g.condition == c]
