@@ -15,7 +15,7 @@ import pytest
 from amphibot.cli import main
 from amphibot.studies import calibrate
 
-ARGS = ["calibrate", "--budget", "6", "--popsize", "3", "--stages", "crawl", "--jobs", "1", "--json"]
+ARGS = ["calibrate", "--budget", "6", "--popsize", "3", "--stages", "crawl", "--jobs", "1", "--no-checks", "--json"]
 
 
 def fake_speed(job):
@@ -151,3 +151,55 @@ def test_the_workers_map_in_order_on_the_pool_and_on_a_dask_cluster():
         with Workers(2, scheduler) as workers:
             assert workers.map(math.sqrt, items) == [3.0, 1.0, 2.0, 4.0, 0.5]
             assert workers.map(math.sqrt, []) == []
+
+
+def fake_grid_speed(job):
+    """A check's cell: heavier is slower, downhill faster, a cell at A = 10 deg voided."""
+    spec, check, amplitude_deg, phase_lag = job
+    if amplitude_deg == 10.0:
+        return None
+    world = {"slope_down": 2.0, "slope_up": 0.5}.get(check.world, 1.0)
+    return world * 0.2 * (1.0 - abs(phase_lag - 0.75)) * amplitude_deg / 60.0 * 980.0 / check.spec(spec).density_kg_m3
+
+
+def test_the_held_out_checks_are_reported_and_resumed(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(calibrate, "_speed", fake_speed)
+    monkeypatch.setattr(calibrate, "_grid_speed", fake_grid_speed)
+    args = [a for a in ARGS if a != "--no-checks"]
+    assert main([*args, "--out", str(tmp_path / "c")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    checks = {k["name"]: k for k in out["checks"]}
+    assert set(checks) == {k.name for k in calibrate.CHECKS} and len(checks) == 14
+    up, down = checks["slope_up_1"], checks["slope_down_1"]
+    assert down["grid_max_mps"] == pytest.approx(4 * up["grid_max_mps"])
+    assert (up["best_amplitude_deg"], up["best_phase_lag"], up["voided_cells"]) == (60.0, 0.75, 6)
+    light, heavy = checks["crawl_0.4_mass_x0.8"], checks["crawl_0.4_mass_x1.2"]
+    assert light["grid_max_mps"] == pytest.approx(1.5 * heavy["grid_max_mps"])
+    assert light["residual"] == pytest.approx((light["grid_max_mps"] - 0.201) / 0.201)
+    report = (tmp_path / "c" / "report.md").read_text()
+    assert "## Held-out checks (reported, not fitted)" in report and "| crawl_1.0_mass_x1.2 |" in report
+    assert [f["name"] for f in out["findings"]] == ["crawl speed ratio 1.0 / 0.4 Hz (grid maxima)",
+                                                    "crawl distance per cycle 0.4 -> 1.0 Hz [m] (grid maxima)"]
+    logged = (tmp_path / "c" / "units.jsonl").read_text()
+    assert logged.count('"unit": "check/') == 14
+    monkeypatch.setattr(calibrate, "_grid_speed", lambda job: pytest.fail("a logged check was measured again"))
+    assert main([*args, "--out", str(tmp_path / "c")]) == 0
+    assert json.loads(capsys.readouterr().out)["checks"] == out["checks"]
+
+
+def test_the_findings_hold_the_fitted_grids_to_the_seeds_numbers():
+    n = len(calibrate.GRID_AMPLITUDES_DEG) * len(calibrate.GRID_PHASE_LAGS)
+
+    def grid(best_index: int, speed: float) -> list[float]:
+        return [speed if i == best_index else 0.01 for i in range(n)] + [0.1, 0.1]
+
+    phi = list(calibrate.GRID_PHASE_LAGS)
+    crawl = grid(3 * len(phi) + phi.index(1.0), 0.2)
+    swim = grid(3 * len(phi) + phi.index(0.5), 0.14)
+    found = {f["name"]: f for f in calibrate.findings({"crawl_0.4": crawl, "crawl_1.0": grid(0, 0.276),
+                                                       "swim_0.4": swim})}
+    ratio = found["crawl speed ratio 1.0 / 0.4 Hz (grid maxima)"]
+    assert ratio["value"] == pytest.approx(1.38) and ratio["holds"] is True
+    lag = found["at 0.4 Hz swimming uses a shorter phase lag than crawling (best cells' Phi)"]
+    assert lag["value"] == "0.50 vs 1.00" and lag["holds"] is True
+    assert calibrate.findings({"crawl_0.4": crawl, "crawl_1.0": grid(0, 0.4)})[0]["holds"] is False

@@ -96,6 +96,55 @@ STAGES: tuple[Stage, ...] = (
 )
 
 
+@dataclass(frozen=True)
+class Check:
+    """A held-out check of the fitted preset (reported, never fitted): the seed's grid in ``world`` at
+    ``frequency_hz`` under ``protocol``, the robot's density (so its mass) scaled by ``density_scale``."""
+
+    name: str
+    world: str
+    frequency_hz: float
+    protocol: str
+    density_scale: float = 1.0
+    condition: str | None = None
+    """The fitted condition it repeats (the mass checks), whose targets it is scored against."""
+
+    def spec(self, fitted: RobotSpec) -> RobotSpec:
+        return replace(fitted, density_kg_m3=fitted.density_kg_m3 * self.density_scale)
+
+
+MASS_SCALES = (0.8, 1.2)
+"""The mass sensitivity: every fitted condition again at -20 % and +20 % mass (density; the volume kept)."""
+CHECKS: tuple[Check, ...] = (
+    *(Check(f"{w}_{f:g}", w, f, p) for w, p in (("slope_up", "online"), ("slope_down", "online"),
+                                                 ("ground_to_water", "swim")) for f in (0.4, 1.0)),
+    *(Check(f"{c}_mass_x{s:g}", CONDITIONS[c].world, CONDITIONS[c].frequency_hz, CONDITIONS[c].protocol, s, c)
+      for s in MASS_SCALES for c in ("crawl_0.4", "crawl_1.0", "swim_0.4", "swim_1.0")),
+)
+"""The seed measured its robot on flat ground and in the aquarium only: the slopes and the step into the water
+are the real preset's predictions, the mass checks say how much the fit leans on the assumed mass."""
+
+
+def _grid_speed(job: tuple[RobotSpec, Check, float, float]) -> float | None:
+    """One grid cell's speed [m/s] of a check (None: every attempt voided)."""
+    spec, check, amplitude_deg, phase_lag = job
+    return evaluate_cell(check.world, check.frequency_hz, check.protocol, amplitude_deg, phase_lag, GRID_GAIN,
+                         spec=check.spec(spec))["speed_mps"]
+
+
+def check_result(check: Check, speeds: list[float | None]) -> dict:
+    """A check's grid maximum and best cell (A [deg], Phi [cycles]); a mass check also its grid maximum's residual."""
+    best = _grid_best(speeds)
+    out = {"name": check.name, "world": check.world, "frequency_hz": check.frequency_hz, "protocol": check.protocol,
+           "density_scale": check.density_scale, "grid_max_mps": best and best[0],
+           "best_amplitude_deg": best and best[1], "best_phase_lag": best and best[2],
+           "voided_cells": sum(v is None for v in speeds)}
+    if check.condition is not None and best is not None:
+        target = CONDITIONS[check.condition].seed()["grid_max"]["speed_mps"]
+        out.update(condition=check.condition, target_mps=target, residual=(best[0] - target) / target)
+    return out
+
+
 def apply(spec: RobotSpec, values: dict[str, float]) -> RobotSpec:
     """``spec`` with fitted ``values`` (stage parameters by name) put in."""
     direct = {k: v for k, v in values.items() if hasattr(spec, k)}
@@ -190,7 +239,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_worker_arguments(p)
     p.add_argument("--start", default="sim", help="the preset the fit starts from (default sim)")
     p.add_argument("--out", default=None, help="folder (default runs/calibrate-<time>); rerun to resume")
-    p.add_argument("--json", action="store_true", help="print targets and parameters as JSON")
+    p.add_argument("--no-checks", action="store_true",
+                   help="skip the held-out checks (slopes, ground_to_water, mass +-20 %%) after the fit")
+    p.add_argument("--json", action="store_true", help="print targets, parameters and the held-out checks as JSON")
 
 
 def _stages(text: str) -> list[Stage]:
@@ -213,7 +264,8 @@ def run_calibrate(args: argparse.Namespace) -> int:
     out = Path(args.out or time.strftime("runs/calibrate-%Y%m%d-%H%M%S"))
     settings = {"--budget": args.budget, "--popsize": args.popsize, "--seed": args.seed, "--stages": args.stages,
                 "--start": args.start}
-    keys = [f"{s.name}/{i}" for s in stages for i in range(args.budget)]
+    checks = () if args.no_checks else CHECKS
+    keys = [f"{s.name}/{i}" for s in stages for i in range(args.budget)] + [f"check/{k.name}" for k in checks]
     code_version = _code_version()  # the code the candidates are scored with
     t0 = time.monotonic()
     fitted: dict[str, tuple[float, str, str]] = {}
@@ -265,6 +317,19 @@ def run_calibrate(args: argparse.Namespace) -> int:
             final_terms.update(best[2])
             for c in stage.conditions:
                 best_speeds[c] = [v for g, v in zip(gaits, best[3], strict=True) if g.condition == c]
+        task = bar.add_task("held-out checks", total=len(checks), status="")
+        check_results = []
+        for check in checks:
+            key = f"check/{check.name}"
+            logged = study.done.get(key)
+            if logged is not None:
+                speeds = logged["speeds"]
+            else:
+                speeds = workers.map(_grid_speed, [(spec, check, a, p) for a in GRID_AMPLITUDES_DEG
+                                                   for p in GRID_PHASE_LAGS])
+                study.record({"unit": key, "speeds": speeds})
+            check_results.append(check_result(check, speeds))
+            bar.update(task, advance=1, description=f"held-out check {check.name}")
     wall = time.monotonic() - t0
     targets = [{"name": k, "target": t, "value": v, "residual": r} for k, (t, v, r) in final_terms.items()]
     parameters = [{"name": k, "value": v, "unit": u, "stage": s} for k, (v, u, s) in fitted.items()]
@@ -281,9 +346,10 @@ def run_calibrate(args: argparse.Namespace) -> int:
     }
     (out / "real.yaml").write_text(preset_document("real", spec, "fitted to seed 000's real-robot figures "
                                                    "(amphibot calibrate)", provenance))
-    summary = {"targets": targets, "parameters": parameters, "wall_s": wall, "out": str(out.resolve())}
+    summary = {"targets": targets, "parameters": parameters, "checks": check_results,
+               "findings": findings(best_speeds), "wall_s": wall, "out": str(out.resolve())}
     (out / "calibration.json").write_text(json.dumps(summary, indent=1) + "\n")
-    _report(out, targets, parameters, best_speeds, wall)
+    _report(out, summary, best_speeds)
     if args.json:
         print(json.dumps(summary))
     else:
@@ -293,13 +359,51 @@ def run_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _report(out: Path, targets: list[dict], parameters: list[dict], speeds: dict[str, list[float]], wall: float) -> None:
+CRAWL_RATIO, CRAWL_RATIO_TOLERANCE = 0.278 / 0.201, 0.15
+"""The real robot's crawl speed ratio 1.0 / 0.4 Hz (grid maxima, seed sec. VII-A) and the tolerance it is held to."""
+
+
+def _grid_best(speeds: list[float | None]) -> tuple[float, float, float] | None:
+    """(speed [m/s], A [deg], Phi [cycles]) of the best grid cell in a condition's gait speeds (grid first)."""
+    cells = [(a, p) for a in GRID_AMPLITUDES_DEG for p in GRID_PHASE_LAGS]
+    valid = [(v, a, p) for v, (a, p) in zip(speeds[:len(cells)], cells, strict=True)
+             if v is not None and math.isfinite(v)]
+    return max(valid) if valid else None
+
+
+def _show(v) -> str:
+    return "-" if v is None else f"{v:.3f}" if isinstance(v, float) else str(v)
+
+
+def findings(speeds: dict[str, list[float | None]]) -> list[dict]:
+    """The seed's real-robot findings that the fitted grids can be held to (sec. VII-A/B, VIII), with numbers."""
+    best = {c: _grid_best(v) for c, v in speeds.items()}
+    out = []
+    if best.get("crawl_0.4") and best.get("crawl_1.0"):
+        ratio = best["crawl_1.0"][0] / best["crawl_0.4"][0]
+        out.append({"name": "crawl speed ratio 1.0 / 0.4 Hz (grid maxima)", "seed": round(CRAWL_RATIO, 3),
+                    "value": ratio, "holds": abs(ratio - CRAWL_RATIO) <= CRAWL_RATIO_TOLERANCE,
+                    "criterion": f"within {CRAWL_RATIO_TOLERANCE} of the seed's"})
+        per_cycle = [best[c][0] / CONDITIONS[c].frequency_hz for c in ("crawl_0.4", "crawl_1.0")]
+        out.append({"name": "crawl distance per cycle 0.4 -> 1.0 Hz [m] (grid maxima)", "seed": "0.50 -> 0.28",
+                    "value": f"{per_cycle[0]:.2f} -> {per_cycle[1]:.2f}", "holds": None,
+                    "criterion": "reported (the real robot loses more at 1 Hz than eq. 6's model)"})
+    if best.get("crawl_0.4") and best.get("swim_0.4"):
+        swim, crawl = best["swim_0.4"][2], best["crawl_0.4"][2]
+        out.append({"name": "at 0.4 Hz swimming uses a shorter phase lag than crawling (best cells' Phi)",
+                    "seed": "0.45 < 0.87 (the optima)", "value": f"{swim:.2f} vs {crawl:.2f}", "holds": swim < crawl,
+                    "criterion": "swim Phi < crawl Phi"})
+    return out
+
+
+def _report(out: Path, summary: dict, speeds: dict[str, list[float]]) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
 
+    targets, parameters, wall = summary["targets"], summary["parameters"], summary["wall_s"]
     lines = ["# `amphibot calibrate`: the `real` preset", "",
              f"{wall:.0f} s wall. Targets from seed 000 (sec. VII-A/B): grid maxima and optimum speeds [m/s], "
              "the grid's best cell's distance from the seed's optimum [grid cells; within one is no residual].", "",
@@ -307,6 +411,24 @@ def _report(out: Path, targets: list[dict], parameters: list[dict], speeds: dict
     lines += [f"| {t['name']} | {t['target']:.3f} | {t['value']:.3f} | {t['residual']:+.3f} |" for t in targets]
     lines += ["", "| parameter | value | unit | stage |", "|---|---|---|---|"]
     lines += [f"| {p['name']} | {p['value']:.4g} | {p['unit']} | {p['stage']} |" for p in parameters]
+    if summary["findings"]:
+        lines += ["", "## The seed's real-robot findings under the fit", "",
+                  "| finding | seed | emulator | holds |", "|---|---|---|---|"]
+        lines += [f"| {f['name']} | {f['seed']} | {_show(f['value'])} | "
+                  f"{'reported' if f['holds'] is None else ('yes' if f['holds'] else 'no')} ({f['criterion']}) |"
+                  for f in summary["findings"]]
+    if summary["checks"]:
+        lines += ["", "## Held-out checks (reported, not fitted)", "",
+                  "The seed measured its robot on flat ground and in the aquarium only: on the slopes and across the "
+                  "step into the water the real preset predicts; the mass checks repeat the fitted conditions at "
+                  "-20 % and +20 % mass (the density scaled, the volume kept).", "",
+                  "| check | world | f [Hz] | protocol | mass | grid max [m/s] | best cell A [deg], Φ | "
+                  "vs seed's grid max | voided cells |", "|---|---|---|---|---|---|---|---|---|"]
+        for k in summary["checks"]:
+            vs = f"{k['residual']:+.3f}" if "residual" in k else ""
+            cell = "" if k["grid_max_mps"] is None else f"{k['best_amplitude_deg']:.0f}, {k['best_phase_lag']:.2f}"
+            lines.append(f"| {k['name']} | {k['world']} | {k['frequency_hz']:g} | {k['protocol']} | "
+                         f"x{k['density_scale']:g} | {_show(k['grid_max_mps'])} | {cell} | {vs} | {k['voided_cells']} |")
     lines += ["", "![targets](targets.png)", "", "![heatmaps](heatmaps.png)", ""]
     (out / "report.md").write_text("\n".join(lines))
     speed_targets = [t for t in targets if t["name"].endswith("_mps")]
