@@ -167,6 +167,15 @@ def walk(
     )
 
 
+def ramp_score_m(distance_m: float, steps_walked: int, seed: int) -> float:
+    """The objective of one experiment [m]: the distance as the operator reads it (±5 cm,
+    uniform, from ``numpy.random.default_rng(seed)``), 0 for a set that did not walk forward."""
+    reading = float(np.random.default_rng(seed).uniform(-READING_ERROR_M, READING_ERROR_M))
+    if steps_walked < 1 or distance_m <= 0.0:
+        return 0.0
+    return max(0.0, distance_m + reading)
+
+
 def run_ramp(
     params: WalkParams,
     seed: int = 0,
@@ -183,11 +192,8 @@ def run_ramp(
         gains: the board's stabilizer gains (None: the defaults).
     """
     result = walk(params, ramp_step_lengths_m(), physical=physical, gains=gains)
-    reading = float(np.random.default_rng(seed).uniform(-READING_ERROR_M, READING_ERROR_M))
-    walked = result.steps_walked >= 1 and result.distance_m > 0.0
-    score = max(0.0, result.distance_m + reading) if walked else 0.0
     return RampResult(
-        score_m=score,
+        score_m=ramp_score_m(result.distance_m, result.steps_walked, seed),
         distance_m=result.distance_m,
         fell=result.fell,
         steps_walked=result.steps_walked,

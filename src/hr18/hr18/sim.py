@@ -5,9 +5,8 @@ every 10 ms, seed sec. 3.1) and runs a whole number of MuJoCo steps. Before each
 it narrows each servo's force range to what a DC motor at full voltage can give at the
 joint's present speed, tau in [-T·min(1, 1 + omega/W), T·min(1, 1 - omega/W)] with T the peak
 torque and W the no-load speed (clipped at zero): the PD law of the position actuator asks,
-the motor's torque-speed line limits (see ``hr18.model``). Readings (sensors, marker, tilt)
-are those MuJoCo computed at the start of the tick's last substep, 2 ms before its end: the
-gyro and accelerometer then lag by one substep, well inside their 10 ms sampling period.
+the motor's torque-speed line limits (see ``hr18.model``). All readings (joint states, servo
+torques, gyro, accelerometer, marker, tilt) are of the state at the end of the tick.
 
 Time is the tick count: ``time_s`` = tick · 10 ms exactly (``lab_core.robot.TICK_NS``).
 Units: m, rad, s, N·m.
@@ -123,13 +122,21 @@ class Hr18Sim:
             raise ValueError(f"setpoints_rad has non-finite entries at {np.flatnonzero(~np.isfinite(goals)).tolist()}")
         m, d = self.model, self.data
         d.ctrl[self._actuator_ids] = np.clip(goals, self._ctrl_low, self._ctrl_high)
-        forcerange = m.actuator_forcerange
         for _ in range(self._n_substeps):
-            speed_ratio = d.qvel[self._dof_adr] / self._max_speed
-            forcerange[self._actuator_ids, 1] = self._peak_torque * np.clip(1.0 - speed_ratio, 0.0, 1.0)
-            forcerange[self._actuator_ids, 0] = -self._peak_torque * np.clip(1.0 + speed_ratio, 0.0, 1.0)
+            self._limit_torques()
             mujoco.mj_step(m, d)
+        # Recompute the readings (sensors, sites, servo torques) at the tick's final state; the
+        # next tick's first physics step starts from the same state, so this changes nothing else.
+        self._limit_torques()
+        mujoco.mj_forward(m, d)
         self.tick += 1
+
+    def _limit_torques(self) -> None:
+        """Narrow each servo's force range to the DC motor's torque-speed line at its joint speed."""
+        forcerange = self.model.actuator_forcerange
+        speed_ratio = self.data.qvel[self._dof_adr] / self._max_speed
+        forcerange[self._actuator_ids, 1] = self._peak_torque * np.clip(1.0 - speed_ratio, 0.0, 1.0)
+        forcerange[self._actuator_ids, 0] = -self._peak_torque * np.clip(1.0 + speed_ratio, 0.0, 1.0)
 
     # --- readings -------------------------------------------------------------------------
 
