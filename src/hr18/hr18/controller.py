@@ -20,12 +20,13 @@ shoulders the joint turns a mass that is not on the floor; turning it *with* the
 Gains (``StabilizerGains``; the seed's were "identified by expert knowledge and experiments",
 ours by pushing and walking the MuJoCo model). What counts is the torque a rotation rate buys,
 servo kp times Kp: at the model's 40 Nm/rad, Kp = 0.03 s at the ankles and hips gives
-1.2 N·m per rad/s per joint, which damps the rocking of the pelvis; from about 2 N·m per
-rad/s on the loop through the servos' lag rings and the standing robot shakes itself over
-(with Kp = 0.05 s it falls after a 1 N·s push that it survives at 0.03 s). Kd = 0.2 ms² at the
-ankles adds a little phase lead; more, and at the hips at all, feeds the ringing (a 10 ms
-difference of a real gyro would also be mostly noise). The waist and the shoulders get half
-the ankles' Kp: they turn less mass and act through the upper body.
+1.2 N·m per rad/s per joint. Pushed forward at the upper body for 0.1 s while standing, the
+robot with these gains recovers from 1 N·s (7° of tilt; with the gyros ignored it falls);
+with Kp = 0.05 s the loop through the servos' lag rings and it shakes itself over after
+0.5 N·s. Kd = 0.2 ms² at the ankles adds a little phase lead (0.5 ms² behaves the same); at
+the hips even 0.2 ms² makes the loop ring, so they have none (a 10 ms difference of a real
+gyro would also be mostly noise). The waist and the shoulders get half the ankles' Kp: they
+turn less mass and act through the upper body.
 
 Parameters arrive with :meth:`Hr18Board.receive`, as over the seed's serial link, and take
 effect at the next step boundary while walking (at once while standing). Before the first

@@ -19,10 +19,10 @@ What we chose, and why:
   board, shoulder servos) plus a 0.45 kg pack of battery and pocket PC on its back, 65 mm
   behind the waist axis; head 0.15 (two servos, two webcams); each arm 0.28 (four servos and
   links). The pack on the back is our assumption, made because of table 2: the expert's
-  initial set leans the upper body 15° forward, pointless (and, in this model, a fall at
-  the ramp's slow start) unless the upper body's centre of mass lies behind the waist axis;
-  with the pack it is 21 mm behind, and the 15° lean brings the whole robot's centre of mass
-  11 mm ahead of the ankles. Link inertias follow from the masses on the links' boxes and capsules.
+  initial set leans the upper body 15° forward, which only makes sense if the upper body's
+  centre of mass lies behind the waist axis (with the pack centred, the initial set falls
+  at step 39 of the ramp). With the pack it lies 19 mm behind (head included), and the 15°
+  lean brings the whole robot's centre of mass 11 mm ahead of the ankles. Link inertias follow from the masses on the links' boxes and capsules.
 - Lengths: the leg's from ``hr18.kinematics`` (120 + 120 mm, 35 mm ankle height, hips 50 mm
   either side); the pelvis origin (the hip centres' midpoint) 40 mm below the waist axes,
   a 170 mm upper body and a 65 mm head: 275 + 40 + 170 + 65 = 550 mm standing straight.

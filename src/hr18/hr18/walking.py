@@ -23,11 +23,15 @@ Starting and stopping follow the same pendulum. From rest, the board first holds
 under the first swing foot (both feet down) for ``START_TICKS``, which accelerates the hip
 toward the first stance foot; the first step is then shortened to ``FIRST_STEP_TICKS`` so
 that it starts where that acceleration meets the periodic orbit (derived in
-:func:`start_timing`). Stopping is the time reversal: a shortened closing step (the swing
-foot lands beside the stance foot), then the ZMP under the landed foot for ``START_TICKS``,
-which brings the hip to rest between the feet.
+:func:`start_timing`). Stopping is the time reversal: a shortened closing step, then the ZMP
+under the landed foot for ``START_TICKS``, which brings the hip to rest between the feet.
 
 Hip x: a straight line in each step (sec. 3.3; the ZMP's x is neglected at constant speed).
+The first step speeds up uniformly from rest and the closing step slows down uniformly to
+rest (the seed has its robot "start ... and perform an abrupt stop"; a straight line there
+would jump the hip's speed, which the feet cannot pass on). The closing step lands the swing
+foot as far ahead of the hip's end point as the stance foot is behind it, so the robot
+comes to rest centred between its feet.
 
 Step length and the feet (sec. 4.1-4.2). "Step length" L is, we conclude, the stride: the
 distance the swing foot travels over the floor in one steady step, i.e. between successive
@@ -90,19 +94,23 @@ GRAVITY_M_S2: float = 9.81
 
 HIP_HEIGHT_M: float = 0.245
 """Height of the hip centres above the floor while standing and walking [m]: 30 mm below the
-straight leg's 275 mm, a knee bend of about 60°, which leaves room to reach the front foot at
-the ramp's longest steps and to lift the swing foot 50 mm (p2's upper bound) without
-straightening a leg."""
+straight leg's 275 mm (the knees bent 56° in the start pose). Lower costs knee torque (the
+DX-117 knees carry up to 2.4 N·m on the ramp already), higher leaves no reach: at table 2's
+widest stance (p3 = 100 mm) with the ramp's longest steps the leg is at full stretch, where
+the IK clamps."""
 
 COM_HEIGHT_M: float = 0.29
 """H_g of eq. 1, the standing robot's centre of gravity above the floor [m] (the model's start
 pose; a test holds the two within 1 cm)."""
 
 ZMP_LATERAL_FRACTION: float = 1.0
-"""Where the ZMP sits between the midline (0) and the stance foot's centre (1) during a step."""
+"""Where the ZMP sits between the midline (0) and the stance foot's centre (1) during a step:
+under the foot's centre, the middle of the support it has. (At 0.55, tried first, the sway
+was too small: the robot rolled over toward its swinging foot.)"""
 
 DOUBLE_SUPPORT_FRACTION: float = 0.2
-"""Part of a step with both feet on the floor, half at each end of the step."""
+"""Part of a step with both feet on the floor, half at each end of the step (7 of 35 ticks):
+the landing foot takes the load before the other lifts."""
 
 LIFT_SHIFT_C3: float = 0.0
 """c3 of eq. 2: no shift, so that z_up(0) = 0 (the foot starts on the floor)."""

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from hr18.controller import Hr18Board
+from hr18.controller import Hr18Board, StabilizerGains
 from hr18.experiment import FALL_TILT_RAD, standing_check
 from hr18.model import JOINT_NAMES, start_pose_rad
 from hr18.params import INITIAL_PARAMS
@@ -91,3 +91,9 @@ def _trajectory() -> bytes:
 
 def test_sim_and_board_are_deterministic_bit_for_bit() -> None:
     assert _trajectory() == _trajectory()
+
+
+def test_the_gyro_stabilizer_catches_a_push_the_bare_servos_do_not() -> None:
+    off = StabilizerGains(**{name: 0.0 for name in StabilizerGains.__dataclass_fields__})
+    assert not standing_check(3.0, push_n=10.0).fell  # 1 N·s forward into the upper body
+    assert standing_check(3.0, push_n=10.0, gains=off).fell
