@@ -20,6 +20,24 @@ the helper's belt catches it). The seed's operator read the distance "by visual 
 parameter set that does not walk forward (it falls before completing one step, or the marker
 ends up not ahead of where it started) scores 0, as in the seed ("we assign zero"); the
 reading error never makes a score negative.
+
+Measured with the defaults (``hr18.model``, ``hr18.controller``; seed 0, this package's tests
+hold the first two rows' gist):
+
+===================  ===========  =====  ===========  ==============  ==================
+parameter set        ramp score   fell   steps        lateral drift   speed at 0.21 m
+===================  ===========  =====  ===========  ==============  ==================
+p^(ini)              4.42 m       no     54 of 54     +0.85 m         0.246 m/s
+p^(max1)             3.41 m       yes    45 of 54     +0.38 m         0.292 m/s
+p^(max2)             4.77 m       no     54 of 54     -0.11 m         0.305 m/s
+===================  ===========  =====  ===========  ==============  ==================
+
+(The whole ramp's plan is 4.73 m.) So the model reproduces the seed's 30 cm/s for its second
+optimum, but not its ranking: here the initial set also walks the whole ramp, turning left by
+about 30° over its fast end (the marker's x then falls short), while the seed's stopped short;
+the first optimum falls at the 220 mm steps. At a constant 240 mm (after the ramp's
+acceleration) only p^(max2) keeps walking (0.354 m/s). One ramp experiment takes about 1 s of
+wall time (20.6 s of sim time) on one core.
 """
 
 from __future__ import annotations
@@ -208,26 +226,33 @@ def constant_step_speed_mps(
     step_length_m: float = 0.21,
     duration_s: float = 10.0,
     *,
+    ramp_up: bool = True,
     physical: Hr18Physical | None = None,
     gains: StabilizerGains | None = None,
 ) -> float:
     """Steady walking speed at a constant step length [m/s] (the seed's adapted gait: 30 cm/s).
 
-    Walks as many steps as fill ``duration_s`` (at least 8) and measures from the end of the
-    fourth step (past the start's acceleration) to the end of the last. The default 0.21 m
-    stride is the one the seed's 30 cm/s implies at 2.857 steps/s (0.105 m per step).
+    Walks ``duration_s`` worth of steps (at least 8) of ``step_length_m`` and measures from
+    the end of the second of them to the end of the last. With ``ramp_up`` the robot first
+    speeds up along the seed's ramp (110 mm, +5 mm every 2 steps) to that length, as the
+    modified robot of sec. 6.3 "needed some steps for acceleration"; without, it starts at
+    the full length from standing. The default 0.21 m stride is the one the seed's 30 cm/s
+    implies at 2.857 steps/s (0.105 m per step).
 
     Raises:
         RuntimeError: the robot fell (no steady speed to report).
     """
     if not (math.isfinite(duration_s) and 0.0 < duration_s <= _MAX_EXPERIMENT_S / 2):
         raise ValueError(f"duration_s = {duration_s!r} is outside (0, {_MAX_EXPERIMENT_S / 2}] s")
+    approach = [v for v in ramp_step_lengths_m() if v < step_length_m] if ramp_up else []
     n_steps = max(8, round(duration_s / STEP_PERIOD_S))
-    result = walk(params, [step_length_m] * n_steps, physical=physical, gains=gains)
+    result = walk(
+        params, approach + [step_length_m] * n_steps, physical=physical, gains=gains, warmup_steps=len(approach) + 2
+    )
     if result.fell:
         raise RuntimeError(
-            f"the robot fell at t = {result.fall_time_s} s after {result.steps_walked} of {n_steps} steps "
-            f"of {step_length_m} m"
+            f"the robot fell at t = {result.fall_time_s} s after {result.steps_walked} steps "
+            f"({len(approach)} speeding up, then {n_steps} of {step_length_m} m)"
         )
     return result.steady_speed_mps
 

@@ -22,7 +22,8 @@ What we chose, and why:
   initial set leans the upper body 15° forward, which only makes sense if the upper body's
   centre of mass lies behind the waist axis (with the pack centred, the initial set falls
   at step 39 of the ramp). With the pack it lies 19 mm behind (head included), and the 15°
-  lean brings the whole robot's centre of mass 11 mm ahead of the ankles. Link inertias follow from the masses on the links' boxes and capsules.
+  lean brings the whole robot's centre of mass 11 mm ahead of the ankles. Link inertias
+  follow from the masses on the links' boxes and capsules.
 - Lengths: the leg's from ``hr18.kinematics`` (120 + 120 mm, 35 mm ankle height, hips 50 mm
   either side); the pelvis origin (the hip centres' midpoint) 40 mm below the waist axes,
   a 170 mm upper body and a 65 mm head: 275 + 40 + 170 + 65 = 550 mm standing straight.
@@ -44,8 +45,10 @@ What we chose, and why:
 - Floor: a RoboCup humanoid field is needle-felt carpet; rubber soles on it grip well. We take
   a sliding friction of 0.9 (rubber on felt carpet is about 0.8-1.0; the seed's soles could be
   given "rubber or paper" for the desired friction) and a torsional friction of 5 mm
-  (condim 4) so that a stance foot resists the turning moment of the swing leg as a flat sole
-  pressed into carpet does. The contact is slightly soft (time constant 10 ms), the carpet's give.
+  (condim 4): a foot rocked onto one corner still resists some twist, as a sole pressed into
+  carpet pile does. Even so the stance foot yields to the swing leg's turning moment at the
+  ramp's fast end, and the robot turns (``hr18.experiment``). Contact time constant 10 ms
+  (five physics steps), stiffer than MuJoCo's 20 ms default, so the feet settle within a tick.
 - Sensors: MuJoCo ``gyro`` and ``accelerometer`` at the ``imu`` site in the pelvis (the hip).
 - Tracking: the ``marker`` site on top of the pelvis, followed by the ``overhead`` camera; the
   pelvis is what the generator moves along its straight line, so the marker's x is the
@@ -179,8 +182,6 @@ class Hr18Physical:
             value = getattr(self, field.name)
             if isinstance(value, bool) or not isinstance(value, float | int) or not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{field.name} = {value!r} must be a positive finite number (0, inf)")
-        if self.foot_width_m / 2.0 >= self.hip_offset_y_m + 0.05:
-            raise ValueError(f"foot_width_m = {self.foot_width_m} makes the feet overlap; allowed (0, {2 * (self.hip_offset_y_m + 0.05)}) m")
 
     @property
     def leg_geometry(self) -> LegGeometry:

@@ -64,9 +64,8 @@ class Hr18Sim:
 
     def __init__(self, params: Hr18Physical | None = None, physics_dt_s: float = 0.002) -> None:
         self._n_substeps = substeps_per_tick(physics_dt_s)
-        self._spec = build_spec(params, physics_dt_s)
         self.physical = params or Hr18Physical()
-        self.model: mujoco.MjModel = self._spec.compile()
+        self.model: mujoco.MjModel = build_spec(self.physical, physics_dt_s).compile()
         self.data: mujoco.MjData = mujoco.MjData(self.model)
         m = self.model
         joint_ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name) for name in JOINT_NAMES]

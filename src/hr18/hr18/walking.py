@@ -239,6 +239,12 @@ class WalkingGenerator:
 
     Parameters and the step length are adopted at step boundaries only (each step is planned
     whole when it begins); see :meth:`request_params`.
+
+    Args:
+        params: the set whose standing pose the robot starts in (feet at ±p3 beside the hip
+            line, the upper body at p5); it is also the set walked with until
+            :meth:`request_params` names another.
+        geometry: the leg lengths the IK assumes.
     """
 
     def __init__(self, params: WalkParams, geometry: LegGeometry = DEFAULT_GEOMETRY) -> None:
@@ -257,7 +263,7 @@ class WalkingGenerator:
         self._schedule: list[float] | None = None
         self._step_length_m = 0.0
         self._stop_requested = False
-        self._start_zmp = 0.0
+        self._phase_zmp = 0.0  # the ZMP held in the start or the stop phase
         self._stop_c = (0.0, 0.0)
         self._steps_completed = 0
 
@@ -311,7 +317,7 @@ class WalkingGenerator:
         self._phase = "start"
         self._tick = 0
         first_swing = _OTHER[FIRST_STANCE]
-        self._start_zmp = ZMP_LATERAL_FRACTION * float(self._feet[first_swing][1])
+        self._phase_zmp = ZMP_LATERAL_FRACTION * float(self._feet[first_swing][1])
 
     def request_stop(self) -> None:
         """Finish the current step, walk the closing step and come to rest."""
@@ -326,8 +332,8 @@ class WalkingGenerator:
             return self._sample(self._hip[1], self._waist, self._feet_3d(), 0.0, "standing", -1, 0, "")
         if self._phase == "start":
             t = (self._tick + 1) * dt
-            hip_y = self._start_zmp * (1.0 - math.cosh(t / self._tc))
-            sample = self._sample(hip_y, self._waist, self._feet_3d(), self._start_zmp, "start", -1, self._tick, "")
+            hip_y = self._phase_zmp * (1.0 - math.cosh(t / self._tc))
+            sample = self._sample(hip_y, self._waist, self._feet_3d(), self._phase_zmp, "start", -1, self._tick, "")
             self._tick += 1
             if self._tick == START_TICKS:
                 self._hip[1] = hip_y
@@ -338,8 +344,8 @@ class WalkingGenerator:
         # the stop phase: the time reversal of the start, the ZMP under the landed foot
         t = (self._tick + 1) * dt
         c1, c2 = self._stop_c
-        hip_y = eq1_hip_y(t, c1, c2, self._start_zmp, self._tc)
-        sample = self._sample(hip_y, self._waist, self._feet_3d(), self._start_zmp, "stop", -1, self._tick, "")
+        hip_y = eq1_hip_y(t, c1, c2, self._phase_zmp, self._tc)
+        sample = self._sample(hip_y, self._waist, self._feet_3d(), self._phase_zmp, "stop", -1, self._tick, "")
         self._tick += 1
         if self._tick == START_TICKS:
             self._hip[1] = 0.0
@@ -463,9 +469,9 @@ class WalkingGenerator:
         self._step = None
         self._phase = "stop"
         self._tick = 0
-        self._start_zmp = ZMP_LATERAL_FRACTION * float(self._feet[landed][1])
+        self._phase_zmp = ZMP_LATERAL_FRACTION * float(self._feet[landed][1])
         self._stop_c = eq1_constants(
-            float(self._hip[1]), 0.0, self._start_zmp, START_TICKS * CONTROL_PERIOD_S, self._tc
+            float(self._hip[1]), 0.0, self._phase_zmp, START_TICKS * CONTROL_PERIOD_S, self._tc
         )
 
     # --- output -----------------------------------------------------------------------------

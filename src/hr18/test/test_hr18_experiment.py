@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from hr18.experiment import READING_ERROR_M, ramp_score_m, run_ramp, walk
-from hr18.params import INITIAL_PARAMS, RAMP_N_STEPS
+from hr18.experiment import READING_ERROR_M, constant_step_speed_mps, ramp_score_m, run_ramp, walk
+from hr18.params import INITIAL_PARAMS, RAMP_N_STEPS, STEP_PERIOD_S
 
 
 @pytest.fixture(scope="module")
@@ -45,3 +45,9 @@ def test_score_rules() -> None:
     assert ramp_score_m(-0.2, 5, 1) == 0.0  # walked backward
     assert ramp_score_m(0.01, 3, 1) >= 0.0
     assert not math.isnan(ramp_score_m(3.0, 54, 0))
+
+
+def test_constant_step_speed_after_speeding_up() -> None:
+    # a 0.15 m stride is 0.075 m per 0.35 s step: 0.214 m/s planned
+    speed = constant_step_speed_mps(INITIAL_PARAMS, step_length_m=0.15, duration_s=5.0)
+    assert speed == pytest.approx(0.15 / 2.0 / STEP_PERIOD_S, rel=0.15)
