@@ -36,7 +36,7 @@ p^(max2)             4.77 m       no     54 of 54     -0.11 m         0.305 m/s
 optimum, but not its ranking: here the initial set also walks the whole ramp, turning left by
 about 30° over its fast end (the marker's x then falls short), while the seed's stopped short;
 the first optimum falls at the 220 mm steps. At a constant 240 mm (after the ramp's
-acceleration) only p^(max2) keeps walking (0.354 m/s). One ramp experiment takes about 1 s of
+acceleration) only p^(max2) keeps walking (0.354 m/s). One ramp experiment takes 1-1.5 s of
 wall time (20.6 s of sim time) on one core.
 """
 
