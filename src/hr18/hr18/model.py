@@ -232,14 +232,25 @@ def start_pose_rad(geometry: LegGeometry | None = None) -> Vector:
     return pose
 
 
-def build_spec(physical: Hr18Physical | None = None, physics_dt_s: float = 0.002) -> mujoco.MjSpec:
+def build_spec(
+    physical: Hr18Physical | None = None, physics_dt_s: float = 0.002, **overrides: float
+) -> mujoco.MjSpec:
     """HR18 standing on a carpet floor, as an uncompiled ``MjSpec`` (see the module docstring).
 
     Args:
         physical: masses, lengths, servo and floor parameters (None: ``DEFAULT_PHYSICAL``).
         physics_dt_s: MuJoCo's time step [s].
+        overrides: single fields of ``Hr18Physical`` to change, e.g. ``floor_friction=0.6``.
+
+    Raises:
+        ValueError: an override that is no field of ``Hr18Physical``, or an invalid value.
     """
     ph = physical or DEFAULT_PHYSICAL
+    if overrides:
+        unknown = sorted(set(overrides) - {field.name for field in dataclasses.fields(Hr18Physical)})
+        if unknown:
+            raise ValueError(f"{unknown} are not fields of Hr18Physical (its masses, lengths, servo and floor parameters)")
+        ph = dataclasses.replace(ph, **overrides)
     spec = mujoco.MjSpec()
     spec.modelname = "hr18"
     spec.compiler.degree = False

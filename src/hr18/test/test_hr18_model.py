@@ -87,3 +87,12 @@ def test_physical_parameters_validate_and_reach_the_model() -> None:
     heavy = build_spec(Hr18Physical(torso_mass_kg=1.2, floor_friction=0.5)).compile()
     assert float(heavy.body_subtreemass[1]) == pytest.approx(DEFAULT_PHYSICAL.total_mass_kg + 0.25)
     assert heavy.geom_friction[heavy.geom("floor").id][0] == pytest.approx(0.5)
+
+
+def test_build_spec_takes_single_overrides() -> None:
+    slippery = build_spec(floor_friction=0.4).compile()
+    assert slippery.geom_friction[slippery.geom("floor").id][0] == pytest.approx(0.4)
+    with pytest.raises(ValueError, match=r"\['floor_fiction'\] are not fields of Hr18Physical"):
+        build_spec(floor_fiction=0.4)
+    with pytest.raises(ValueError, match="floor_friction = -0.4 must be a positive finite number"):
+        build_spec(floor_friction=-0.4)
