@@ -275,8 +275,9 @@ def run_calibrate(args: argparse.Namespace) -> int:
     with Workers(args.jobs or os.cpu_count() or 1, args.scheduler, args.scheduler_timeout) as workers, \
             open_study(out, "calibrate", settings, keys) as study, \
             Progress(console=Console(stderr=True)) as bar:
-        if study.resumed:
-            print(f"resuming {out}: {study.resumed} candidates from its log", file=sys.stderr)
+        resumed = study.resumed
+        if resumed:
+            print(f"resuming {out}: {resumed} candidates from its log", file=sys.stderr)
         for stage in stages:
             params = stage.parameters
             opt = make_optimizer("cmaes", lower=tuple(p.lo for p in params), upper=tuple(p.hi for p in params),
@@ -347,7 +348,8 @@ def run_calibrate(args: argparse.Namespace) -> int:
     (out / "real.yaml").write_text(preset_document("real", spec, "fitted to seed 000's real-robot figures "
                                                    "(amphibot calibrate)", provenance))
     summary = {"targets": targets, "parameters": parameters, "checks": check_results,
-               "findings": findings(best_speeds), "wall_s": wall, "out": str(out.resolve())}
+               "findings": findings(best_speeds), "wall_s": wall, "resumed_units": resumed, "units": len(keys),
+               "out": str(out.resolve())}
     (out / "calibration.json").write_text(json.dumps(summary, indent=1) + "\n")
     _report(out, summary, best_speeds)
     if args.json:
@@ -405,7 +407,9 @@ def _report(out: Path, summary: dict, speeds: dict[str, list[float]]) -> None:
 
     targets, parameters, wall = summary["targets"], summary["parameters"], summary["wall_s"]
     lines = ["# `amphibot calibrate`: the `real` preset", "",
-             f"{wall:.0f} s wall. Targets from seed 000 (sec. VII-A/B): grid maxima and optimum speeds [m/s], "
+             f"{wall:.0f} s wall" + (f" for the {summary['units'] - summary['resumed_units']} of {summary['units']} units "
+                                     "this invocation measured (the others resumed from its log)"
+                                     if summary["resumed_units"] else "") + ". Targets from seed 000 (sec. VII-A/B): grid maxima and optimum speeds [m/s], "
              "the grid's best cell's distance from the seed's optimum [grid cells; within one is no residual].", "",
              "| target | seed | emulator | residual |", "|---|---|---|---|"]
     lines += [f"| {t['name']} | {t['target']:.3f} | {t['value']:.3f} | {t['residual']:+.3f} |" for t in targets]
