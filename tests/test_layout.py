@@ -46,7 +46,7 @@ class Package:
 
 # The one table: every package in src/, its ROS-side modules and a sample of its core.
 PACKAGES: dict[str, Package] = {
-    "lab_core": Package(ros_side=("ros",), core=("robot", "gait", "worlds")),
+    "lab_core": Package(ros_side=("ros",), core=("robot", "robots", "gait", "worlds")),
     "cpg_node": Package(ros_side=("node",), core=("model", "fixed_point", "mcu", "oscillators"), node=True),
     "sim_bridge": Package(ros_side=("node",), core=("robot", "friction", "sim"), node=True),
     "tracker_node": Package(
@@ -58,6 +58,7 @@ PACKAGES: dict[str, Package] = {
         node=True,
     ),
     "viewer_node": Package(ros_side=("node",), core=("scene", "foxglove_link"), node=True),
+    "hr18": Package(ros_side=(), core=("params", "kinematics", "walking", "model", "sim", "controller", "experiment")),
     # The entry script: the graph benchmark and the DDS optimize client are its ROS side.
     "amphibot": Package(
         ros_side=("graph.bench", "graph.dds_probe", "drive", "optimize"),

@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -125,6 +125,7 @@ def walk(
     physical: Hr18Physical | None = None,
     gains: StabilizerGains | None = None,
     warmup_steps: int = 4,
+    on_tick: Callable[[Hr18Sim], None] | None = None,
 ) -> WalkResult:
     """Stand, walk ``step_lengths_m`` (one stride per step [m]) with ``params``, stop, stand 1 s.
 
@@ -134,6 +135,8 @@ def walk(
         physical: the model's physical parameters (None: the defaults).
         gains: the board's stabilizer gains (None: the defaults).
         warmup_steps: steps excluded from ``steady_speed_mps`` (the start's acceleration).
+        on_tick: called with the simulation after every tick (a recorder: videos, snapshot strips);
+            it must not change the simulation.
     """
     if warmup_steps < 0 or warmup_steps >= max(1, len(step_lengths_m)):
         raise ValueError(f"warmup_steps = {warmup_steps} is outside [0, {max(0, len(step_lengths_m) - 1)}]")
@@ -146,6 +149,8 @@ def walk(
     def tick_once() -> None:
         setpoints = board.step(sim.tick, sim.gyro_rad_s(), sim.accel_m_s2())
         sim.step(setpoints)
+        if on_tick is not None:
+            on_tick(sim)
 
     for _ in range(stand_ticks):
         tick_once()
@@ -200,6 +205,7 @@ def run_ramp(
     *,
     physical: Hr18Physical | None = None,
     gains: StabilizerGains | None = None,
+    on_tick: Callable[[Hr18Sim], None] | None = None,
 ) -> RampResult:
     """One experiment of the seed: the speed ramp with ``params``, scored (see the module docstring).
 
@@ -208,8 +214,9 @@ def run_ramp(
         seed: seeds the reading error (``numpy.random.default_rng(seed)``).
         physical: the model's physical parameters (None: the defaults).
         gains: the board's stabilizer gains (None: the defaults).
+        on_tick: as in :func:`walk`.
     """
-    result = walk(params, ramp_step_lengths_m(), physical=physical, gains=gains)
+    result = walk(params, ramp_step_lengths_m(), physical=physical, gains=gains, on_tick=on_tick)
     return RampResult(
         score_m=ramp_score_m(result.distance_m, result.steps_walked, seed),
         distance_m=result.distance_m,

@@ -233,8 +233,6 @@ def write_video(path: Path, world: str, gait: GaitParams, *, seconds: float = 10
                 settle_s: float = 0.0, camera: str = "follow", width: int = 640, height: int = 480,
                 console: Console | None = None, spec: RobotSpec | None = None) -> int:
     """Render ``seconds`` of ``gait`` in ``world`` (after ``settle_s``) to an MP4 at ``path``; returns the frame count."""
-    import imageio_ffmpeg
-
     if camera not in CAMERAS:
         raise ValueError(f"camera = {camera!r}, allowed: {', '.join(CAMERAS)}")
     if not (0.0 < seconds <= SECONDS_MAX_S and FPS_RANGE[0] <= fps <= FPS_RANGE[1]
@@ -247,26 +245,34 @@ def write_video(path: Path, world: str, gait: GaitParams, *, seconds: float = 10
     _check_output(path, VIDEO_SUFFIXES)
     with _progress(console) as progress:
         rec = record(world, gait, [settle_s + i / fps for i in range(n)], progress, spec)
-        stage = Stage(rec.mjcf, width, height)
-        try:
-            fovy = float(stage.model.vis.global_.fovy)
-            fixed = None if camera == "follow" else framing(camera, _trajectory_centres(stage, rec.qpos),
-                                                           width / height, fovy)
-            writer = imageio_ffmpeg.write_frames(str(path), (width, height), fps=fps, codec="libx264",
-                                                 pix_fmt_out="yuv420p", macro_block_size=2, quality=7)
-            writer.send(None)
-            task = progress.add_task(f"rendering {path.name}", total=n)
-            try:
-                for q in rec.qpos:
-                    stage.pose(q)
-                    cam = fixed if fixed is not None else _camera(stage.centres().mean(axis=0), *_FOLLOW)
-                    writer.send(np.ascontiguousarray(stage.render(cam)))
-                    progress.advance(task)
-            finally:
-                writer.close()
-        finally:
-            stage.close()
+        render_video(path, rec, fps=fps, camera=camera, width=width, height=height, progress=progress)
     return n
+
+
+def render_video(path: Path, rec: Recording, *, fps: float, camera: str, width: int, height: int,
+                 progress: Progress) -> None:
+    """Render a recording (any robot's model and its qpos) to an H.264 file at ``path``, one frame per pose."""
+    import imageio_ffmpeg
+
+    stage = Stage(rec.mjcf, width, height)
+    try:
+        fovy = float(stage.model.vis.global_.fovy)
+        fixed = None if camera == "follow" else framing(camera, _trajectory_centres(stage, rec.qpos),
+                                                       width / height, fovy)
+        writer = imageio_ffmpeg.write_frames(str(path), (width, height), fps=fps, codec="libx264",
+                                             pix_fmt_out="yuv420p", macro_block_size=2, quality=7)
+        writer.send(None)
+        task = progress.add_task(f"rendering {path.name}", total=len(rec.qpos))
+        try:
+            for q in rec.qpos:
+                stage.pose(q)
+                cam = fixed if fixed is not None else _camera(stage.centres().mean(axis=0), *_FOLLOW)
+                writer.send(np.ascontiguousarray(stage.render(cam)))
+                progress.advance(task)
+        finally:
+            writer.close()
+    finally:
+        stage.close()
 
 
 def composite(background: NDArray[np.uint8], frames: Sequence[NDArray[np.uint8]],
@@ -304,7 +310,6 @@ def write_snapshots(path: Path, world: str, gait: GaitParams, *, seconds: float 
 
     ``seconds`` None: one period of the gait, rounded up to whole snapshot steps (10 snapshots at 1 Hz).
     """
-    import matplotlib.image
 
     if seconds is None:
         seconds = math.ceil(1.0 / gait.frequency_hz / every_s - 1e-9) * every_s if gait.frequency_hz > 0 else 1.2
@@ -320,21 +325,29 @@ def write_snapshots(path: Path, world: str, gait: GaitParams, *, seconds: float 
     _check_output(path, SNAPSHOT_SUFFIXES)
     with _progress(console) as progress:
         rec = record(world, gait, [settle_s + i * every_s for i in range(n)], progress, spec)
-        stage = Stage(rec.mjcf, width, height)
-        try:
-            cam = framing(camera, _trajectory_centres(stage, rec.qpos), width / height,
-                          float(stage.model.vis.global_.fovy))
-            background = stage.render(cam, robot=False).copy()
-            task = progress.add_task(f"rendering {path.name}", total=n)
-            frames = []
-            for q in rec.qpos:
-                stage.pose(q)
-                frames.append(stage.render(cam).copy())
-                progress.advance(task)
-        finally:
-            stage.close()
-    matplotlib.image.imsave(path, composite(background, frames))
+        render_snapshots(path, rec, camera=camera, width=width, height=height, progress=progress)
     return n
+
+
+def render_snapshots(path: Path, rec: Recording, *, camera: str, width: int, height: int,
+                     progress: Progress) -> None:
+    """Every pose of a recording (any robot's model and its qpos) on one PNG at ``path`` (seed fig. 7 style)."""
+    import matplotlib.image
+
+    stage = Stage(rec.mjcf, width, height)
+    try:
+        cam = framing(camera, _trajectory_centres(stage, rec.qpos), width / height,
+                      float(stage.model.vis.global_.fovy))
+        background = stage.render(cam, robot=False).copy()
+        task = progress.add_task(f"rendering {path.name}", total=len(rec.qpos))
+        frames = []
+        for q in rec.qpos:
+            stage.pose(q)
+            frames.append(stage.render(cam).copy())
+            progress.advance(task)
+    finally:
+        stage.close()
+    matplotlib.image.imsave(path, composite(background, frames))
 
 
 def best_gait_media(folder: Path, world: str, frequency_hz: float, best: dict, *, seconds: float = 6.0,

@@ -34,6 +34,7 @@ from pathlib import Path
 
 from amphibot.argtypes import add_preset_argument, bounded, frequency
 from amphibot.studies.reproduce import (
+    DEFAULT_BUDGET,
     Unit,
     add_grid_arguments,
     add_study_arguments,
@@ -139,6 +140,7 @@ def run_compare(args: argparse.Namespace) -> int:
     if args.rebuild:
         return _rebuild(Path(args.rebuild), args.json)
     optimizers = _optimizer_list(args.optimizers)
+    args.budget = args.budget or DEFAULT_BUDGET
     protocol = args.protocol or WORLD_PROTOCOLS[args.world]
     jobs = args.jobs or os.cpu_count() or 1
     label = f"{args.world}_{args.frequency:g}"

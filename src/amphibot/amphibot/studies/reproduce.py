@@ -32,6 +32,7 @@ written to ``--out``.
 from __future__ import annotations
 
 import argparse
+import importlib
 import itertools
 import json
 import math
@@ -50,6 +51,7 @@ from amphibot.children import die_with_parent
 from amphibot.studies.conditions import CONDITIONS, get_conditions
 from amphibot.studies.study_folder import Study, open_study, read_units
 from amphibot.studies.sweep import GRID_AMPLITUDES_DEG, GRID_PHASE_LAGS
+from lab_core.robots import DEFAULT_ROBOT, ROBOT_NAMES
 from optimizer_node.campaign import MAX_BUDGET
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER
 from sim_bridge.presets import load_preset
@@ -319,8 +321,9 @@ def add_worker_arguments(p: argparse.ArgumentParser) -> None:
 
 def add_study_arguments(p: argparse.ArgumentParser) -> None:
     """--budget and --noise (``amphibot reproduce`` and ``compare``)."""
-    p.add_argument("--budget", type=bounded("--budget", 1, MAX_BUDGET, integer=True), default=DEFAULT_BUDGET,
-                   help=f"max valid evaluations per run (1..{MAX_BUDGET})")
+    p.add_argument("--budget", type=bounded("--budget", 1, MAX_BUDGET, integer=True), default=None,
+                   help=f"max valid evaluations per run (1..{MAX_BUDGET}; default {DEFAULT_BUDGET}; "
+                        "reproduce --robot hr18: experiments in all, default 50)")
     p.add_argument("--noise", type=bounded("--noise", 0.0, 1.0, " m"), default=DEFAULT_NOISE_STD_M,
                    help="tracker noise per axis [m]")
 
@@ -360,15 +363,44 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="rewrite the report of an earlier study from its DIR/units.jsonl (no simulation)")
     p.add_argument("--readme", default=None, metavar="README.md",
                    help="also rewrite the measured block of this README (between its reproduce markers)")
+    p.add_argument("--robot", choices=ROBOT_NAMES, default=DEFAULT_ROBOT,
+                   help="whose study: amphibot (seed 000, the ten conditions; default) or hr18 (seed 002: Algorithm 1 "
+                        "on the speed ramp, --budget 50 by default)")
+    p.add_argument("--no-video", action="store_true", help="--robot hr18: skip the best walk's video and strip")
 
 
+
+
+AMPHIBOT_ONLY = {"--conditions": "conditions", "--preset": "preset", "--rebuild": "rebuild", "--readme": "readme",
+                 "--scheduler": "scheduler", "--list": "list"}
+"""Flags of the AmphiBot's study that another robot's study refuses when given."""
 
 
 def run_reproduce(args: argparse.Namespace) -> int:
+    """The study of ``--robot`` (each robot's own: ``ROBOT_STUDIES``)."""
+    if args.robot != DEFAULT_ROBOT:
+        given = [flag for flag, field in AMPHIBOT_ONLY.items() if getattr(args, field)]
+        if args.mode != "inprocess":
+            given.append("--mode")
+        if given:
+            raise ValueError(f"{', '.join(given)}: the AmphiBot study's (--robot amphibot), not --robot {args.robot}'s")
+    module, function = ROBOT_STUDIES[args.robot].split(":")
+    return getattr(importlib.import_module(module), function)(args)
+
+
+ROBOT_STUDIES: dict[str, str] = {"amphibot": "amphibot.studies.reproduce:run_seed000",
+                                 "hr18": "amphibot.studies.hr18_walk:run_hr18"}
+"""Each robot's reproduction of its seed (``module:function``, imported when it runs)."""
+
+
+def run_seed000(args: argparse.Namespace) -> int:
+    """Seed 000's whole study: the ten conditions' grids and Powell runs, the report beside the seed."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from amphibot.studies.reproduce_report import split_readme, write_report
+
+    args.budget = args.budget or DEFAULT_BUDGET
 
     if args.list:
         for c in CONDITIONS.values():
