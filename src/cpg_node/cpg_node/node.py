@@ -38,6 +38,7 @@ from lab_core.ros import (
     gait_from_msg,
     gait_to_msg,
     ns_from_time,
+    robot_node,
     spin_node,
     time_from_ns,
 )
@@ -451,5 +452,9 @@ class CpgNode(Node):
                     self._publish(tick * TICK_NS, row)
 
 
+NODES = {"amphibot": "cpg_node.node:CpgNode", "hr18": "cpg_node.hr18_node:Hr18BoardNode"}
+"""Each robot's onboard controller (``lab_core.robots``): AmphiBot II's head MCU, HR18's SH7145 board."""
+
+
 def main(args: list[str] | None = None) -> None:
-    spin_node(CpgNode, args)
+    spin_node(lambda: robot_node(NODES, args), args)

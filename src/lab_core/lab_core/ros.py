@@ -8,6 +8,7 @@ time. Only the nodes' ``node.py`` files (and the entry script) import it.
 
 from __future__ import annotations
 
+import importlib
 import math
 import os
 import re
@@ -273,3 +274,31 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> N
         if refused is not None:
             print(configuration_message(os.path.basename(sys.argv[0]) or "node", refused), file=sys.stderr, flush=True)
             raise SystemExit(EXIT_CONFIGURATION)
+
+
+def robot_argument(args: list[str] | None = None) -> str:
+    """The ``robot`` parameter a node is started with (``--ros-args -p robot:=NAME``; default
+    :data:`lab_core.robots.DEFAULT_ROBOT`), read before the node exists: an executable that serves
+    several robots (``cpg_node``, ``sim_bridge``) builds the node of the robot it is given.
+    Raises ValueError for a robot the lab does not hold."""
+    from lab_core.robots import DEFAULT_ROBOT, ROBOT_NAMES
+
+    argv = list(sys.argv if args is None else args)
+    value, in_ros = DEFAULT_ROBOT, False
+    for i, arg in enumerate(argv):
+        if arg == "--ros-args":
+            in_ros = True
+        elif arg == "--":
+            in_ros = False
+        elif in_ros and arg in ("-p", "--param") and i + 1 < len(argv) and argv[i + 1].startswith("robot:="):
+            value = argv[i + 1].split(":=", 1)[1]
+    if value not in ROBOT_NAMES:
+        raise ValueError(f"robot = {value!r}, allowed: {', '.join(ROBOT_NAMES)}")
+    return value
+
+
+def robot_node(nodes: dict[str, str], args: list[str] | None = None) -> Node:
+    """The node of the robot the executable is started with: ``nodes`` maps each robot the lab holds to
+    its node class (``module:Class``, imported only for that robot)."""
+    module, name = nodes[robot_argument(args)].split(":")
+    return getattr(importlib.import_module(module), name)()

@@ -21,7 +21,16 @@ from std_msgs.msg import Header, String
 
 from lab_core.lockstep import SetpointBuffer
 from lab_core.robot import JOINT_NAMES, NS_PER_S, RUN_MODES, TICK_NS
-from lab_core.ros import LATCHED, RELIABLE, SERVICE_QOS, SETPOINT_LIMIT_RAD, batch_from_msg, spin_node, time_from_ns
+from lab_core.ros import (
+    LATCHED,
+    RELIABLE,
+    SERVICE_QOS,
+    SETPOINT_LIMIT_RAD,
+    batch_from_msg,
+    robot_node,
+    spin_node,
+    time_from_ns,
+)
 from lab_core.worlds import WORLD_NAMES
 from sim_bridge.presets import DEFAULT_PRESET, load_preset, preset_names
 from sim_bridge.sim import Simulation
@@ -293,5 +302,9 @@ class SimBridgeNode(Node):
         self._wait()
 
 
+NODES = {"amphibot": "sim_bridge.node:SimBridgeNode", "hr18": "sim_bridge.hr18_node:Hr18BridgeNode"}
+"""Each robot's body (``lab_core.robots``)."""
+
+
 def main(args: list[str] | None = None) -> None:
-    spin_node(SimBridgeNode, args)
+    spin_node(lambda: robot_node(NODES, args), args)

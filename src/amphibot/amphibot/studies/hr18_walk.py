@@ -68,8 +68,9 @@ def _experiment(index: int, x: tuple[float, ...], seed: int) -> dict:
     from hr18.experiment import run_ramp
     from hr18.params import WalkParams
 
+    t0 = time.monotonic()
     r = run_ramp(WalkParams.from_vector(x), seed=experiment_seed(seed, index))
-    return {"index": index, "parameters": list(x), "score_m": r.score_m, "distance_m": r.distance_m, "fell": r.fell,
+    return {"wall_s": time.monotonic() - t0, "index": index, "parameters": list(x), "score_m": r.score_m, "distance_m": r.distance_m, "fell": r.fell,
             "steps_walked": r.steps_walked, "sim_time_s": r.sim_time_s, "lateral_drift_m": r.lateral_drift_m}
 
 
@@ -144,6 +145,7 @@ def run_hr18(args: argparse.Namespace) -> int:
         "held_out": {n: {"parameters": list(sets[n]), "score": ramps[n]["score_m"], "fell": ramps[n]["fell"],
                          "constant_step_speed_mps": speeds[n]["constant_step_speed_mps"]} for n in HELD_OUT},
         "ramp_plan_m": _ramp_plan_m(), "seed_speed_mps": SEED_SPEED_MPS,
+        "experiments_wall_s": sum(e["wall_s"] for e in experiments),
         "out": str(out.resolve()),
     }
     summary["wall_s"] = time.monotonic() - t0
@@ -204,7 +206,8 @@ def _write(out: Path, s: dict) -> None:
     lines = [
         "# Seed 002 reproduced: HR18's walking generator optimized online (kriging + SQP)", "",
         f"`amphibot reproduce --robot hr18`: {len(s['experiments'])} experiments (the first 11 the initial design "
-        f"around p^(ini), +-10 % of each range), seed {s['seed']}; {s['wall_s']:.0f} s wall. One experiment: the "
+        f"around p^(ini), +-10 % of each range), seed {s['seed']}; the experiments took {s['experiments_wall_s']:.0f} s of "
+        "wall time (one after the other, as on the robot). One experiment: the "
         f"speed ramp from standing, 54 steps from 110 to 240 mm (its plan: {s['ramp_plan_m']:.2f} m forward); the "
         "score is the distance covered until the robot stops or falls, read to +-5 cm, 0 for a set that does not "
         "walk forward.", "",
@@ -219,12 +222,14 @@ def _write(out: Path, s: dict) -> None:
                          "yes" if h[n]["fell"] else "no", speed(h[n]["constant_step_speed_mps"])))
     lines.append(row(f"**emulator optimum** (experiment {b['index'] + 1})", b["parameters"], f"{b['score']:.2f}",
                      "yes" if b["fell"] else "no", speed(b["constant_step_speed_mps"])))
-    walked = sum(not e["fell"] and e["score_m"] > 0 for e in s["experiments"])
+    from hr18.params import RAMP_N_STEPS
+
+    walked = sum(not e["fell"] and e["steps_walked"] == RAMP_N_STEPS for e in s["experiments"])
     lines += [
         "", f"The seed's optimized gait walks at {s['seed_speed_mps']:.2f} m/s at a constant step length (sec. 6.3); "
         f"here the optimum walks at {speed(b['constant_step_speed_mps'])} m/s (0.21 m strides, after the ramp's "
-        f"acceleration). Of the {len(s['experiments'])} experiments, {walked} walked the ramp to its end without "
-        "falling.", "",
+        f"acceleration). Of the {len(s['experiments'])} experiments, {walked} walked all {RAMP_N_STEPS} steps of the "
+        f"ramp without falling, {sum(e['fell'] for e in s['experiments'])} fell.", "",
         "![objective per experiment](fig09_objective.png)", "",
         "The best walk, one snapshot per step (side view), and its video `best_walk.mp4`:", "",
         "![best walk](best_walk.png)", "",

@@ -1,0 +1,160 @@
+"""ROS 2 node of the HR18 humanoid's body (seed 002): ``sim_bridge`` with ``robot:=hr18``.
+
+A thin wrapper of :class:`hr18.sim.Hr18Sim` (the model, its position servos with the DC motor's
+torque-speed line, the hip's gyro and accelerometer), paced to the wall clock like the
+AmphiBot's realtime bridge (``sim_bridge.node``): every 10 ms of sim time it holds the last
+``/cpg/setpoints`` for one tick and publishes the state of the new one.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import mujoco
+import numpy as np
+from geometry_msgs.msg import PointStamped, PoseStamped
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import String
+
+from hr18.model import JOINT_NAMES, ROOT_BODY, build_spec
+from hr18.sim import Hr18Sim
+from lab_core.robot import NS_PER_S, TICK_NS
+from lab_core.ros import LATCHED, RELIABLE, time_from_ns
+
+CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+def hr18_setpoints_by_name(names, positions) -> np.ndarray:
+    """The 22 servo goals [rad] of a JointState's ``names`` and ``positions`` in ``hr18.model.JOINT_NAMES``
+    order; raises ValueError naming the field (unknown, repeated or missing joints, non-finite values)."""
+    names, positions = list(names), list(positions)
+    if len(names) != len(positions):
+        raise ValueError(f"name has {len(names)} entries and position {len(positions)}, expected equal lengths")
+    unknown = [n for n in names if n not in JOINT_NAMES]
+    if unknown:
+        raise ValueError(f"name holds unknown joints {unknown}, allowed {list(JOINT_NAMES)}")
+    if len(set(names)) != len(names) or len(names) != len(JOINT_NAMES):
+        raise ValueError(f"name must hold each of the {len(JOINT_NAMES)} HR18 joints once, got {len(names)} names")
+    values = np.asarray(positions, dtype=float)
+    if not np.all(np.isfinite(values)) or np.any(np.abs(values) > math.pi):
+        raise ValueError(f"position must be finite and within +/-pi rad: {positions}")
+    out = np.empty(len(JOINT_NAMES))
+    out[[JOINT_NAMES.index(n) for n in names]] = values
+    return out
+
+
+class Hr18BridgeNode(Node):
+    """MuJoCo HR18 with its position servos; owns sim time (realtime mode).
+
+    Publishes (stamped with the sim time of tick k = k * 10 ms):
+        /sim/description (std_msgs/String, latched): the MJCF of the model (robot and carpet).
+        /clock (rosgraph_msgs/Clock): every tick.
+        /joint_states (sensor_msgs/JointState): the 22 servos' encoders, position rad, velocity rad/s,
+            effort Nm.
+        /sim/imu (sensor_msgs/Imu, frame ``pelvis``): the hip's gyro [rad/s] and accelerometer [m/s^2],
+            what the board samples every 10 ms (no orientation: covariance[0] = -1, REP 145).
+        /sim/led (geometry_msgs/PointStamped, frame ``arena``): the trunk's marker the tracker follows.
+        /sim/head_pose (geometry_msgs/PoseStamped, frame ``arena``): the pelvis.
+    Subscribes:
+        /cpg/setpoints (JointState, rad): the servo goals by joint name (all 22, each once, finite,
+            within +/-pi rad, else rejected with the reason; the servos keep the last good goals).
+    Parameters:
+        robot (hr18), mode (realtime), physics_dt_s (0.002; must divide the 10 ms period),
+        realtime_factor (1.0), watchdog_s (0.1 s of sim time without setpoints: hold and log).
+    """
+
+    def __init__(self) -> None:
+        super().__init__("sim_bridge")
+
+        def d(name, default, text):
+            return self.declare_parameter(name, default, ParameterDescriptor(description=text, read_only=True)).value
+
+        d("robot", "hr18", "the robot this bridge simulates (lab_core.robots)")
+        mode = d("mode", "realtime", "realtime: paced to the wall clock (the HR18 has no lockstep graph yet)")
+        physics_dt = d("physics_dt_s", 0.002, "physics step [s]; must divide the 10 ms control period")
+        self._factor = d("realtime_factor", 1.0, "sim seconds per wall second")
+        self._watchdog_ns = round(d("watchdog_s", 0.1, "hold the last goals after this much sim time without "
+                                                       "setpoints [s]") * NS_PER_S)
+        if mode != "realtime":
+            raise ValueError(f"mode = {mode!r}: robot hr18 runs realtime only (lockstep is the AmphiBot's so far)")
+        if not (math.isfinite(self._factor) and 0.01 <= self._factor <= 100.0):
+            raise ValueError(f"realtime_factor = {self._factor!r}, allowed 0.01..100")
+        self.sim = Hr18Sim(physics_dt_s=physics_dt)
+        self._root_id = mujoco.mj_name2id(self.sim.model, mujoco.mjtObj.mjOBJ_BODY, ROOT_BODY)
+        self._command = self.sim.joint_positions_rad()  # hold the start pose until the board speaks
+        self._last_setpoint_ns = 0
+        self._holding = False
+        self.create_publisher(String, "/sim/description", LATCHED).publish(String(data=build_spec().to_xml()))
+        self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
+        self._joint_pub = self.create_publisher(JointState, "/joint_states", RELIABLE)
+        self._imu_pub = self.create_publisher(Imu, "/sim/imu", RELIABLE)
+        self._led_pub = self.create_publisher(PointStamped, "/sim/led", RELIABLE)
+        self._pose_pub = self.create_publisher(PoseStamped, "/sim/head_pose", RELIABLE)
+        self.create_subscription(JointState, "/cpg/setpoints", self._on_setpoints, RELIABLE)
+        self._wall_start, self._tick_start = time.monotonic(), 0
+        self.create_timer(0.005, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._publish_state()
+        self._publish_imu()
+        self.get_logger().info(f"sim ready: robot=hr18, mode=realtime, physics dt={physics_dt * 1e3:g} ms")
+
+    def _on_setpoints(self, msg: JointState) -> None:
+        try:
+            self._command = hr18_setpoints_by_name(msg.name, msg.position)
+        except ValueError as exc:
+            self.get_logger().warning(f"rejected /cpg/setpoints, the servos keep the last good goals: {exc}",
+                                      throttle_duration_sec=2.0)
+            return
+        self._last_setpoint_ns = self.sim.tick * TICK_NS
+        if self._holding:
+            self._holding = False
+            self.get_logger().info("setpoints are back")
+
+    def _on_timer(self) -> None:
+        target = self._tick_start + int((time.monotonic() - self._wall_start) * self._factor / 0.01)
+        steps = target - self.sim.tick
+        if steps > 10:  # fell far behind (suspended, overloaded): drop the backlog instead of racing
+            self.get_logger().warning(f"sim fell {steps} ticks behind the wall clock; skipping ahead")
+            self._wall_start, self._tick_start, steps = time.monotonic(), self.sim.tick, 1
+        for _ in range(max(0, steps)):
+            if not self._holding and self.sim.tick * TICK_NS - self._last_setpoint_ns > self._watchdog_ns:
+                self._holding = True
+                self.get_logger().warning(f"no /cpg/setpoints (cpg_node) for {self._watchdog_ns / 1e6:.0f} ms of sim "
+                                          f"time at tick {self.sim.tick}: the servos hold the last goals")
+            self.sim.step(self._command)
+            self._publish_imu()  # the board samples every tick
+        if steps > 0:
+            self._publish_state()
+
+    def _publish_state(self) -> None:
+        sim, stamp = self.sim, time_from_ns(self.sim.tick * TICK_NS)
+        self._clock_pub.publish(ClockMsg(clock=stamp))
+        js = JointState(name=list(JOINT_NAMES), position=sim.joint_positions_rad().tolist(),
+                        velocity=sim.joint_velocities_rad_s().tolist(), effort=sim.joint_torques_nm().tolist())
+        js.header.stamp = stamp
+        self._joint_pub.publish(js)
+        led = PointStamped()
+        led.header.stamp, led.header.frame_id = stamp, "arena"
+        led.point.x, led.point.y, led.point.z = (float(v) for v in sim.marker_position())
+        self._led_pub.publish(led)
+        pose = PoseStamped()
+        pose.header.stamp, pose.header.frame_id = stamp, "arena"
+        p, q = pose.pose.position, pose.pose.orientation
+        p.x, p.y, p.z = (float(v) for v in sim.data.xpos[self._root_id])
+        q.w, q.x, q.y, q.z = (float(v) for v in sim.data.xquat[self._root_id])
+        self._pose_pub.publish(pose)
+
+    def _publish_imu(self) -> None:
+        sim = self.sim
+        imu = Imu()
+        imu.header.stamp, imu.header.frame_id = time_from_ns(sim.tick * TICK_NS), "pelvis"
+        imu.orientation_covariance[0] = -1.0
+        w, a = sim.gyro_rad_s(), sim.accel_m_s2()
+        imu.angular_velocity.x, imu.angular_velocity.y, imu.angular_velocity.z = (float(v) for v in w)
+        imu.linear_acceleration.x, imu.linear_acceleration.y, imu.linear_acceleration.z = (float(v) for v in a)
+        self._imu_pub.publish(imu)
