@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
+import time
 
 import pytest
 
-from graph_util import descendants, run_cli, wait_for
+from graph_util import PYTHON, descendants, private_domain_env, processes, run_cli, wait_for
 
 NODES = ("sim_bridge", "cpg_node", "tracker_node", "optimizer_node")
 
@@ -75,6 +77,29 @@ def test_launch_exits_nonzero_naming_a_node_that_died(tmp_path):
     assert f"its log: {logs.relative_to(tmp_path)}/cpg_node.log" in line, line
     assert {p.name for p in logs.iterdir()} == {f"{name}.log" for name in NODES}
     assert "CPG ready" in (logs / "cpg_node.log").read_text(), "the node's own output, not only the prefixed copy"
+
+
+@pytest.mark.graph
+def test_launch_refuses_a_domain_where_a_graph_runs_naming_a_free_one(tmp_path):
+    """Regression (issue 23): a second graph in the domain of a running one talked to it (~180 'bridge waits
+    at tick 16227, the MCU expected tick 807' lines in 15 s). Now one line, exit 1, within 10 s."""
+    env = private_domain_env(40)
+    domain = env["ROS_DOMAIN_ID"]
+    spin = "import rclpy; rclpy.init(); rclpy.spin(rclpy.create_node('cpg_node'))"
+    with processes(tmp_path) as procs:
+        procs.start("cpg_node", [PYTHON, "-c", spin], env=env)
+        wait_for(lambda: "/cpg_node" in subprocess.run(["ros2", "node", "list"], capture_output=True, text=True,
+                                                       env=env, timeout=30).stdout, 30.0, 0.2, "the fake graph node")
+        start = time.monotonic()
+        out = subprocess.run(["amphibot", "launch", "--no-optimizer"], capture_output=True, text=True, env=env,
+                             timeout=30, cwd=tmp_path)
+        took = time.monotonic() - start
+    assert out.returncode == 1 and took < 10.0, (out.returncode, took, out.stderr)
+    [line] = out.stderr.splitlines()
+    assert f"ROS_DOMAIN_ID {domain}" in line and "/cpg_node" in line, line
+    free = re.search(r"ROS_DOMAIN_ID=(\d+) amphibot launch", line)
+    assert free and free.group(1) != domain, line
+    assert not (tmp_path / "runs").exists(), "nothing started"
 
 
 def test_optimize_json_schema_and_run_folder(tmp_path):

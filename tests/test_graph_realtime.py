@@ -11,6 +11,7 @@ import rclpy
 from amphibot_msgs.msg import TrackerObservation
 from geometry_msgs.msg import PointStamped, PoseStamped
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
 
 from graph_util import processes, run_cli, wait_for
 from graph_util import spin_until as wait_spinning
@@ -40,7 +41,31 @@ def test_setpoints_at_100_hz(graph):
     assert 90.0 < rates[-1] < 110.0, out.stdout
 
 
+def test_an_idle_graph_holds_still_and_the_tracker_keeps_seeing_it(graph):
+    """Regression (issue 23): nobody drove the graph, yet the MCU ran its power-on gait and the robot
+    crawled off the arena within ~45 s (observations NaN). Until its first gait the MCU holds still."""
+    rclpy.init()
+    node = rclpy.create_node("idle_probe")
+    qos = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
+    setpoints, poses, observations = [], [], []
+    node.create_subscription(JointState, "/cpg/setpoints", lambda m: setpoints.append(max(map(abs, m.position))), qos)
+    node.create_subscription(PoseStamped, "/sim/head_pose", lambda m: poses.append(m.pose.position.x), qos)
+    node.create_subscription(TrackerObservation, "/tracker/observation", observations.append, qos)
+    try:
+        wait_spinning(node, lambda: len(setpoints) >= 200 and len(poses) >= 20 and len(observations) >= 10, 30.0,
+                      "2 s of setpoints, poses and observations")
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    assert max(setpoints) == 0.0, "holding still: every setpoint 0 rad"
+    assert max(poses) - min(poses) < 1e-3, (min(poses), max(poses))
+    assert all(o.visible and math.isfinite(o.position.x) for o in observations[-5:])
+    assert "holding still until the first gait" in graph.log("cpg_node")
+
+
 def test_robot_crawls_head_first(graph):
+    # the first gait: a parameter set to its default value starts the held MCU too
+    assert run_cli(["ros2", "param", "set", "/cpg_node", "amplitude_deg", "40"]).returncode == 0
     rclpy.init()
     node = rclpy.create_node("crawl_probe")
     poses: list[tuple[float, float]] = []

@@ -60,7 +60,7 @@ PACKAGES: dict[str, Package] = {
     "viewer_node": Package(ros_side=("node",), core=("scene", "foxglove_link"), node=True),
     # The entry script: the graph benchmark and the DDS optimize client are its ROS side.
     "amphibot": Package(
-        ros_side=("graph.bench", "graph.dds_probe", "drive", "optimize"),
+        ros_side=("graph.bench", "graph.dds_probe", "graph.domain", "drive", "optimize"),
         core=("argtypes", "children", "cli", "graph.launch", "graph.record", "inprocess", "report", "media.video",
               "studies.fitting", "studies.reproduce", "studies.sweep"),
     ),

@@ -108,6 +108,11 @@ def _add_preset_argument(p: argparse.ArgumentParser) -> None:
 
 
 def _launch(args: argparse.Namespace) -> int:
+    from amphibot.graph.domain import refusal, survey
+
+    if (line := refusal(survey(tuple(s.name for s in graph_specs(args.mode, viewer=True))))) is not None:
+        print(f"amphibot launch: error: {line}", file=sys.stderr, flush=True)
+        return 1
     specs = graph_specs(args.mode, args.world, args.tracker, optimizer=not args.no_optimizer, viewer=args.viewer,
                         foxglove_port=-1 if args.foxglove is None else args.foxglove, link=_link_parameters(args),
                         extra={"sim_bridge": {"preset": args.preset}} if args.preset != "sim" else None)

@@ -10,6 +10,13 @@ whenever it arrived before) and that the in-process runner shares.
 ``step_ticks`` computes a run of ticks at once, bit for bit as ``step`` tick by
 tick: with the fixed-point integrator, one call of the C firmware per stretch
 of ticks between two gait changes.
+
+``hold_until_gait`` (the CPG node's default): the real robot waits for its radio. An MCU that
+powers on with nothing received holds still: it runs its power-on gait with zero amplitudes
+(``held``), whose setpoints are exactly 0 rad, until the first gait arrives, which then grows
+from zero as any amplitude change does. An MCU that has a gait in its inbox at its first tick
+(every study sends its first gait before the first tick is computed) powers on as without the
+hold, so no study result changes.
 """
 
 from __future__ import annotations
@@ -61,12 +68,18 @@ class Change:
     next_tick: int
 
 
+def held(gait: GaitParams) -> GaitParams:
+    """``gait`` with zero amplitudes: the oscillators keep their phases, every setpoint is 0 rad."""
+    return gait.with_changes(amplitude_left_rad=0.0, amplitude_right_rad=0.0)
+
+
 class HeadMcu:
     """One CPG integrator plus the inbox of pending gaits (times in integer ns of sim time)."""
 
     def __init__(self, gait: GaitParams, integrator: Integrator = "fixed_point",
-                 oscillator: str | OscillatorConfig = "phase") -> None:
-        """``oscillator``: ``phase`` (seed 000's model, either integrator) or one of seed 001's models
+                 oscillator: str | OscillatorConfig = "phase", hold_until_gait: bool = False) -> None:
+        """``hold_until_gait``: power on held still unless a gait was received (module docstring).
+        ``oscillator``: ``phase`` (seed 000's model, either integrator) or one of seed 001's models
         (:mod:`cpg_node.oscillators`; a name runs its defaults, an ``OscillatorConfig`` fitted values).
         The integer arithmetic exists for ``phase`` only: the seed 001 models run float64 Euler
         whatever ``integrator`` says, and ``integrator_name`` is then ``float64``."""
@@ -85,6 +98,7 @@ class HeadMcu:
         self._inbox: list[tuple[int, GaitParams, bool]] = []
         self._next_due: float = _NEVER  # the earliest not_before_ns in the inbox
         self._booted = False
+        self._hold = bool(hold_until_gait)
         self.on_apply: Callable[[int, GaitParams, bool], None] | None = None
         """Called as ``on_apply(tick_ns, gait, restart)`` when a gait starts running: at the first tick
         (the power-on gait, ``restart`` True) and at each tick where a received gait is applied. The
@@ -134,7 +148,7 @@ class HeadMcu:
             return None
         tick = ticks[0]
         applied = [(g, r) for t, g, r in self._inbox if t <= tick * TICK_NS]
-        gait = applied[-1][0] if applied else self._cpg.params
+        gait = applied[-1][0] if applied else self._power_on_gait() if not self._booted else self._cpg.params
         restart = not self._booted or any(r for _, r in applied)
         return Change(tick, gait, restart, ticks[1] if len(ticks) > 1 else stop)
 
@@ -191,10 +205,18 @@ class HeadMcu:
             if self.on_apply is not None:
                 self.on_apply(now_ns, gait, restart)
 
+    def _power_on_gait(self) -> GaitParams:
+        """What the first tick runs: the constructor's gait, or with the hold and an empty inbox, it held."""
+        gait = self._cpg.params
+        return held(gait) if self._hold and not self._inbox else gait
+
     def _boot(self, now_ns: int) -> None:
         self._booted = True
+        gait = self._power_on_gait()
+        if gait != self._cpg.params:
+            self._cpg.set_params(gait)  # same phase lag: the power-on state (the wave) is the same
         if self.on_apply is not None:
-            self.on_apply(now_ns, self._cpg.params, True)
+            self.on_apply(now_ns, gait, True)
 
     def _float_step(self) -> np.ndarray:
         self._cpg.step()

@@ -105,6 +105,10 @@ class CpgNode(Node):
         /sim/tick (amphibot_msgs/SimTick): lockstep without the tracker as a participant: where
             the bridge waits.
     Parameters:
+        hold_until_gait (true): power on held still, every setpoint 0 rad, until a gait arrives (a /gait
+        or a gait parameter set), as the robot waits for its radio; /cpg/gait reports the held gait
+        (the power-on gait with zero amplitudes). A gait received before the first tick (every
+        study's) powers on as without the hold.
         mode (realtime|lockstep), integrator (fixed_point|float64), oscillator (phase|van_der_pol|
         rayleigh|duffing|matsuoka: the CPG model, seed 001's with their defaults; they run float64
         Euler whatever the integrator), lockstep_participants (node
@@ -141,6 +145,11 @@ class CpgNode(Node):
             "phase",
             ParameterDescriptor(description=f"CPG model: {', '.join(OSCILLATOR_NAMES)} (phase: seed 000's; "
                                 "the others seed 001's, float64 Euler)", read_only=True),
+        ).value
+        hold = d(
+            "hold_until_gait", True,
+            ParameterDescriptor(description="power on held still (every setpoint 0 rad) until the first gait "
+                                "arrives, by radio or as a parameter, as the robot waits for its radio", read_only=True),
         ).value
         participants = d(
             "lockstep_participants", [""],
@@ -192,7 +201,7 @@ class CpgNode(Node):
             raise ValueError(f"integrator = {integrator!r}, allowed: {', '.join(INTEGRATORS)}")
         oscillator = validate_oscillator(oscillator)
         self._mcu = HeadMcu(gait_from_values({n: self.get_parameter(n).value for n in GAIT_PARAMS}), integrator,
-                            oscillator)
+                            oscillator, hold_until_gait=bool(hold))
         self._lock = threading.Lock()  # the inbox is shared with the realtime thread
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -205,7 +214,9 @@ class CpgNode(Node):
         self._link = link
         self._radio = RadioInbox(link, lockstep=self._lockstep)
         self._in_flight = DelayQueue()  # realtime: copies on their way (wall-clock delays)
-        self._commanded = self._mcu.gait  # the gait given to the MCU last (by radio or by the parameters)
+        # the gait given to the MCU last (by radio or by the parameters); holding, none yet, so that
+        # setting a parameter to its default starts the robot too
+        self._commanded: GaitParams | None = None if hold else self._mcu.gait
         if mode == "realtime" and not link.perfect:
             self.create_timer(LINK_TIMER_S, self._on_link_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._pub = self.create_publisher(JointState, "/cpg/setpoints", RELIABLE)
@@ -239,7 +250,8 @@ class CpgNode(Node):
                                f"integrator={self._mcu.integrator_name}, gait={self._mcu.gait}"
                                + (f", lockstep participants={sorted(self._gate.participants) or 'none'}"
                                   if mode == "lockstep" else "")
-                               + ("" if link.perfect else f", radio link: {link.describe()}"))
+                               + ("" if link.perfect else f", radio link: {link.describe()}")
+                               + (", holding still until the first gait (hold_until_gait)" if hold else ""))
 
     # --- gait updates -------------------------------------------------------------
     def _accept(self, gait: GaitParams, not_before_ns: int, restart: bool = False) -> None:
@@ -277,7 +289,7 @@ class CpgNode(Node):
         if not any(p.name in GAIT_PARAMS for p in params):
             return
         gait = self._gait_of([])
-        if _same_gait(gait, self._commanded):
+        if self._commanded is not None and _same_gait(gait, self._commanded):
             return
         self._accept(gait, 0)
         self._radio.accepted(None)  # the operator changed the gait: the same /gait again is a new command
