@@ -31,8 +31,10 @@ def _record_lockstep_led(tmp_path, ticks: int = TICKS) -> dict[int, tuple[float,
     """
     with processes(tmp_path) as procs:
         procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "mode:=lockstep"])
+        # the power-on gait from tick 0, as the in-process lab runs it (nobody sends a gait here; a
+        # held MCU would stand still: cpg_node.mcu, hold_until_gait)
         procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "mode:=lockstep",
-                                 "-p", "lockstep_participants:=[tracker_node, recorder]"])
+                                 "-p", "lockstep_participants:=[tracker_node, recorder]", "-p", "hold_until_gait:=false"])
         procs.start("tracker_node", ["ros2", "run", "tracker_node", "tracker_node", "--ros-args",
                                      "-p", "lockstep:=true"])
         rclpy.init()

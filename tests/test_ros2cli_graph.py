@@ -20,7 +20,7 @@ import pytest
 import yaml
 from ros2cli_check import SKIP_REASON, is_ours
 
-from graph_util import PYTHON, REPO, processes
+from graph_util import PYTHON, REPO, private_domain_env, processes
 
 # Linux-safe ids are 0-101 and 215-232 (others can collide with ephemeral ports); the session's
 # conftest takes 1-101, so this module takes 215-232.
@@ -341,3 +341,22 @@ def test_hz_measures_20_hz(calls):
     rate, window = reports[-1]
     assert float(rate) == pytest.approx(20.0, rel=0.2)
     assert int(window) == 40
+
+
+@pytest.mark.graph
+def test_node_list_shows_nodes_that_share_a_name_and_warns_as_ros2node_does(tmp_path):
+    """Regression (issue 23): two graphs in one domain showed 4 names; ros2cli lists each node and warns."""
+    env = private_domain_env(42)
+    spin = "import rclpy; rclpy.init(); rclpy.spin(rclpy.create_node('twin'))"
+    with processes(tmp_path) as procs:
+        for i in range(2):
+            procs.start(f"twin{i}", [PYTHON, "-c", spin], env=env)
+        out = None
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline:
+            out = subprocess.run(["ros2", "node", "list"], capture_output=True, text=True, env=env, timeout=30)
+            if out.stdout.split().count("/twin") == 2:
+                break
+    assert out.stdout.splitlines() == ["/twin", "/twin"], out
+    assert out.stderr.strip() == ("WARNING: Be aware that there are nodes in the graph that share an exact name, "
+                                  "which can have unintended side effects."), out.stderr

@@ -118,6 +118,16 @@ class GraphSnapshot(NamedTuple):
     coming and going all the time) are left out, so that a busy shell cannot keep a
     listing from settling, nor make it stop before the real nodes are known.
     """
+    duplicates: tuple[str, ...] = ()
+    """A name once for each further node that has it (two graphs in one domain): with :attr:`nodes`,
+    every node; sorted."""
+
+    @property
+    def settled_view(self) -> tuple:
+        """What a listing shows, hidden nodes left out: the non-hidden nodes with their endpoints,
+        and how many nodes share each name. Discovery goes on while it changes: the quiet window
+        of :func:`settle` watches it."""
+        return self.visible, self.duplicates
 
     @property
     def complete(self) -> bool:
@@ -182,12 +192,12 @@ def _topic_state(node: Node, name: str, types: list[str]) -> TopicState:
 def snapshot(node: Node) -> GraphSnapshot:
     """Read the node's current view of the graph."""
     own = node.get_fully_qualified_name()
-    nodes = frozenset(
-        name for name in (full_node_name(ns, n) for n, ns in node.get_node_names_and_namespaces()) if name != own
-    )
+    names = [name for name in (full_node_name(ns, n) for n, ns in node.get_node_names_and_namespaces()) if name != own]
+    nodes = frozenset(names)
+    duplicates = tuple(sorted(n for n in nodes for _ in range(names.count(n) - 1)))
     topics = frozenset(_topic_state(node, name, types) for name, types in node.get_topic_names_and_types())
     services = _names_and_types(node.get_service_names_and_types())
-    return GraphSnapshot(nodes, topics, services, _visible_nodes(node, nodes))
+    return GraphSnapshot(nodes, topics, services, _visible_nodes(node, nodes), duplicates)
 
 
 def settle(
@@ -201,18 +211,22 @@ def settle(
 
     Returns once `until(snapshot)` holds (or, without `until`, once a non-hidden node is
     known), every endpoint is known by node (unless `by_node` is False: a subscriber
-    needs only the topic's type and QoS), and the non-hidden nodes and their endpoints
-    have not changed for `quiet_s` seconds; at the latest after `args.spin_time` seconds,
-    whatever the graph looks like then.
+    needs only the topic's type and QoS), and what a listing shows (the non-hidden nodes,
+    their endpoints and how many nodes share each name: :attr:`GraphSnapshot.settled_view`)
+    has not changed for `quiet_s` seconds; at the latest after `args.spin_time` seconds,
+    whatever the graph looks like then. A second graph in the domain, whose nodes have the
+    first one's names and endpoints, so keeps the wait going while it is being discovered
+    (by name alone it changed nothing, and a listing stopped on a part of it).
     """
     start = time.monotonic()
-    last = snapshot(node).visible
+    last = snapshot(node).settled_view
     changed_at = start
     while True:
         now = time.monotonic()
         current = snapshot(node)
-        if current.visible != last:
-            last, changed_at = current.visible, now
+        view = current.settled_view
+        if view != last:
+            last, changed_at = view, now
         ready = (current.complete or not by_node) and (until(current) if until is not None else bool(current.visible))
         if (ready and now - changed_at >= quiet_s) or now - start >= args.spin_time:
             return current

@@ -10,14 +10,23 @@ from rclpy.action import get_action_client_names_and_types_by_node, get_action_s
 from amphibot_ros2cli.graph import add_node_arguments, cli_node, is_hidden, require_node, settle, split_node_name
 
 
+DUPLICATE_WARNING = ("WARNING: Be aware that there are nodes in the graph that share an exact name, which can have "
+                     "unintended side effects.")
+"""ros2node's words for two nodes of one name (two graphs in one domain)."""
+
+
 def _list(args: argparse.Namespace) -> None:
     with cli_node(args) as node:
         graph = settle(node, args)
-    names = sorted(n for n in graph.nodes if args.all or not is_hidden(n))
+    # as ros2node lists them: every node, one line each, duplicates included
+    names = sorted([n for n in graph.nodes if args.all or not is_hidden(n)]
+                   + [n for n in graph.duplicates if args.all or not is_hidden(n)])
     if args.count_nodes:
         print(len(names))
     elif names:
         print(*names, sep="\n")
+    if graph.duplicates:
+        print(DUPLICATE_WARNING, file=sys.stderr)
 
 
 def _print_names_and_types(entries: list[tuple[str, list[str]]], include_hidden: bool) -> None:

@@ -201,3 +201,13 @@ def test_help_run_pkg_and_interface_do_not_import_rclpy():
         "sys.exit('rclpy' in sys.modules)"
     )
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+def test_a_second_node_of_the_same_name_keeps_a_listing_waiting_and_is_counted(clock):
+    """Regression (issue 23): with two graphs in one domain `ros2 topic list -t` gave 6, 12, then 17 topics on
+    three calls and `ros2 node list` hid the duplicates: the quiet window watched the per-node view only,
+    which a second node of the same name with the same endpoints does not change."""
+    node = FakeNode(clock, [(0.3, "a", "/a"), (0.6, "a", "/a")])
+    snap = settle(node, ARGS)
+    assert 0.6 + QUIET_S <= clock.now < 0.6 + QUIET_S + 0.2
+    assert snap.duplicates == ("/a",) and snap.publisher_count("/a") == 2
