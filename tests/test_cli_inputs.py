@@ -128,6 +128,13 @@ def test_a_start_point_outside_the_search_box_is_refused_before_the_run(tmp_path
     assert list(tmp_path.iterdir()) == []
 
 
+def test_the_search_box_says_why_it_is_narrower_than_a_gaits_range(tmp_path, capsys):
+    """Regression (issue 23): the box allowed 60 deg while gaits up to ~80 deg were accepted, unexplained."""
+    line = refused([*INPROCESS, "--out", str(tmp_path), "--start", "70,0.75,1"], capsys)
+    assert "A = 70 deg is outside the search box 0..60 deg (the seed's search box" in line, line
+    assert f"gaits up to {float(A_MAX_DEG):.1f} deg" in line, line
+
+
 # --- case 15: an optimization over a radio that loses everything ---------------------------------------
 def test_optimize_refuses_a_link_that_loses_every_copy(tmp_path, capsys):
     line = refused([*INPROCESS, "--out", str(tmp_path), "--link-loss", "1.0"], capsys)

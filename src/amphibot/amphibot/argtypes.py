@@ -94,10 +94,11 @@ def even_pixels(flag: str, lo: int, hi: int) -> Callable[[str], int]:
 _POINT = (("A", " deg"), ("Phi", " cycles"), ("alpha_1", ""))
 
 
-def gait_point(flag: str, example: str, box, where: str) -> Callable[[str], tuple[float, float, float]]:
+def gait_point(flag: str, example: str, box, where: str, why: str = "") -> Callable[[str], tuple[float, float, float]]:
     """An argparse type: 'A_DEG,PHI,ALPHA1' -> (A rad, Phi cycles, alpha_1), each inside ``box`` (rad, cycles, 1).
 
-    ``where`` names the box in the error (``the search box``); A's edges are written in degrees.
+    ``where`` names the box in the error (``the search box``); A's edges are written in degrees;
+    ``why`` is appended (why this box and not another).
     """
     def parse(text: str) -> tuple[float, float, float]:
         try:
@@ -109,7 +110,7 @@ def gait_point(flag: str, example: str, box, where: str) -> Callable[[str], tupl
             if not lo <= value <= hi:  # NaN fails too
                 shown = (_degrees(lo, upper=False), _degrees(hi, upper=True)) if name == "A" else (f"{lo:g}", f"{hi:g}")
                 raise argparse.ArgumentTypeError(f"{flag} {text!r}: {name} = {typed:g}{unit} is outside {where} "
-                                                 f"{shown[0]}..{shown[1]}{unit}")
+                                                 f"{shown[0]}..{shown[1]}{unit}{why}")
         return point
 
     return parse

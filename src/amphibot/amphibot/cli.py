@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import re
 import sys
 import time
@@ -53,7 +54,11 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"amphibot: error: {message} (usage: {self.prog} -h)\n")
 
 
-_start_point = gait_point("--start", "30,0.75,0.5", SEARCH_BOX, "the search box")
+SEARCH_BOX_WHY = (f" (the seed's search box around its grid, A 10..60 deg; the robot runs gaits up to "
+                  f"{math.degrees(GAIT_BOX[0][1]):.1f} deg, the servos' range, but the optimizers search where "
+                  "the seed did)")
+"""Why the optimizers' box is narrower than what a gait may be."""
+_start_point = gait_point("--start", "30,0.75,0.5", SEARCH_BOX, "the search box", SEARCH_BOX_WHY)
 _gait = gait_point("--gait", "33,0.75,0.88", GAIT_BOX, "a gait's range")
 
 
@@ -214,7 +219,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--budget", type=bounded("--budget", 0, MAX_BUDGET, integer=True), default=0,
                    help=f"max valid evaluations, 0..{MAX_BUDGET} (0: the optimizer's default)")
     p.add_argument("--start", type=_start_point, default=None, metavar="A_DEG,PHI,ALPHA1",
-                   help="Powell's start point (default: the seed's centre point 30,0.75,0.5)")
+                   help="the optimizer's start point, inside the search box A 0..60 deg, Phi 0..1.5, alpha_1 0..1 "
+                        "(the seed's; gaits up to 80.2 deg run, e.g. with --gait or ros2 param, but are not "
+                        "searched) (default: the seed's centre point 30,0.75,0.5)")
     p.add_argument("--protocol-settings", default="", metavar="NAME=NUMBER,...",
                    help="protocol settings over the world's defaults for a new run, e.g. settle_s=2,measure_s=4 "
                         "(a resumed run keeps its stored ones)")

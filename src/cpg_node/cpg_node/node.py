@@ -55,11 +55,24 @@ LINK_TIMER_S = 0.005
 
 
 def gait_from_values(v: dict[str, float]) -> GaitParams:
-    """Gait from the operator parameters; turn = (A_L - A_R) / (A_L + A_R) in [-1, 1]."""
+    """Gait from the operator parameters; turn = (A_L - A_R) / (A_L + A_R) in [-1, 1].
+
+    The parameters are checked in their own units (degrees, as the operator typed them) before
+    the gait's sides are: a side A/2 (1 + |turn|) beyond its bound is named in degrees too.
+    """
     turn = v["turn"]
     if not (math.isfinite(turn) and -1.0 <= turn <= 1.0):
         raise ValueError(f"turn = {turn!r} is out of range, allowed -1 <= turn <= 1")
-    a = math.radians(v["amplitude_deg"])
+    a_deg = v["amplitude_deg"]
+    side_max_deg = math.degrees(AMPLITUDE_SIDE_MAX_RAD)
+    if not (math.isfinite(a_deg) and 0.0 <= a_deg <= 2 * side_max_deg):
+        raise ValueError(f"amplitude_deg = {a_deg!r} is out of range, allowed 0 <= amplitude_deg <= "
+                         f"{2 * side_max_deg:g} deg")
+    if a_deg / 2 * (1 + abs(turn)) > side_max_deg:
+        raise ValueError(f"amplitude_deg = {a_deg:g} with turn = {turn:g} puts one side at "
+                         f"{a_deg / 2 * (1 + abs(turn)):g} deg, allowed at most {side_max_deg:g} deg a side: "
+                         f"amplitude_deg <= {2 * side_max_deg / (1 + abs(turn)):g} deg at this turn")
+    a = math.radians(a_deg)
     return GaitParams(
         v["frequency_hz"], a / 2 * (1 + turn), a / 2 * (1 - turn), v["phase_lag_cycles"], v["amplitude_gain"]
     )
