@@ -135,3 +135,45 @@ def test_realtime_optimization_with_the_camera_tracker(tmp_path):
     assert 0.1 < summary["best"]["speed_mps"] < 1.0
     # realtime: the 13 s evaluation took about 13 s of wall time
     assert summary["wall_s"] > 12.0
+
+
+def test_the_runs_sim_seconds_are_its_duration_not_the_clock_at_its_end():
+    """Regression (issue 23): "133 s sim" was the graph's sim clock at the end of an --attach run."""
+    from amphibot.report import Row, run_duration_s, summary
+
+    rows = [Row(0, 0, 0.5, 0.75, 0.5, 0.3, False, "", 113.0, 100.0), Row(1, 0, 0.6, 0.75, 0.5, 0.35, False, "", 133.0,
+                                                                        113.0)]
+    assert run_duration_s(rows) == 33.0 and summary(rows)["sim_s"] == 33.0
+    old = [Row(0, 0, 0.5, 0.75, 0.5, 0.3, False, "", 13.0)]  # a folder written before the send time was kept
+    assert run_duration_s(old) == 13.0
+
+
+def _commands(parser, path=("amphibot",)):
+    import argparse
+
+    yield path, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _commands(sub, (*path, name))
+
+
+def test_every_option_has_help_and_help_shows_the_defaults():
+    """Regression (issue 23): `--help` showed no defaults and `launch --mode` had no help text."""
+    import argparse
+
+    from amphibot.cli import build_parser
+
+    for path, parser in _commands(build_parser()):
+        text = " ".join(parser.format_help().split())
+        for action in parser._actions:
+            if isinstance(action, (argparse._HelpAction, argparse._SubParsersAction)):
+                continue
+            assert action.help, f"{' '.join(path)} {action.option_strings or action.dest}: no help text"
+            if action.option_strings and action.default not in (None, False, ""):
+                flag = action.option_strings[-1]
+                entry = " ".join(parser._get_formatter()._format_action(action).split())
+                assert "default" in entry, f"{' '.join(path)} {flag}: the help shows no default ({entry})"
+        assert text
+    launch = " ".join(build_parser()._subparsers._group_actions[0].choices["launch"].format_help().split())
+    assert "lockstep: deterministic" in launch and "(default: realtime)" in launch

@@ -444,6 +444,11 @@ def test_a_realtime_tracker_that_dies_voids_the_evaluation_and_the_bound_ends_th
     assert "/tracker/observation" in summary["message"] and "resume" in summary["message"]
     assert took < 5.0 + 10.0, took
     assert _run_row(store, "rt")[1] == 0, "unfinished in the store: resumable"
+    # Regression (issue 23): an --attach run said "mode": "lockstep" (the flag's default) and its sim
+    # seconds were the graph's clock at the end, not how long the run took.
+    assert summary["mode"] == "realtime" and summary["attached"] is True, summary
+    first_sent, last_end = min(r[7] for r in rows), max(r[8] for r in rows)
+    assert first_sent > 0 and summary["sim_s"] == pytest.approx(last_end - first_sent, abs=1e-6), (summary, rows)
 
 
 def test_amphibot_optimize_names_a_node_that_died_in_one_line(tmp_path):

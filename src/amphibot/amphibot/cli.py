@@ -46,8 +46,27 @@ SEARCH_BOX = tuple(zip(DEFAULT_LOWER, DEFAULT_UPPER, strict=True))
 """The optimizers' search box (A rad, Phi cycles, alpha_1): where a start point must lie."""
 
 
+TRACKER_HELP = "head: the head's position from the sim (cheap); camera: the overhead camera's LED tracking"
+
+
+class _Help(argparse.HelpFormatter):
+    """Help that shows each option's default, unless its text already says it or there is none to show."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (action.option_strings and "default" not in text and default not in (None, False, "", argparse.SUPPRESS)
+                and not isinstance(action, argparse._HelpAction)):
+            text += " (default: %(default)s)"
+        return text
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse whose errors are one line, ``amphibot: error: ...``, the usage a ``-h`` away."""
+    """argparse whose errors are one line, ``amphibot: error: ...``, the usage a ``-h`` away; help with defaults."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", _Help)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):
         message = re.sub(r"^argument [^:]+: (?=-)", "", message)  # the types' messages start with their flag
@@ -174,7 +193,7 @@ def _add_gait_arguments(p: argparse.ArgumentParser, settle_s: float, suffixes: t
                         size: tuple[int, int]) -> None:
     from amphibot.media.video import IMAGE_RANGE_PX, SECONDS_MAX_S
 
-    p.add_argument("--world", choices=WORLD_NAMES, default="flat")
+    p.add_argument("--world", choices=WORLD_NAMES, default="flat", help="the world: the robot's ground or water and its arena (README: Worlds)")
     p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--gait", type=_gait, required=True, metavar="A_DEG,PHI,ALPHA1",
                    help="the gait: amplitude A [deg], phase lag Phi [cycles], head amplitude gain alpha_1")
@@ -192,10 +211,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("launch", help="start the four nodes (Ctrl-C stops them all)")
-    p.add_argument("--mode", choices=RUN_MODES, default="realtime")
+    p.add_argument("--mode", choices=RUN_MODES, default="realtime",
+                   help="realtime: sim time paced to the wall clock, the CPG on its own 10 ms loop; lockstep: "
+                        "deterministic, as fast as the nodes answer")
     _add_preset_argument(p)
-    p.add_argument("--world", choices=WORLD_NAMES, default="flat")
-    p.add_argument("--tracker", choices=TRACKERS, default="head")
+    p.add_argument("--world", choices=WORLD_NAMES, default="flat", help="the world: the robot's ground or water and its arena (README: Worlds)")
+    p.add_argument("--tracker", choices=TRACKERS, default="head", help=TRACKER_HELP)
     p.add_argument("--no-optimizer", action="store_true", help="start only the sim bridge, CPG and tracker")
     p.add_argument("--viewer", action="store_true", help="start the viewer node too (/tf, /viewer/markers)")
     p.add_argument("--foxglove", type=bounded("--foxglove", 0, 65535, integer=True, why=" (a TCP port; 0: any free one)"), nargs="?", const=8765, default=None, metavar="PORT",
@@ -208,11 +229,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_launch)
 
     p = sub.add_parser("optimize", help="run one online gait optimization")
-    p.add_argument("--world", choices=WORLD_NAMES, default="flat")
+    p.add_argument("--world", choices=WORLD_NAMES, default="flat", help="the world: the robot's ground or water and its arena (README: Worlds)")
     _add_preset_argument(p)
     p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
-    p.add_argument("--optimizer", choices=OPTIMIZER_NAMES, default="powell")
-    p.add_argument("--mode", choices=("lockstep", "realtime", "inprocess"), default="lockstep")
+    p.add_argument("--optimizer", choices=OPTIMIZER_NAMES, default="powell",
+                   help="powell (the seed's), grid (its 36 cells), genetic, kriging, cmaes, bayes")
+    p.add_argument("--mode", choices=("lockstep", "realtime", "inprocess"), default="lockstep",
+                   help="lockstep: the four-node graph, deterministic; realtime: the graph paced to the wall "
+                        "clock; inprocess: the same core objects in one process, no DDS (same numbers as lockstep)")
     p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None,
                    help="evaluation protocol (default: swim in water and ground_to_water, online elsewhere; "
                         "simulation: the seed's simulated protocol, from the start pose, never voided)")
@@ -228,7 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=seed, default=0, help="tracker noise seed")
     p.add_argument("--noise", type=bounded("--noise", 0.0, 1.0, " m"), default=0.0,
                    help="tracker noise per axis [m], 0..1")
-    p.add_argument("--tracker", choices=TRACKERS, default="head")
+    p.add_argument("--tracker", choices=TRACKERS, default="head", help=TRACKER_HELP)
     p.add_argument("--attach", action="store_true", help="drive a graph started by `amphibot launch`")
     p.add_argument("--run-id", default="", help="resume this run (or name a new one)")
     p.add_argument("--out", default="runs", help="folder for run folders")
@@ -242,14 +266,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_optimize)
 
     p = sub.add_parser("sweep", help="the seed's systematic grid through the in-process runner")
-    p.add_argument("--world", choices=WORLD_NAMES, default="flat")
+    p.add_argument("--world", choices=WORLD_NAMES, default="flat", help="the world: the robot's ground or water and its arena (README: Worlds)")
     p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
-    p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None)
+    p.add_argument("--protocol", choices=PROTOCOL_NAMES, default=None,
+                   help="evaluation protocol of each cell (default: the world's: swim in water, online elsewhere)")
     p.add_argument("--jobs", type=jobs, default=0,
                    help="parallel processes (0: one per core)")
     p.add_argument("--overlay", default=None, help="run folder whose evaluations are drawn on the heatmap")
     p.add_argument("--out", default="runs", help="folder for the sweep folder")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.set_defaults(func=_lazy("amphibot.studies.sweep:run_sweep"))
 
     _module_command(sub, "reproduce", "amphibot.studies.reproduce",
@@ -262,7 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "fit the real preset to the seed's real-robot figures (CMA-ES, in stages)")
 
     p = sub.add_parser("bench", help="speed and accuracy ratios measured side by side")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print the ratios as one JSON object")
     p.add_argument("--seconds", type=bounded("--seconds", 0.0, 3600.0, " s", above_lo=True, symbol="S"), default=60.0,
                    help="length of the realtime and fixed-point runs [s]")
     p.set_defaults(func=_lazy("amphibot.graph.bench:run_bench"))
@@ -295,7 +320,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_gait_arguments(p, settle_s=0.0, suffixes=VIDEO_SUFFIXES, size=(640, 480))
     p.add_argument("--seconds", type=bounded("--seconds", 0.0, SECONDS_MAX_S, " s", above_lo=True, symbol="S"),
                    default=10.0, help="length of the clip [s of sim time]")
-    p.add_argument("--camera", choices=CAMERAS, default="follow")
+    p.add_argument("--camera", choices=CAMERAS, default="follow",
+                   help="top/side: a fixed camera framing the whole clip; follow: tracks the body")
     p.add_argument("--fps", type=bounded("--fps", *FPS_RANGE), default=30.0, help="frames per second of sim time")
     p.set_defaults(func=_lazy("amphibot.media.video:run_video"))
 
@@ -305,7 +331,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="span of the snapshots [s] (default: one gait period)")
     p.add_argument("--every", type=bounded("--every", *EVERY_RANGE_S, " s"), default=SNAPSHOT_EVERY_S,
                    help="time between snapshots [s]")
-    p.add_argument("--camera", choices=SNAPSHOT_CAMERAS, default="top")
+    p.add_argument("--camera", choices=SNAPSHOT_CAMERAS, default="top", help="the fixed camera every snapshot is taken from")
     p.set_defaults(func=_lazy("amphibot.media.video:run_snapshots"))
     return ap
 

@@ -116,9 +116,11 @@ def _run_optimize(o: OptimizeOptions) -> int:
     bag_dir = run_bag_dir(o.record, o.mode, folder)
     console = Console(stderr=True)
     total = request.budget or (36 if request.optimizer == "grid" else 40)
+    # --attach: the mode of the graph it drives, not the flag's default
+    mode = attached_graph_mode() if o.attach else o.mode
     info = {"run_id": run_id, "world": request.world, "frequency_hz": request.frequency_hz,
-            "optimizer": request.optimizer, "protocol": request.protocol_name, "mode": o.mode,
-            "run_dir": str(folder.resolve())}
+            "optimizer": request.optimizer, "protocol": request.protocol_name, "mode": mode,
+            **({"attached": True} if o.attach else {}), "run_dir": str(folder.resolve())}
     if bag_dir is not None:
         info["bag"] = str(bag_dir.resolve())
     t0 = time.monotonic()
@@ -183,6 +185,33 @@ def _optimize_graph(o: OptimizeOptions, request, store_path: Path, folder: Path,
                               before_goal=None if recorder is None else recorder.wait_until_recording,
                               wait_for_hold=recorder is not None and o.mode == "lockstep" and not o.attach,
                               link=o.link, preset=o.preset)
+
+
+def attached_graph_mode(timeout_s: float = 10.0) -> str:
+    """The running graph's mode (``realtime`` or ``lockstep``), as its sim bridge's ``mode`` parameter says;
+    ``unknown`` when no sim bridge answers within ``timeout_s`` (the run itself then says why)."""
+    import rclpy
+    from rcl_interfaces.srv import GetParameters
+    from rclpy.executors import SingleThreadedExecutor
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("_amphibot_optimize_mode", context=context, start_parameter_services=False,
+                             enable_rosout=False)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        client = node.create_client(GetParameters, "/sim_bridge/get_parameters")
+        if not client.wait_for_service(timeout_sec=timeout_s):
+            return "unknown"
+        future = client.call_async(GetParameters.Request(names=["mode"]))
+        executor.spin_until_future_complete(future, timeout_sec=timeout_s)
+        values = future.result().values if future.done() and future.result() is not None else []
+        return values[0].string_value if values and values[0].string_value else "unknown"
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
 
 
 def _last_line(path: Path) -> str:

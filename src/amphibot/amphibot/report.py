@@ -24,11 +24,13 @@ class Row:
     voided: bool
     reason: str
     sim_time_end_s: float
+    sim_time_sent_s: float | None = None
+    """When the evaluated gait went out [s of sim time] (None in folders written before it was kept)."""
 
 
 def rows_from_store(store, run_id: str) -> list[Row]:
-    return [Row(r.index, r.attempt, r.x[0], r.x[1], r.x[2], r.speed_mps, r.voided, r.reason, r.sim_time_end_s)
-            for r in store.evaluations(run_id)]
+    return [Row(r.index, r.attempt, r.x[0], r.x[1], r.x[2], r.speed_mps, r.voided, r.reason, r.sim_time_end_s,
+                r.sim_time_sent_s) for r in store.evaluations(run_id)]
 
 
 def rows_from_msgs(msgs) -> list[Row]:
@@ -37,7 +39,8 @@ def rows_from_msgs(msgs) -> list[Row]:
         p = m.parameters
         speed = None if m.voided or math.isnan(m.speed_mps) else m.speed_mps
         out.append(Row(m.index, m.attempt, p.amplitude_left_rad + p.amplitude_right_rad, p.phase_lag_cycles,
-                       p.amplitude_gain, speed, m.voided, m.reason, m.sim_time_end.sec + m.sim_time_end.nanosec * 1e-9))
+                       p.amplitude_gain, speed, m.voided, m.reason, m.sim_time_end.sec + m.sim_time_end.nanosec * 1e-9,
+                       p.header.stamp.sec + p.header.stamp.nanosec * 1e-9))
     return out
 
 
@@ -56,8 +59,20 @@ def summary(rows: list[Row], **info) -> dict:
     }
     out["evaluations"] = len(valid)
     out["voided"] = len(rows) - len(valid)
-    out.setdefault("sim_s", max((r.sim_time_end_s for r in rows), default=0.0))
+    out.setdefault("sim_s", run_duration_s(rows))
     return out
+
+
+def run_duration_s(rows: list[Row]) -> float:
+    """The run's length in sim time [s]: from its first gait's send time to its last evaluation's end.
+
+    Not the sim clock at the end: a run attached to a graph that ran before starts late on that
+    clock (the first send time of an in-process run, or of a fresh lockstep graph, is 0).
+    """
+    if not rows:
+        return 0.0
+    sent = [r.sim_time_sent_s for r in rows if r.sim_time_sent_s is not None]
+    return max(r.sim_time_end_s for r in rows) - (min(sent) if sent else 0.0)
 
 
 def write_run_folder(folder: Path, rows: list[Row], summary_dict: dict) -> None:

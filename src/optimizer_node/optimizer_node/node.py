@@ -58,7 +58,8 @@ REPOSITION_RETRY_S = 2.0
 def record_to_msg(run_id: str, record: EvaluationRecord, frequency_hz: float) -> EvaluationMsg:
     msg = EvaluationMsg(run_id=run_id, index=record.index, attempt=record.attempt, voided=record.voided,
                         reason=record.reason)
-    msg.parameters = gait_to_msg(gait_of(record.x, frequency_hz))
+    # stamped with the time the gait went out: a reader can tell how long the run took in sim time
+    msg.parameters = gait_to_msg(gait_of(record.x, frequency_hz), round(record.sim_time_sent_s * NS_PER_S))
     msg.distance_m = record.distance_m if record.distance_m is not None else math.nan
     msg.duration_s = record.duration_s if record.duration_s is not None else math.nan
     msg.speed_mps = record.speed_mps if record.speed_mps is not None else math.nan

@@ -58,7 +58,7 @@ TARGET_FRACTION = 0.95
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``amphibot compare`` options."""
-    p.add_argument("--world", choices=tuple(WORLD_PROTOCOLS), default="flat")
+    p.add_argument("--world", choices=tuple(WORLD_PROTOCOLS), default="flat", help="the world: the robot's ground or water and its arena (README: Worlds)")
     p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--optimizers", default=",".join(DEFAULT_OPTIMIZERS), help="comma-separated optimizer names")
     p.add_argument("--seeds", type=bounded("--seeds", 1, 100, integer=True), default=5,
