@@ -9,7 +9,6 @@ from rclpy.action import get_action_client_names_and_types_by_node, get_action_s
 
 from amphibot_ros2cli.graph import add_node_arguments, cli_node, is_hidden, require_node, settle, split_node_name
 
-
 DUPLICATE_WARNING = ("WARNING: Be aware that there are nodes in the graph that share an exact name, which can have "
                      "unintended side effects.")
 """ros2node's words for two nodes of one name (two graphs in one domain)."""
