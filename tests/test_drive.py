@@ -51,6 +51,11 @@ def test_drive_steers_the_robot_from_the_keyboard(tmp_path):
     subprocess.run(["tmux", "-L", socket, "new-session", "-d", "-x", "130", "-y", "30", cmd], check=True, timeout=10)
     try:
         _screen_until(socket, r"state driving", 60.0)
+        # Regression (issue 23): lockstep ran ~10x real time, too fast to steer; now paced to the wall clock
+        t0, w0 = float(_screen_until(socket, r"sim time (\d+\.\d) s", 5.0).group(1)), time.monotonic()
+        time.sleep(3.0)
+        t1, w1 = float(_screen_until(socket, r"sim time (\d+\.\d) s", 5.0).group(1)), time.monotonic()
+        assert 0.5 < (t1 - t0) / (w1 - w0) < 1.3, (t0, t1, w1 - w0)
         for _ in range(6):
             _tmux(socket, "send-keys", "w")
             time.sleep(0.1)
@@ -70,3 +75,16 @@ def test_drive_steers_the_robot_from_the_keyboard(tmp_path):
         assert rc.exists() and rc.read_text().strip() == "0", (tmp_path / "stderr").read_text()
     finally:
         _tmux(socket, "kill-server")
+
+
+def test_an_interactive_lockstep_drive_is_paced_to_the_wall_clock_and_a_headless_one_is_not(tmp_path):
+    from amphibot.cli import build_parser
+    from amphibot.drive import drive_graph_specs
+
+    def bridge(*flags: str) -> dict:
+        args = build_parser().parse_args(["drive", "--library", str(tmp_path / "lib.sqlite"), *flags])
+        return next(s for s in drive_graph_specs(args, tmp_path / "lib.sqlite") if s.name == "sim_bridge").parameters
+
+    assert bridge("--mode", "lockstep")["lockstep_realtime_factor"] == 1.0
+    assert "lockstep_realtime_factor" not in bridge("--mode", "lockstep", "--headless")
+    assert "lockstep_realtime_factor" not in bridge("--mode", "realtime")

@@ -213,9 +213,34 @@ def _headless(teleop: Teleop, speed: float, seconds: float, wall_limit_s: float,
     raise GraphFailure(f"--headless: no result within --wall-limit {wall_limit_s} s")
 
 
-def run_drive(args: argparse.Namespace) -> int:
-    from amphibot.graph.launch import Graph, NodeSpec, graph_specs
+def drive_graph_specs(args: argparse.Namespace, library: Path) -> list:
+    """The graph ``amphibot drive`` starts: the four nodes and the operator node.
+
+    In lockstep the operator is a participant too (the graph waits for its gaits), and a person
+    steering needs the robot at the speed of the world: the sim bridge paces the lockstep graph
+    to the wall clock (``lockstep_realtime_factor`` = 1). ``--headless`` runs as fast as it goes.
+    """
+    from amphibot.graph.launch import NodeSpec, graph_specs
     from lab_core.lockstep import OPERATOR, OPTIMIZER, TRACKER
+
+    lockstep = args.mode == "lockstep"
+    bridge = {"blocked_joint": args.blocked_joint}
+    if lockstep and not args.headless:
+        bridge["lockstep_realtime_factor"] = 1.0
+    specs = graph_specs(args.mode, args.world, "head", optimizer=True,
+                        extra={"sim_bridge": bridge, "tracker_node": {"follow": args.follow},
+                               "cpg_node": {"lockstep_participants": [TRACKER, OPTIMIZER, OPERATOR]} if lockstep else {}})
+    options = {"drop_window_s": args.drop_window, "drop_ratio": args.drop_ratio, "reoptimize_budget": args.budget}
+    specs.append(NodeSpec("optimizer_node", "operator", {
+        "library_path": str(library.resolve()), "world": args.world, "environment": args.environment,
+        "lockstep": lockstep,
+        "turn_full_scale_rad_s": args.turn_full_scale, "auto_reoptimize": args.auto_reoptimize,
+        **{k: v for k, v in options.items() if v is not None}}))
+    return specs
+
+
+def run_drive(args: argparse.Namespace) -> int:
+    from amphibot.graph.launch import Graph
     from optimizer_node.interface import InterfaceFunctions
     from optimizer_node.library import GaitLibrary
 
@@ -229,19 +254,7 @@ def run_drive(args: argparse.Namespace) -> int:
     graph = None
     if not args.attach:
         folder = Path(args.out) / datetime.now(timezone.utc).strftime(f"drive-%Y%m%d-%H%M%S-{args.world}")
-        lockstep = args.mode == "lockstep"
-        # In lockstep the operator is a participant too: the graph waits for its gaits.
-        specs = graph_specs(args.mode, args.world, "head", optimizer=True,
-                            extra={"sim_bridge": {"blocked_joint": args.blocked_joint},
-                                   "tracker_node": {"follow": args.follow},
-                                   "cpg_node": {"lockstep_participants": [TRACKER, OPTIMIZER, OPERATOR]} if lockstep else {}})
-        options = {"drop_window_s": args.drop_window, "drop_ratio": args.drop_ratio, "reoptimize_budget": args.budget}
-        specs.append(NodeSpec("optimizer_node", "operator", {
-            "library_path": str(library.resolve()), "world": args.world, "environment": args.environment,
-            "lockstep": lockstep,
-            "turn_full_scale_rad_s": args.turn_full_scale, "auto_reoptimize": args.auto_reoptimize,
-            **{k: v for k, v in options.items() if v is not None}}))
-        graph = Graph(specs, sink=lambda _line: None, log_dir=folder / "logs").start()
+        graph = Graph(drive_graph_specs(args, library), sink=lambda _line: None, log_dir=folder / "logs").start()
 
     def check() -> None:
         if graph is not None and (dead := graph.dead()) is not None:
@@ -264,7 +277,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--environment", default="flat", help="the library environment to start with")
     p.add_argument("--library", default="runs/gait_library.sqlite", help="the gait library (amphibot library build)")
     p.add_argument("--mode", choices=RUN_MODES, default="realtime",
-                   help="realtime: paced to the wall clock; lockstep: as fast as the graph goes")
+                   help="realtime: paced to the wall clock; lockstep: deterministic, paced to the wall clock by the "
+                        "sim bridge (as fast as the graph goes with --headless)")
     p.add_argument("--attach", action="store_true", help="drive a running graph with an operator node")
     p.add_argument("--speed", type=float, default=0.0, help="wanted speed at the start [m/s], 0 .. the environment's top speed in the library")
     p.add_argument("--speed-step", type=bounded("--speed-step", 0.0, 1.0, " m/s", above_lo=True, symbol="D"),

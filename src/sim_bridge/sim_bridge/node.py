@@ -23,6 +23,7 @@ from lab_core.lockstep import SetpointBuffer
 from lab_core.robot import JOINT_NAMES, NS_PER_S, RUN_MODES, TICK_NS
 from lab_core.ros import LATCHED, RELIABLE, SERVICE_QOS, SETPOINT_LIMIT_RAD, batch_from_msg, spin_node, time_from_ns
 from lab_core.worlds import WORLD_NAMES
+from sim_bridge.pacing import LockstepPacer
 from sim_bridge.presets import DEFAULT_PRESET, load_preset, preset_names
 from sim_bridge.sim import Simulation
 
@@ -30,6 +31,8 @@ CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 STALL_WARN_S = 5.0
 """Lockstep: after this much wall time without setpoints the re-announcements are logged as warnings [s]."""
 HOLD_REMIND_S = 10.0
+PACE_TIMER_S = 0.002
+"""Lockstep paced: how often a due announcement is looked for [s of wall time]."""
 """Realtime: while the servos hold for want of setpoints, a reminder at most this often [s]."""
 
 
@@ -91,7 +94,9 @@ class SimBridgeNode(Node):
         world, mode (realtime|lockstep), physics_dt_s (0.001), preset (sim: the robot's physical
         parameters, sim_bridge.presets: sim | real | a preset .yaml file), mu_parallel and
         mu_perpendicular (the preset's unless given), blocked_joint (0: none; 1..7: that servo holds 0 rad), watchdog_s (0.1 s of sim time without setpoints: hold and log),
-        realtime_factor (1.0), lockstep_resend_s (1.0 s wall: re-announce a tick nobody answered).
+        realtime_factor (1.0), lockstep_resend_s (1.0 s wall: re-announce a tick nobody answered),
+        lockstep_realtime_factor (0: unpaced; F > 0: sim time at most F times the wall clock, each tick
+        announced no earlier than its time, sim_bridge.pacing; what a person steering needs).
     The lockstep barrier itself is the CPG's (lab_core.lockstep.CpgGate): this bridge steps
     through every tick it has setpoints for and waits where it has none.
     """
@@ -115,6 +120,12 @@ class SimBridgeNode(Node):
         self._watchdog_ns = round(d("watchdog_s", 0.1, "hold the last command after this much sim time without setpoints [s]") * NS_PER_S)
         self._factor = d("realtime_factor", 1.0, "realtime mode: sim seconds per wall second")
         self._resend_s = d("lockstep_resend_s", 1.0, "lockstep: re-announce an unanswered tick after this wall time [s]")
+        pace = d("lockstep_realtime_factor", 0.0, "lockstep: at most this many sim seconds per wall second "
+                 "(0: as fast as the graph answers; amphibot drive paces at 1)")
+        if not (isinstance(pace, (int, float)) and math.isfinite(pace) and 0.0 <= pace <= 100.0):
+            raise ValueError(f"lockstep_realtime_factor = {pace!r}, allowed 0 (unpaced) or up to 100")
+        self._pacer = LockstepPacer(float(pace)) if pace > 0 else None
+        self._wait_due_ns: int | None = None  # paced: the wall time the next announcement is due at
         if self._mode not in RUN_MODES:
             raise ValueError(f"mode = {self._mode!r}, allowed: {', '.join(RUN_MODES)}")
         if not (math.isfinite(self._factor) and 0.01 <= self._factor <= 100.0):
@@ -156,6 +167,8 @@ class SimBridgeNode(Node):
             self.create_subscription(SetpointBatch, "/lockstep/setpoints", self._on_batch, RELIABLE)
             self._progress_at = self._stepped_at = time.monotonic()
             self.create_timer(0.25, self._on_resend_timer, clock=steady)
+            if self._pacer is not None:
+                self.create_timer(PACE_TIMER_S, self._on_pace_timer, clock=steady)
             self._publish_state()
             self._wait()
         self.get_logger().info(
@@ -242,6 +255,25 @@ class SimBridgeNode(Node):
             stepped = True
         if stepped:
             self._stepped_at = time.monotonic()
+            self._paced_wait()
+
+    def _paced_wait(self) -> None:
+        """Announce the wait now, or, paced (lockstep_realtime_factor), once the wall clock has caught up."""
+        if self._pacer is None:
+            self._wait()
+            return
+        now = time.monotonic_ns()
+        due = self._pacer.due_ns(self.sim.tick, now)
+        if due <= now:
+            self._wait()
+        else:
+            self._wait_due_ns = due
+
+    def _on_pace_timer(self) -> None:
+        # one periodic timer, not one per wait: timers made and destroyed in callbacks are unsafe with
+        # rclpy's EventsExecutor
+        if self._wait_due_ns is not None and time.monotonic_ns() >= self._wait_due_ns:
+            self._wait_due_ns = None
             self._wait()
 
     def _on_reposition(self, _request, response):
@@ -279,7 +311,7 @@ class SimBridgeNode(Node):
             self._publish_state()
 
     def _on_resend_timer(self) -> None:
-        if time.monotonic() - self._progress_at < self._resend_s:
+        if self._wait_due_ns is not None or time.monotonic() - self._progress_at < self._resend_s:
             return
         silent_s = time.monotonic() - self._stepped_at
         text = (f"lockstep: waiting at tick {self.sim.tick} for /lockstep/setpoints from cpg_node "
