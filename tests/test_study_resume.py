@@ -261,3 +261,47 @@ def test_compare_resumes_the_units_it_lacks_and_refuses_other_settings(tmp_path)
     assert (out / "runs.csv").read_bytes() == (tmp_path / "whole" / "runs.csv").read_bytes()
     other = subprocess.run([*args, "--seeds", "3", "--out", str(out)], capture_output=True, text=True, timeout=60)
     assert other.returncode == 2 and "holds another compare study (--seeds 2 there, 3 now)" in other.stderr
+
+
+def _recipe_lines() -> list[str]:
+    """The README's Dask cluster recipe, its commands without the comments."""
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = text.split("<!-- dask cluster recipe")[1].split("<!-- end of the dask cluster recipe -->")[0]
+    return [line.split("  #")[0].strip() for line in block.splitlines() if line.startswith(("dask ", "amphibot "))]
+
+
+def test_the_readmes_dask_cluster_recipe_gives_the_pools_numbers(tmp_path):
+    """Regression (issue 23): the README never said how to run a study on a Dask cluster. Its recipe, run
+    here as written (scheduler and worker started from this sourced environment, on loopback)."""
+    scheduler_cmd, worker_cmd, study_cmd = _recipe_lines()
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+
+    def local(cmd: str) -> list[str]:
+        return (cmd.replace("0.0.0.0", "127.0.0.1").replace("SCHEDULER_HOST", "127.0.0.1")
+                .replace("8786", str(port)).split())
+
+    started = [subprocess.Popen([*local(scheduler_cmd), "--no-dashboard"], stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, start_new_session=True, cwd=tmp_path)]
+    try:
+        started.append(subprocess.Popen([*local(worker_cmd), "--no-dashboard"], stdout=subprocess.DEVNULL,
+                                        stderr=subprocess.DEVNULL, start_new_session=True, cwd=tmp_path))
+        study = local(study_cmd)
+        study[study.index("--out") + 1] = str(tmp_path / "cluster")
+        assert study[:2] == ["amphibot", "reproduce"] and "--scheduler" in study
+        small = ["--runs", "1", "--budget", "2", "--grid-amplitudes", "10", "--grid-phase-lags", "1.0",
+                 "--conditions", "sim_down_1.0", "--json"]
+        cluster = subprocess.run([*study, *small], capture_output=True, text=True, timeout=180)
+        pool = subprocess.run(["amphibot", "reproduce", *small, "--jobs", "2", "--out", str(tmp_path / "pool")],
+                              capture_output=True, text=True, timeout=180)
+    finally:
+        for proc in started:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert cluster.returncode == 0, cluster.stderr[-2000:]
+    assert pool.returncode == 0, pool.stderr[-2000:]
+    a, b = json.loads(cluster.stdout), json.loads(pool.stdout)
+    assert a["scheduler"] == f"tcp://127.0.0.1:{port}"
+    for x, y in zip(a["conditions"], b["conditions"], strict=True):
+        assert x["grid_best"] == y["grid_best"] and [r["best"] for r in x["runs"]] == [r["best"] for r in y["runs"]]
