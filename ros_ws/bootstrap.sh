@@ -7,7 +7,7 @@
 #   4. the venv made an ament underlay: $VENV/local_setup.{sh,bash}, which
 #      ros_ws/install/setup.bash chains (fixed-order LD_LIBRARY_PATH, the
 #      ros-wheels-bootstrapper re-exec switched off, ROS_LOG_DIR, localhost discovery)
-#   5. colcon build of ros_ws over src/* and msgs/
+#   5. colcon build of ros_ws over src/*, msgs/ and ros_ws/tf2_msgs (tf2_msgs/TFMessage: no wheel has it)
 # Each step is skipped when its inputs are unchanged, so a re-run takes seconds.
 #
 # Environment: AMPHIBOT_VENV (default <repo>/.venv), PYTHON (interpreter for the
@@ -81,7 +81,7 @@ fi
 # --- 5. colcon build ---------------------------------------------------------------
 # Inputs that need a rebuild: everything in the packages except Python modules and
 # tests (--symlink-install links those, so edits are live without a build).
-build_hash=$(cd "$ROOT" && find msgs src -type f \
+build_hash=$(cd "$ROOT" && find msgs src ros_ws/tf2_msgs -type f \
     ! -path '*/__pycache__/*' ! -path '*/test/*' ! -name '*.pyc' ! -name '*.so' \
     \( ! -name '*.py' -o -name setup.py \) -print0 | sort -z | xargs -0 sha256sum \
     | (cat; echo "$VENV $MODE") | sha256sum | cut -d' ' -f1)
@@ -89,13 +89,15 @@ bstamp="$WS/install/.amphibot-build.sha256"
 if [ "${AMPHIBOT_FORCE_BUILD:-0}" = 1 ] || [ ! -f "$bstamp" ] || [ "$(cat "$bstamp")" != "$build_hash" ]; then
   say "colcon build in $WS"
   skip=()
-  # Never shadow a real ros2cli: the project's compatible ros2 is built only without one.
+  # Never shadow a real ros2cli: the project's compatible ros2 is built only without one;
+  # nor a system tf2_msgs: the workspace's (ros_ws/tf2_msgs, for the wheels) only without one.
   [ "$MODE" = system ] && skip=(--packages-skip amphibot_ros2cli)
+  [ "$MODE" = system ] && /usr/bin/python3 -c 'import tf2_msgs' >/dev/null 2>&1 && skip+=(tf2_msgs)
   mkdir -p "$WS/log"
   # shellcheck disable=SC1091
   ( source "$VENV/local_setup.bash"
     cd "$WS"
-    colcon --log-base "$WS/log" build --symlink-install --base-paths "$ROOT/src" "$ROOT/msgs" \
+    colcon --log-base "$WS/log" build --symlink-install --base-paths "$ROOT/src" "$ROOT/msgs" "$WS/tf2_msgs" \
       --build-base "$WS/build" --install-base "$WS/install" "${skip[@]}" \
       --event-handlers console_cohesion- summary- status- terminal_title- desktop_notification- \
       --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \

@@ -98,6 +98,7 @@ THIRD_PARTY = {
     "imageio_ffmpeg": "python3-imageio-ffmpeg-pip",
     "rich": "python3-rich-pip",
     "rosbags": "python3-rosbags-pip",
+    "yourdfpy": "python3-yourdfpy-pip",
 }
 RUNTIME_TAGS = ("depend", "exec_depend")
 TEST_TAGS = (*RUNTIME_TAGS, "test_depend")

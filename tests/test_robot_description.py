@@ -1,7 +1,9 @@
-"""The tracker renders the model the sim bridge runs, received on /robot_description, never a copy of its own."""
+"""The tracker renders the model the sim bridge runs, received on /sim/description (MJCF), never a copy of its
+own; /robot_description carries its URDF for ROS tools and /tf its frames (issue 23)."""
 
 from __future__ import annotations
 
+import io
 import math
 import time
 
@@ -9,18 +11,21 @@ import mujoco
 import numpy as np
 import pytest
 import rclpy
+import yaml
 from amphibot_msgs.msg import TrackerObservation
 from geometry_msgs.msg import PointStamped
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
-from graph_util import processes
+from graph_util import processes, run_cli
 from lab_core.robot import LED_SITE
 from lab_core.worlds import get_world
 from sim_bridge.robot import RobotSpec
 from sim_bridge.sim import Simulation
 from tracker_node.observation import ArenaBounds
 from tracker_node.sim_camera import CameraFrontend
+
+yourdfpy = pytest.importorskip("yourdfpy")
 
 
 def _bounds(world: str) -> ArenaBounds:
@@ -63,13 +68,15 @@ def test_lockstep_camera_tracker_tracks_the_bridges_model(tmp_path):
         reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         description: list[str] = []
+        urdf: list[str] = []
         leds: dict[int, tuple[float, float]] = {}
         frames: list[TrackerObservation] = []
 
         def ns(stamp) -> int:
             return stamp.sec * 1_000_000_000 + stamp.nanosec
 
-        node.create_subscription(String, "/robot_description", lambda m: description.append(m.data), latched)
+        node.create_subscription(String, "/sim/description", lambda m: description.append(m.data), latched)
+        node.create_subscription(String, "/robot_description", lambda m: urdf.append(m.data), latched)
         node.create_subscription(PointStamped, "/sim/led", lambda m: leds.__setitem__(ns(m.header.stamp),
                                                                                        (m.point.x, m.point.y)), reliable)
         node.create_subscription(TrackerObservation, "/tracker/observation", frames.append, reliable)
@@ -79,15 +86,27 @@ def test_lockstep_camera_tracker_tracks_the_bridges_model(tmp_path):
 
         try:
             deadline = time.monotonic() + 90.0
-            while (with_led() < 30 or not description) and time.monotonic() < deadline:
+            while (with_led() < 30 or not description or not urdf) and time.monotonic() < deadline:
                 rclpy.spin_once(node, timeout_sec=0.05)
+            # the project's ros2 on the running graph: one /tf message with the body frames
+            echo = run_cli(["ros2", "topic", "echo", "--once", "/tf"], timeout=60)
         finally:
             node.destroy_node()
             rclpy.try_shutdown()
         for name in ("sim_bridge", "cpg_node", "tracker_node"):
             assert procs.alive(name), procs.log(name)
-        assert "camera built from /robot_description" in procs.log("tracker_node")
-    assert description, "a late subscriber gets the latched /robot_description"
+        assert "camera built from /sim/description" in procs.log("tracker_node")
+    assert description, "a late subscriber gets the latched /sim/description"
+    # Regression (issue 23): /robot_description carried MJCF where ROS tools expect URDF, and there was no
+    # /tf with the PyPI wheels. Now a URDF parser loads it, and /tf names every body's frame.
+    robot = yourdfpy.URDF.load(io.StringIO(urdf[0]), load_meshes=False, build_collision_scene_graph=False,
+                               load_collision_meshes=False)
+    assert {f"joint_{i}" for i in range(1, 8)} <= set(robot.joint_map) and "head" in robot.link_map
+    assert echo.returncode == 0, echo.stderr
+    doc = yaml.safe_load(echo.stdout.split("\n---")[0])
+    children = {t["child_frame_id"] for t in doc["transforms"]}
+    assert {"head", "element_1", "element_7"} <= children, children
+    assert all(t["header"]["frame_id"] for t in doc["transforms"])
     model = mujoco.MjModel.from_xml_string(description[0])
     assert model.site(LED_SITE).id >= 0
     assert len(frames) >= 30

@@ -13,12 +13,14 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>amphibot_msgs</exec_depend>
   <exec_depend>lab_core</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-yourdfpy-pip</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -5,7 +5,7 @@ these terms: seven yaw joints named ``joint_1`` (head) to ``joint_7`` (tail), a
 0.77 m body, one control tick of 10 ms, and sim time as an integer count of
 nanoseconds (tick k is at exactly k * TICK_NS). The model's naming contract
 (the LED site, the overhead camera, the start keyframe) lives here too, so a
-renderer built from ``/robot_description`` finds what the sim put there.
+renderer built from ``/sim/description`` finds what the sim put there.
 """
 
 from __future__ import annotations

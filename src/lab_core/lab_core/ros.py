@@ -33,7 +33,7 @@ from lab_core.robot import JOINT_NAMES, N_JOINTS, NS_PER_S, TICK_NS
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 """Every lockstep topic and the graph's data topics: nothing may be dropped between ticks."""
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-"""Last value kept for late joiners: /cpg/gait, /robot_description."""
+"""Last value kept for late joiners: /cpg/gait, /sim/description."""
 SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 """A service that must answer a burst (/sim/reposition, /operator/reoptimize): up to 1000 calls are queued
 and each answered (with the default depth of 10, 13 of 40 concurrent callers got an answer). Every client's

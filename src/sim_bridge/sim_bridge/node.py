@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 from amphibot_msgs.msg import SetpointBatch, SimTick
 from amphibot_msgs.srv import Reposition
-from geometry_msgs.msg import PointStamped, PoseStamped
+from geometry_msgs.msg import PointStamped, PoseStamped, TransformStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -18,6 +18,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header, String
+from tf2_msgs.msg import TFMessage
 
 from lab_core.lockstep import SetpointBuffer
 from lab_core.robot import JOINT_NAMES, NS_PER_S, RUN_MODES, TICK_NS
@@ -26,7 +27,12 @@ from lab_core.worlds import WORLD_NAMES
 from sim_bridge.pacing import LockstepPacer
 from sim_bridge.presets import DEFAULT_PRESET, load_preset, preset_names
 from sim_bridge.sim import Simulation
+from sim_bridge.urdf import urdf_from_model
 
+ROBOT_NAME = "amphibot"
+"""The URDF's robot name."""
+ARENA_FRAME = "arena"
+"""The world's frame: the root of /tf, the frame_id of /sim/head_pose and /sim/led."""
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 STALL_WARN_S = 5.0
 """Lockstep: after this much wall time without setpoints the re-announcements are logged as warnings [s]."""
@@ -63,13 +69,29 @@ def setpoints_by_name(names, positions, limit_rad: float = SETPOINT_LIMIT_RAD) -
     return out
 
 
+def _transform(parent: str, child: str, xyz, quat, stamp) -> TransformStamped:
+    """One /tf entry: ``child``'s frame in ``parent``'s (xyz [m], quat w x y z)."""
+    msg = TransformStamped()
+    msg.header.stamp, msg.header.frame_id, msg.child_frame_id = stamp, parent, child
+    t, r = msg.transform.translation, msg.transform.rotation
+    t.x, t.y, t.z = (float(v) for v in xyz)
+    r.w, r.x, r.y, r.z = (float(v) for v in quat)
+    return msg
+
+
 class SimBridgeNode(Node):
     """MuJoCo AmphiBot II with per-joint PD servos; owns sim time.
 
     Publishes (stamped with the sim time of control tick k = k * 10 ms):
-        /robot_description (std_msgs/String, latched): the MJCF of the model this bridge runs
+        /robot_description (std_msgs/String, latched): the URDF of that model (sim_bridge.urdf: every
+            body a link, every joint with its axis and limits, inertials, geoms as primitives), for ROS
+            tools (RViz, Foxglove's URDF layer, robot_state_publisher, URDF parsers); root link ``arena``.
+        /sim/description (std_msgs/String, latched): the MJCF of the model this bridge runs
             (robot and world, with the visual-only geoms it does not step); renderers and the
             camera tracker build from it.
+        /tf (tf2_msgs/TFMessage): every moving joint's transform (parent link -> child link) at
+            the tick, stamped with its sim time; /tf_static (latched) the fixed ones. Each tick,
+            only while someone subscribes to /tf (like the state topics).
         /clock (rosgraph_msgs/Clock): every tick in realtime mode; in lockstep at every tick
             where the bridge waits (the frame ticks).
         /joint_states (sensor_msgs/JointState: encoders of joint_1..joint_7, position rad,
@@ -146,7 +168,14 @@ class SimBridgeNode(Node):
         self._holding = False
         self._buffer = SetpointBuffer()  # lockstep: setpoints received, by tick
 
-        self.create_publisher(String, "/robot_description", LATCHED).publish(String(data=self.sim.description_mjcf))
+        self.create_publisher(String, "/sim/description", LATCHED).publish(String(data=self.sim.description_mjcf))
+        self._urdf = urdf_from_model(mujoco.MjModel.from_xml_string(self.sim.description_mjcf), ROBOT_NAME,
+                                     root_link=ARENA_FRAME)
+        self.create_publisher(String, "/robot_description", LATCHED).publish(String(data=self._urdf.xml))
+        self._tf_pub = self.create_publisher(TFMessage, "/tf", RELIABLE)
+        self.create_publisher(TFMessage, "/tf_static", LATCHED).publish(TFMessage(transforms=[
+            _transform(parent, child, xyz, quat, time_from_ns(0)) for parent, child, xyz, quat in
+            self._urdf.static_transforms()]))
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
         self._joint_pub = self.create_publisher(JointState, "/joint_states", RELIABLE)
         self._state_pub = self.create_publisher(JointState, "/sim/state", RELIABLE)
@@ -184,7 +213,7 @@ class SimBridgeNode(Node):
         if self._mode == "realtime":
             self._clock_pub.publish(ClockMsg(clock=stamp))
             self._count_subscribers()
-        joints, state, pose, led = self._subscribed
+        joints, state, pose, led, tf = self._subscribed
         if joints:
             js = JointState(name=list(JOINT_NAMES), position=sim.joint_positions_rad().tolist(),
                             velocity=sim.joint_velocities_rad_s().tolist(), effort=sim.joint_torques_nm().tolist())
@@ -197,21 +226,24 @@ class SimBridgeNode(Node):
             self._state_pub.publish(full)
         if pose:
             msg = PoseStamped()
-            msg.header.stamp, msg.header.frame_id = stamp, "arena"
+            msg.header.stamp, msg.header.frame_id = stamp, ARENA_FRAME
             p, q = msg.pose.position, msg.pose.orientation
             p.x, p.y, p.z = (float(v) for v in sim.data.xpos[self._head_id])
             q.w, q.x, q.y, q.z = (float(v) for v in sim.data.xquat[self._head_id])
             self._pose_pub.publish(msg)
         if led:
             point = PointStamped()
-            point.header.stamp, point.header.frame_id = stamp, "arena"
+            point.header.stamp, point.header.frame_id = stamp, ARENA_FRAME
             point.point.x, point.point.y, point.point.z = sim.led_position()
             self._led_pub.publish(point)
+        if tf:
+            self._tf_pub.publish(TFMessage(transforms=[_transform(parent, child, xyz, quat, stamp) for
+                                                       parent, child, xyz, quat in self._urdf.transforms(sim.data.qpos)]))
 
     def _count_subscribers(self) -> None:
         """Which state topics have subscribers: asked once per batch and wait in lockstep, per publication in realtime."""
         self._subscribed = tuple(pub.get_subscription_count() > 0 for pub in
-                                 (self._joint_pub, self._state_pub, self._pose_pub, self._led_pub))
+                                 (self._joint_pub, self._state_pub, self._pose_pub, self._led_pub, self._tf_pub))
 
     def _wait(self) -> None:
         """Lockstep step 1: no setpoints for this tick; announce it with the state the lab needs."""

@@ -111,7 +111,7 @@ class Simulation:
         self.mjcf = build_mjcf(self._spec, self._world, physics_dt_s, visuals)
         """The MJCF this sim steps."""
         self.description_mjcf = self.mjcf if visuals else build_mjcf(self._spec, self._world, physics_dt_s, True)
-        """The MJCF of this sim with its visual-only geoms, for renderers (/robot_description): the same
+        """The MJCF of this sim with its visual-only geoms, for renderers (/sim/description): the same
         bodies, joints, qpos layout and dynamics as the model stepped."""
         self._model = mujoco.MjModel.from_xml_string(self.mjcf)
         self._data = mujoco.MjData(self._model)

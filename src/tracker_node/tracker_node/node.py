@@ -60,7 +60,7 @@ class TrackerNode(Node):
         /sim/tick (amphibot_msgs/SimTick): lockstep, the state where the bridge waits (LED, qpos).
         /sim/led (geometry_msgs/PointStamped): realtime head source, the LED position from the bridge.
         /sim/state (sensor_msgs/JointState, every dof of the model): realtime camera source.
-        /robot_description (std_msgs/String, latched): camera source, the model the bridge runs;
+        /sim/description (std_msgs/String, latched): camera source, the model the bridge runs;
             the tracker renders its own copy of exactly that model.
     Parameters:
         source (head|camera: TrackerObservation's SOURCE_HEAD / SOURCE_CAMERA), world, rate_hz (15),
@@ -122,7 +122,7 @@ class TrackerNode(Node):
         if source == "head":
             self._tracker = HeadTracker(rate_hz, noise, seed, None if follow else bounds)
         else:
-            self.create_subscription(String, "/robot_description", self._on_description, LATCHED)
+            self.create_subscription(String, "/sim/description", self._on_description, LATCHED)
         if self._lockstep:
             self.create_subscription(SimTick, "/sim/tick", self._on_wait, RELIABLE)
         elif source == "head":
@@ -136,7 +136,7 @@ class TrackerNode(Node):
             return  # one model per run: the bridge publishes it once
         self._camera = CameraFrontend(msg.data, *self._camera_args)
         self._tracker = self._camera.tracker
-        self.get_logger().info(f"camera built from /robot_description ({len(msg.data)} characters of MJCF)")
+        self.get_logger().info(f"camera built from /sim/description ({len(msg.data)} characters of MJCF)")
 
     def _follow_sim_time(self, stamp_ns: int) -> None:
         """Sim time went backwards (a restarted bridge starts again at tick 0): frame it from there.
@@ -163,7 +163,7 @@ class TrackerNode(Node):
 
     def _camera_ready(self) -> bool:
         if self._camera is None:
-            self.get_logger().warning("no /robot_description yet: cannot render a frame", throttle_duration_sec=5.0)
+            self.get_logger().warning("no /sim/description yet: cannot render a frame", throttle_duration_sec=5.0)
         return self._camera is not None
 
     def _emit(self, stamp_ns: int, obs: Observation) -> None:

@@ -1,6 +1,6 @@
 """The camera tracker on the simulated lab: the tracker's own copy of the sim's model, posed from its state.
 
-The bridge publishes the model it runs (``/robot_description``, MJCF) and its
+The bridge publishes the model it runs (``/sim/description``, MJCF) and its
 state (every dof: ``/sim/state`` by joint name, or the lockstep ``/sim/tick`` as
 qpos in the model's order). This front end builds a private MjData of exactly
 that model, poses it, and renders the overhead camera through
@@ -23,7 +23,7 @@ from tracker_node.projection import Plane
 
 
 class CameraFrontend:
-    """Render-and-track on the model ``mjcf`` (the bridge's ``/robot_description``).
+    """Render-and-track on the model ``mjcf`` (the bridge's ``/sim/description``).
 
     ``observe(names, positions, stamp_s)`` or ``observe_qpos(qpos, stamp_s)`` per frame.
     """
@@ -48,7 +48,7 @@ class CameraFrontend:
             raise ValueError(f"name has {len(names)} entries and position {len(positions)}, expected equal lengths")
         unknown = [n for n in names if n not in self._qpos_adr]
         if unknown:
-            raise ValueError(f"name holds joints the model on /robot_description lacks: {unknown}")
+            raise ValueError(f"name holds joints the model on /sim/description lacks: {unknown}")
         if len(set(names)) != len(names):
             raise ValueError("name repeats joints")
         if not all(math.isfinite(q) for q in positions):
@@ -57,7 +57,7 @@ class CameraFrontend:
     def check_qpos(self, qpos: Sequence[float]) -> None:
         """Raise ValueError unless ``qpos`` is a finite qpos vector of the model (nq values)."""
         if len(qpos) != self.model.nq:
-            raise ValueError(f"qpos has {len(qpos)} values, the model on /robot_description has nq = {self.model.nq}")
+            raise ValueError(f"qpos has {len(qpos)} values, the model on /sim/description has nq = {self.model.nq}")
         if not all(math.isfinite(q) for q in qpos):
             raise ValueError("qpos holds non-finite values")
 

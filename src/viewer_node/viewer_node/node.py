@@ -6,7 +6,7 @@ import math
 
 from amphibot_msgs.msg import EvaluationRecord, SimTick
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Point, TransformStamped
+from geometry_msgs.msg import Point
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -18,11 +18,6 @@ from visualization_msgs.msg import Marker, MarkerArray
 from lab_core.robot import NS_PER_S
 from lab_core.ros import LATCHED, RELIABLE, ns_from_time, spin_node, time_from_ns
 from viewer_node.scene import ARENA_FRAME, Box, Polyline, Scene, SceneSnapshot
-
-try:
-    from tf2_msgs.msg import TFMessage
-except ImportError:  # the ROS 2 Jazzy wheels on PyPI have no tf2_msgs; a system ROS 2 has it
-    TFMessage = None
 
 VIEW_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 IDLE_REPUBLISH_S = 1.0
@@ -72,19 +67,6 @@ def markers_of(snap: SceneSnapshot) -> MarkerArray:
     return MarkerArray(markers=markers)
 
 
-def transforms_of(snap: SceneSnapshot) -> list[TransformStamped]:
-    stamp = time_from_ns(snap.stamp_ns)
-    out = []
-    for f in snap.frames:
-        t = TransformStamped(child_frame_id=f.name)
-        t.header.stamp, t.header.frame_id = stamp, ARENA_FRAME
-        v, q = t.transform.translation, t.transform.rotation
-        v.x, v.y, v.z = f.translation
-        q.w, q.x, q.y, q.z = f.rotation
-        out.append(t)
-    return out
-
-
 def evaluation_dict(msg: EvaluationRecord) -> dict:
     """An evaluation record as the JSON object of ``foxglove_link.EVALUATION_SCHEMA``."""
     g = msg.parameters
@@ -103,9 +85,6 @@ class ViewerNode(Node):
     """The lab as a viewer sees it: the bridge's model, posed from its state.
 
     Publishes (stamped with the sim time of the state shown):
-        /tf (tf2_msgs/TFMessage): each body of the robot (``head``, ``element_1`` ...) in the
-            ``arena`` frame; only where tf2_msgs is installed (a system ROS 2: the PyPI wheels
-            have none), logged once otherwise.
         /viewer/markers (visualization_msgs/MarkerArray): namespaces ``elements`` (the casings,
             cubes), ``led_trace`` (line strip), ``arena`` (its outline), ``water`` (the volume,
             where the world has water); all in ``arena``.
@@ -114,7 +93,9 @@ class ViewerNode(Node):
         every state); the latest state 0.1 s after the states pause (a lockstep wait), and again
         once a second of wall time while no new state comes (for late joiners).
     Subscribes:
-        /robot_description (std_msgs/String, latched): the model to draw (never sim_bridge's code).
+        /sim/description (std_msgs/String, latched): the MJCF to draw (never sim_bridge's code).
+    /tf on DDS is the sim bridge's (the URDF's joint tree); this node's own transforms, each body in
+    ``arena``, go to Foxglove only, where no URDF is loaded.
         /sim/state (sensor_msgs/JointState, every dof): realtime (``lockstep`` false).
         /sim/tick (amphibot_msgs/SimTick): lockstep; /sim/state is then never subscribed, so the
             bridge does not publish it every tick.
@@ -165,12 +146,8 @@ class ViewerNode(Node):
             for topic in ("/cpg/setpoints", "/joint_states"):
                 self.create_subscription(JointState, topic, lambda msg, t=topic: self._on_joints(t, msg), RELIABLE)
             self.create_subscription(EvaluationRecord, "/optimizer/evaluations", self._on_evaluation, RELIABLE)
-        self._tf_pub = self.create_publisher(TFMessage, "/tf", RELIABLE) if TFMessage is not None else None
-        if self._tf_pub is None:
-            self.get_logger().warning("tf2_msgs is not installed (the PyPI ROS 2 wheels lack it): no /tf; "
-                                      "the markers are in the arena frame and need none")
         self._marker_pub = self.create_publisher(MarkerArray, "/viewer/markers", VIEW_QOS)
-        self.create_subscription(String, "/robot_description", self._on_description, LATCHED)
+        self.create_subscription(String, "/sim/description", self._on_description, LATCHED)
         if self._lockstep:
             self.create_subscription(SimTick, "/sim/tick", self._on_tick, RELIABLE)
         else:
@@ -183,12 +160,12 @@ class ViewerNode(Node):
         self._scene = Scene(msg.data, trace_points=self._trace_points)
         self._last_stamp_ns = None
         world = self._scene.world.name if self._scene.world else "unknown world"
-        self.get_logger().info(f"scene built from /robot_description ({world}, {len(self._scene.element_names)} bodies)")
+        self.get_logger().info(f"scene built from /sim/description ({world}, {len(self._scene.element_names)} bodies)")
         self._publish(self._scene.snapshot())
 
     def _ready(self) -> bool:
         if self._scene is None:
-            self.get_logger().warning("no /robot_description yet: nothing to draw", throttle_duration_sec=5.0)
+            self.get_logger().warning("no /sim/description yet: nothing to draw", throttle_duration_sec=5.0)
             return False
         return True
 
@@ -248,8 +225,6 @@ class ViewerNode(Node):
         self._snapshot = snap
         self._dirty = False
         self._published_at = self._now_s()
-        if self._tf_pub is not None:
-            self._tf_pub.publish(TFMessage(transforms=transforms_of(snap)))
         self._marker_pub.publish(markers_of(snap))
         if self._fox is not None:
             self._fox.log_scene(snap)

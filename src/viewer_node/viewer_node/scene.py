@@ -1,6 +1,6 @@
 """The viewer's scene: the bridge's own model, posed from its state, as frames, boxes and lines.
 
-The sim bridge publishes the model it runs (``/robot_description``, MJCF) and its
+The sim bridge publishes the model it runs (``/sim/description``, MJCF) and its
 state (``/sim/state``: every dof by joint name; lockstep ``/sim/tick``: qpos in the
 model's order). :class:`Scene` builds a private MjData of exactly that model,
 poses it (forward kinematics only, no physics) and describes what a viewer draws,
@@ -106,7 +106,7 @@ def _rectangle(x: tuple[float, float], y: tuple[float, float], z: float) -> tupl
 
 
 class Scene:
-    """The model of ``mjcf`` (the bridge's ``/robot_description``), posed by ``pose_qpos`` or ``pose_joints``.
+    """The model of ``mjcf`` (the bridge's ``/sim/description``), posed by ``pose_qpos`` or ``pose_joints``.
 
     Starts in the model's start pose (keyframe ``START_KEY``). ``trace_points`` bounds the
     LED trace (the oldest points are dropped), ``trace_spacing_m`` [m] thins it.
@@ -176,7 +176,7 @@ class Scene:
     def pose_qpos(self, qpos: Sequence[float], stamp_ns: int) -> None:
         """Pose the robot from the model's whole qpos vector (lockstep ``/sim/tick``) at sim time ``stamp_ns``."""
         if len(qpos) != self.model.nq:
-            raise ValueError(f"qpos has {len(qpos)} values, the model on /robot_description has nq = {self.model.nq}")
+            raise ValueError(f"qpos has {len(qpos)} values, the model on /sim/description has nq = {self.model.nq}")
         if not np.all(np.isfinite(qpos)):
             raise ValueError("qpos holds non-finite values")
         self.data.qpos[:] = qpos

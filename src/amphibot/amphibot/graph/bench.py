@@ -11,7 +11,7 @@ Prints one JSON object (with --json) with:
   tracker processes; one round of messages per tracker frame), over plain ``mj_step`` on
   the model the bridge steps, which has no visual-only geoms, bracketing the graph run
   (``bare_mujoco_bridge_model_steps_per_s``); ``bare_mujoco_full_model_steps_per_s`` is
-  the model with them, the one on ``/robot_description`` that renderers use;
+  the model with them, the one on ``/sim/description`` that renderers use;
 - ``dds_round_trip_ms`` (and ``_p90``): a ping-pong between two processes spun like the
   graph's nodes (:mod:`amphibot.graph.dds_probe`), the transport's own limit;
   ``lockstep_wall_ms_per_frame``: the lockstep graph's wall time per tracker frame (15 Hz
