@@ -7,7 +7,7 @@ import struct
 import numpy as np
 import pytest
 
-from amphibot.media.video import composite
+from amphibot.media.video import KEY_BAND_PX, composite
 from graph_util import run_cli
 
 
@@ -39,7 +39,8 @@ def test_snapshots_writes_a_png_of_the_expected_size(tmp_path):
     assert "4 snapshots every 0.12 s" in run.stdout
     data = out.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
-    assert struct.unpack(">II", data[16:24]) == (240, 80)  # the IHDR chunk: width, height
+    # the IHDR chunk: width, height (the rendered image and the time key's band under it)
+    assert struct.unpack(">II", data[16:24]) == (240, 80 + KEY_BAND_PX)
 
 
 def test_bad_gait_is_a_clear_error(tmp_path, capsys):

@@ -46,7 +46,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from amphibot.inprocess import InProcessLab
 from lab_core.gait import GaitParams
-from lab_core.robot import CONTROL_PERIOD_S
+from lab_core.robot import BODY_LENGTH_M, CONTROL_PERIOD_S
 from sim_bridge.sim import Simulation
 
 CAMERAS = ("top", "side", "follow")
@@ -292,15 +292,91 @@ def composite(background: NDArray[np.uint8], frames: Sequence[NDArray[np.uint8]]
     return np.clip(np.rint(out), 0, 255).astype(np.uint8)
 
 
+READABLE_TRAVEL_BODY_LENGTHS = 4.0
+"""A default strip whose body travels further than this many body lengths (a slide down a slope at tens
+of m/s) is taken at shorter steps, so that it spans about this much: the robot stays readable."""
+KEY_BAND_PX = 70
+"""Height [px] of the band under a snapshot strip's image that holds the time key."""
+
+
+def image_projection(cam: mujoco.MjvCamera, width: int, height: int, fovy_deg: float):
+    """World points (n, 3) [m] -> pixel coordinates (n, 2) (x right, y down) of a free camera's image."""
+    az, el = math.radians(cam.azimuth), math.radians(cam.elevation)
+    forward = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+    up = np.array([-math.sin(el) * math.cos(az), -math.sin(el) * math.sin(az), math.cos(el)])
+    right = np.cross(forward, up)
+    eye = np.asarray(cam.lookat, float) - cam.distance * forward
+    focal = (height / 2) / math.tan(math.radians(fovy_deg) / 2)
+
+    def project(points) -> NDArray[np.float64]:
+        v = np.atleast_2d(np.asarray(points, float)) - eye
+        depth = v @ forward
+        return np.column_stack([width / 2 + focal * (v @ right) / depth, height / 2 - focal * (v @ up) / depth])
+
+    return project
+
+
+def scale_bar_m(metres_per_px: float, width_px: int) -> float:
+    """A round length [m] (1, 2 or 5 times a power of ten) about a fifth of the image's width."""
+    target = 0.2 * width_px * metres_per_px
+    exponent = math.floor(math.log10(target))
+    return max((m * 10.0 ** exponent for m in (1, 2, 5)), key=lambda v: (v <= target, v))
+
+
+def annotate_strip(image: NDArray[np.uint8], times_s: Sequence[float], metres_per_px: float,
+                   travel_px: tuple[tuple[float, float], tuple[float, float]] | None, title: str = ""):
+    """The strip as a matplotlib figure of the image's size plus a key band: a scale bar (at the robot's
+    distance), an arrow from the first to the last position (the direction of travel) and the time key
+    (the snapshots' colours, oldest yellow to newest purple, over their sim times [s])."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap, Normalize
+
+    height, width = image.shape[:2]
+    total = height + KEY_BAND_PX
+    fig = plt.figure(figsize=(width / 100, total / 100), dpi=100)
+    ax = fig.add_axes((0.0, KEY_BAND_PX / total, 1.0, height / total))
+    ax.imshow(image, interpolation="nearest")
+    ax.set_axis_off()
+    bar_m = scale_bar_m(metres_per_px, width)
+    bar_px = bar_m / metres_per_px
+    x0, y0 = 0.04 * width, 0.92 * height
+    ax.plot([x0, x0 + bar_px], [y0, y0], color="w", lw=3, solid_capstyle="butt", gid="scale_bar")
+    ax.text(x0 + bar_px / 2, y0 - 0.03 * height, f"{bar_m:g} m", color="w", ha="center", va="bottom", fontsize=9)
+    if travel_px is not None:
+        (ax_, ay), (bx, by) = travel_px
+        ax.annotate("", xy=(bx, by), xytext=(ax_, ay), gid="direction",
+                    arrowprops={"arrowstyle": "-|>", "color": "w", "lw": 1.5, "alpha": 0.8})
+        ax.text(0.96 * width, 0.08 * height, "arrow: direction of travel", color="w", ha="right",
+                fontsize=8, va="top")
+    if title:
+        ax.text(0.5 * width, 0.03 * height, title, color="w", ha="center", va="top", fontsize=9)
+    key = fig.add_axes((0.2, 0.4 * KEY_BAND_PX / total, 0.6, 0.18 * KEY_BAND_PX / total))
+    cmap = matplotlib.colormaps["viridis"]
+    n = max(2, len(times_s))
+    colours = ListedColormap([cmap(0.1 + 0.8 * (1.0 - i / (n - 1))) for i in range(n)])
+    t0, t1 = float(times_s[0]), float(times_s[-1]) if len(times_s) > 1 else float(times_s[0]) + 1e-3
+    bar = fig.colorbar(matplotlib.cm.ScalarMappable(Normalize(t0, t1), colours), cax=key, orientation="horizontal")
+    bar.ax.xaxis.set_label_position("top")
+    bar.set_label(f"sim time [s] of each snapshot (every {(t1 - t0) / max(1, len(times_s) - 1):.3g} s)", fontsize=8)
+    bar.ax.tick_params(labelsize=7)
+    return fig
+
+
 def write_snapshots(path: Path, world: str, gait: GaitParams, *, seconds: float | None = None,
                     every_s: float = SNAPSHOT_EVERY_S, settle_s: float = 2.0, camera: str = "top",
                     width: int = 1200, height: int = 400, console: Console | None = None) -> int:
     """The body every ``every_s`` over ``seconds`` (after ``settle_s``) on one PNG at ``path``; returns the count.
 
-    ``seconds`` None: one period of the gait, rounded up to whole snapshot steps (10 snapshots at 1 Hz).
+    ``seconds`` None: one period of the gait, rounded up to whole snapshot steps (10 snapshots at 1 Hz);
+    where the body travels further than READABLE_TRAVEL_BODY_LENGTHS in it, the steps are shortened to keep
+    it that long. The image gets a scale bar, the direction of travel and a time key (:func:`annotate_strip`).
     """
-    import matplotlib.image
+    import matplotlib.pyplot as plt
 
+    default_span = seconds is None
     if seconds is None:
         seconds = math.ceil(1.0 / gait.frequency_hz / every_s - 1e-9) * every_s if gait.frequency_hz > 0 else 1.2
     if camera not in SNAPSHOT_CAMERAS:
@@ -314,11 +390,19 @@ def write_snapshots(path: Path, world: str, gait: GaitParams, *, seconds: float 
     path.parent.mkdir(parents=True, exist_ok=True)  # a report's snapshots/ folder; the CLI checked -o's folder
     _check_output(path, SNAPSHOT_SUFFIXES)
     with _progress(console) as progress:
-        rec = record(world, gait, [settle_s + i * every_s for i in range(n)], progress)
+        times = [settle_s + i * every_s for i in range(n)]
+        rec = record(world, gait, times, progress)
         stage = Stage(rec.mjcf, width, height)
         try:
-            cam = framing(camera, _trajectory_centres(stage, rec.qpos), width / height,
-                          float(stage.model.vis.global_.fovy))
+            centres = _trajectory_centres(stage, rec.qpos)
+            travel = float(np.ptp(centres[:, :2], axis=0).max())
+            if default_span and travel > READABLE_TRAVEL_BODY_LENGTHS * BODY_LENGTH_M:
+                every_s = max(EVERY_RANGE_S[0], every_s * READABLE_TRAVEL_BODY_LENGTHS * BODY_LENGTH_M / travel)
+                times = [settle_s + i * every_s for i in range(n)]
+                rec = record(world, gait, times, progress)
+                centres = _trajectory_centres(stage, rec.qpos)
+            fovy = float(stage.model.vis.global_.fovy)
+            cam = framing(camera, centres, width / height, fovy)
             background = stage.render(cam, robot=False).copy()
             task = progress.add_task(f"rendering {path.name}", total=n)
             frames = []
@@ -328,7 +412,15 @@ def write_snapshots(path: Path, world: str, gait: GaitParams, *, seconds: float 
                 progress.advance(task)
         finally:
             stage.close()
-    matplotlib.image.imsave(path, composite(background, frames))
+    per_body = len(centres) // len(rec.qpos)
+    mean = centres.reshape(len(rec.qpos), per_body, 3).mean(axis=1)
+    ends = image_projection(cam, width, height, fovy)(mean[[0, -1]])
+    moved = float(np.hypot(*(ends[1] - ends[0])))
+    metres_per_px = math.tan(math.radians(fovy) / 2) * cam.distance / (height / 2)
+    fig = annotate_strip(composite(background, frames), rec.times_s,
+                         metres_per_px, (tuple(ends[0]), tuple(ends[1])) if moved > 8 else None)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
     return n
 
 

@@ -244,9 +244,13 @@ def _plot(path: Path, summary: dict, runs: list[dict]) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
+    from matplotlib.ticker import MaxNLocator
+
+    from amphibot.media.figures import legend_outside, speed_scale, wrapped
 
     grid_max = summary["grid_best"]["speed_mps"] if summary["grid_best"] else None
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig, ax = plt.subplots(figsize=(8, 5.6), layout="constrained")
+    shown: list[float] = []
     for k, o in enumerate(summary["optimizers"]):
         curves = [best_so_far(r["rows"]) for r in runs if r["optimizer"] == o["name"]]
         curves = [c for c in curves if c]
@@ -259,14 +263,17 @@ def _plot(path: Path, summary: dict, runs: list[dict]) -> None:
         x = np.arange(1, n + 1)
         ax.plot(x, med, color=f"C{k}", label=o["name"])
         ax.fill_between(x, q1, q3, color=f"C{k}", alpha=0.2)
+        shown += [*q1, *q3]
     if grid_max is not None:
         ax.axhline(grid_max, color="k", ls="--", lw=0.8, label="grid maximum")
         ax.axhline(grid_max - (1 - TARGET_FRACTION) * abs(grid_max), color="k", ls=":", lw=0.8, label="95 %")
+    # the first evaluations of a slope slide back far below the forward speeds: symlog, not squashed
+    speed_scale(ax, shown + ([grid_max] if grid_max is not None else []), grid_max)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("evaluation")
-    ax.set_ylabel("best speed so far [m/s]")
-    ax.set_title(f"{summary['world']}, {summary['frequency_hz']:g} Hz, {summary['protocol']}: median and quartiles "
-                 f"over {summary['seeds']} seeds")
-    ax.legend(fontsize=8, loc="lower right")
-    fig.tight_layout()
+    ax.set_ylabel("best speed so far [m/s]" + (" (symlog)" if ax.get_yscale() == "symlog" else ""))
+    ax.set_title(wrapped(f"{summary['world']}, {summary['frequency_hz']:g} Hz, {summary['protocol']}: median and "
+                         f"quartiles over {summary['seeds']} seeds", 70))
+    legend_outside(ax, ncol=4)
     fig.savefig(path, dpi=100)
     plt.close(fig)

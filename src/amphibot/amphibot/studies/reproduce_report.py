@@ -249,36 +249,45 @@ def _figures(folder: Path, conditions: list[Condition], grid: list[dict], runs: 
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
+    from amphibot.media.figures import legend_outside, path_key, run_groups, speed_scale, style, wrapped
     from amphibot.studies.sweep import draw_landscape
 
     names: dict[str, str] = {}
     for medium in dict.fromkeys(c.medium for c in conditions):
         rows = [c for c in conditions if c.medium == medium]
-        fig, axes = plt.subplots(len(rows), 2, figsize=(12, 4.6 * len(rows)), squeeze=False)
+        fig, axes = plt.subplots(len(rows), 2, figsize=(12, 5.6 * len(rows)), squeeze=False, layout="constrained")
         for (ax_map, ax_speed), cond in zip(axes, rows, strict=True):
             cells = [g for g in grid if g["condition"] == cond.name]
             cond_runs = sorted((r for r in runs if r["condition"] == cond.name), key=lambda r: r["run"])
             draw_landscape(fig, ax_map, cells, [r["rows"] for r in cond_runs])
-            ax_map.set_title(f"{cond.description}, {cond.frequency_hz:.1f} Hz")
-            for r in cond_runs:
-                speeds = [e["speed_mps"] for e in r["rows"] if not e["voided"]]
-                ax_speed.plot(range(len(speeds)), speeds, ".-", ms=3, lw=0.7, color=f"C{r['run']}",
-                              label=f"run {r['run']} (seed {r['seed']})")
+            ax_map.set_title(wrapped(f"{cond.description}, {cond.frequency_hz:.1f} Hz"), fontsize=10)
+
+            def speeds_of(run: dict) -> list[float]:
+                return [e["speed_mps"] for e in run["rows"] if not e["voided"]]
+
+            groups = run_groups(cond_runs, key=lambda r: path_key(r["rows"]),
+                                names=[f"{r['run']} (seed {r['seed']})" for r in cond_runs])
+            for k, (label, members) in enumerate(groups):
+                speeds = speeds_of(cond_runs[members[0]])
+                if len(members) > 1:  # the same gaits: the speeds differ by the tracker noise only
+                    spread = max(abs(a - b) for i in members for a, b in zip(speeds_of(cond_runs[i]), speeds, strict=True))
+                    label += f" (speeds within {spread:.2g} m/s)"
+                ax_speed.plot(range(len(speeds)), speeds, ls="-", ms=3, lw=0.7, label=label, **style(k))
             seed = cond.seed()
             ax_speed.axhline(seed["grid_max"]["speed_mps"], color="0.4", ls=":", label="seed's grid max")
             valid = [g["speed_mps"] for g in cells if g["speed_mps"] is not None]
-            if valid:
-                top = max(valid)
+            top = max(valid) if valid else None
+            if top is not None:
                 ax_speed.axhline(top, color="k", ls="--", label="grid max (this emulator)")
-                lowest = min((e["speed_mps"] for r in cond_runs for e in r["rows"] if not e["voided"]), default=0.0)
-                if top > 0 and lowest < -top:  # slides back far below: keep the forward speeds readable
-                    ax_speed.set_ylim(bottom=-top)
+            everything = [v for r in cond_runs for v in speeds_of(r)] + [seed["grid_max"]["speed_mps"]]
+            speed_scale(ax_speed, everything, top if top and top > 0 else None)
+            ax_speed.xaxis.set_major_locator(MaxNLocator(integer=True))
             ax_speed.set_xlabel("evaluation")
-            ax_speed.set_ylabel("speed [m/s]")
-            ax_speed.set_title(f"speed per evaluation (seed fig. {cond.seed_figure})")
-            ax_speed.legend(fontsize=7, loc="lower right")
-        fig.tight_layout()
+            ax_speed.set_ylabel("speed [m/s]" + (" (symlog)" if ax_speed.get_yscale() == "symlog" else ""))
+            ax_speed.set_title(f"speed per evaluation (seed fig. {cond.seed_figure})", fontsize=10)
+            legend_outside(ax_speed, ncol=2)
         name = f"fig{rows[0].seed_figure:02d}_{medium}.png"
         fig.savefig(folder / name, dpi=90)
         plt.close(fig)

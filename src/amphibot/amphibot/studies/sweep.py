@@ -95,10 +95,11 @@ def plot_landscape(results: list[dict], path: Path, title: str, overlay: list[di
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.5, 5))
+    from amphibot.media.figures import wrapped
+
+    fig, ax = plt.subplots(figsize=(6.5, 5.4), layout="constrained")
     draw_landscape(fig, ax, results, [overlay] if overlay else [])
-    ax.set_title(title)
-    fig.tight_layout()
+    ax.set_title(wrapped(title))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -107,7 +108,8 @@ def draw_landscape(fig, ax, results: list[dict], overlays: list[list[dict]]) -> 
     """Draw the grid's speeds over (A, Phi) as a heatmap on ``ax``, each overlaid run's valid evaluations on top.
 
     ``results``: grid cells (``amplitude_deg``, ``phase_lag``, ``speed_mps``); ``overlays``: runs, each a
-    list of evaluations (``amplitude_rad``, ``phase_lag``, ``speed_mps``), drawn as dots with the run's best as a star.
+    list of evaluations (``amplitude_rad``, ``phase_lag``, ``speed_mps``), each run (or group of identical runs)
+    in a marker style of its own with its best as a star, the legend below the axes (amphibot.media.figures).
     """
     import numpy as np
 
@@ -124,23 +126,31 @@ def draw_landscape(fig, ax, results: list[dict], overlays: list[list[dict]]) -> 
                    extent=(GRID_AMPLITUDES_DEG[0] - da, GRID_AMPLITUDES_DEG[-1] + da,
                            GRID_PHASE_LAGS[0] - dp, GRID_PHASE_LAGS[-1] + dp))
     fig.colorbar(im, ax=ax, label="grid speed [m/s] (α1 = 1)", extend="min" if np.nanmin(grid) < low else "neither")
+    from amphibot.media.figures import legend_outside, path_key, run_groups, style
+
+    def valid(run: list[dict]) -> list[dict]:
+        return [r for r in run if not r.get("voided") and r["speed_mps"] is not None]
+
+    # runs that evaluated the same gaits (a deterministic protocol) drawn once, named together
+    groups = run_groups(overlays, key=path_key)
     single = len(overlays) == 1
-    for k, run in enumerate(overlays):
-        valid = [r for r in run if not r.get("voided") and r["speed_mps"] is not None]
-        if not valid:
+    for k, (label, members) in enumerate(groups):
+        run = valid(overlays[members[0]])
+        if not run:
             continue
-        colour = "w" if single else f"C{k}"
-        a = [math.degrees(r["amplitude_rad"]) for r in valid]
-        p = [r["phase_lag"] for r in valid]
-        label = "optimizer evaluations" if single else f"run {k}"
-        ax.plot(a, p, ".-" if single else ".", color=colour, lw=0.7, ms=6 if single else 4, label=label)
-        best = max(valid, key=lambda r: r["speed_mps"])
-        ax.plot(math.degrees(best["amplitude_rad"]), best["phase_lag"], "*", color="r" if single else colour,
-                ms=14 if single else 11, markeredgecolor="k", markeredgewidth=0.5,
-                label="optimizer best" if single else None)
+        look = {"color": "w", "marker": "o"} if single else style(k)
+        a = [math.degrees(r["amplitude_rad"]) for r in run]
+        p = [r["phase_lag"] for r in run]
+        ax.plot(a, p, ls="-" if single else "none", lw=0.7, ms=5 if single else 4, markeredgecolor="k",
+                markeredgewidth=0.3, label="optimizer evaluations" if single else label, **look)
+        best = max(run, key=lambda r: r["speed_mps"])
+        ax.plot(math.degrees(best["amplitude_rad"]), best["phase_lag"], "*", color="r" if single else look["color"],
+                ms=13, markeredgecolor="k", markeredgewidth=0.5, ls="none",
+                label="best" if single else ("best of each run" if k == 0 else None))
+    # the whole search box (A 0..60 deg, Phi 0..1.5), with room for a marker on its edges
+    ax.set_xlim(-4.0, GRID_AMPLITUDES_DEG[-1] + da + 1.0)
+    ax.set_ylim(-0.1, GRID_PHASE_LAGS[-1] + dp + 0.04)
     if overlays:
-        ax.legend(loc="upper left", fontsize=7)
-    ax.set_xlim(0.0, GRID_AMPLITUDES_DEG[-1] + da)  # the search box starts at A = 0, left of the grid
-    ax.set_ylim(0.0, GRID_PHASE_LAGS[-1] + dp)
+        legend_outside(ax, ncol=2)
     ax.set_xlabel("A [deg]")
     ax.set_ylabel("Φ [cycles]")
