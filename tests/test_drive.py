@@ -88,3 +88,15 @@ def test_an_interactive_lockstep_drive_is_paced_to_the_wall_clock_and_a_headless
     assert bridge("--mode", "lockstep")["lockstep_realtime_factor"] == 1.0
     assert "lockstep_realtime_factor" not in bridge("--mode", "lockstep", "--headless")
     assert "lockstep_realtime_factor" not in bridge("--mode", "realtime")
+
+
+def test_the_screen_says_why_there_is_no_measured_speed():
+    """Regression (issue 23): without --follow the screen showed '-' with no explanation once the robot left."""
+    from amphibot.drive import screen_lines
+
+    status = {"world": "flat", "environment": "flat", "state": "driving", "t_s": 50.0, "top_speed_mps": 0.5,
+              "command": {"speed_mps": 0.3, "turn": 0.0}, "gait": None, "predicted_mps": 0.3, "measured_mps": None,
+              "heading_deg": None, "yaw_rate_rad_s": None, "drop": None, "reoptimization": None}
+    gone = "\n".join(screen_lines({**status, "visible": False}, 0.3, 0.0, "", []))
+    assert "measured - m/s  (the tracker does not see the robot" in gone and "--follow" in gone
+    assert "speed window is not full" in "\n".join(screen_lines({**status, "visible": True}, 0.3, 0.0, "", []))

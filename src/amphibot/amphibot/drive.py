@@ -117,7 +117,11 @@ def screen_lines(status: dict | None, speed: float, turn: float, message: str, e
         if g is not None:
             lines.append(f"gait: nu {g['frequency_hz']:.3f} Hz  A {g['amplitude_deg']:.1f} deg  Phi {g['phase_lag']:.2f}  "
                          f"alpha_1 {g['amplitude_gain']:.2f}  turn {g['turn']:+.2f}")
-        lines.append(f"predicted {status['predicted_mps']:.3f} m/s   measured {_fmt(status['measured_mps'], '.3f')} m/s")
+        measured = f"predicted {status['predicted_mps']:.3f} m/s   measured {_fmt(status['measured_mps'], '.3f')} m/s"
+        if status["measured_mps"] is None:  # say why there is no number
+            measured += ("  (the tracker does not see the robot: it left the arena; --follow tracks it beyond)"
+                         if status.get("visible") is False else "  (measuring: the speed window is not full yet)")
+        lines.append(measured)
         lines.append(f"heading {_fmt(status['heading_deg'], '+.0f')} deg   yaw rate {_fmt(status['yaw_rate_rad_s'], '+.2f')} rad/s")
         d = status.get("drop")
         if d:

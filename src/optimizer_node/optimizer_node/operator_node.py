@@ -135,6 +135,7 @@ class OperatorNode(Node):
         self._awaited: GaitParameters | None = None
         self._last_t = 0.0
         self._last_obs_t: float | None = None
+        self._visible: bool | None = None  # the last frame's: the screen says why a speed is missing
         self._last_refusal: str | None = None
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
@@ -213,6 +214,7 @@ class OperatorNode(Node):
             return
         self._last_obs_t = t
         self._last_t = t
+        self._visible = bool(msg.visible)
         result = self._core.on_frame(t, msg.position.x, msg.position.y, msg.visible)
         self._participant.begin(tick)
         if result.gait is not None:
@@ -291,6 +293,7 @@ class OperatorNode(Node):
                                                   "phase_lag": g.phase_lag_cycles, "amplitude_gain": g.amplitude_gain},
                   "predicted_mps": result.predicted_mps,
                   "measured_mps": None if m is None else m.speed_mps,
+                  "visible": self._visible,
                   "heading_deg": None if m is None else math.degrees(m.heading_rad),
                   "yaw_rate_rad_s": None if m is None else m.yaw_rate_rad_s,
                   "drop": self._drop_info, "reoptimization": self._reopt}
