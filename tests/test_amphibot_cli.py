@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
+import time
 
 import pytest
 
-from graph_util import descendants, run_cli, wait_for
+from graph_util import PYTHON, descendants, private_domain_env, processes, run_cli, wait_for
 
 NODES = ("sim_bridge", "cpg_node", "tracker_node", "optimizer_node")
 
@@ -77,6 +79,29 @@ def test_launch_exits_nonzero_naming_a_node_that_died(tmp_path):
     assert "CPG ready" in (logs / "cpg_node.log").read_text(), "the node's own output, not only the prefixed copy"
 
 
+@pytest.mark.graph
+def test_launch_refuses_a_domain_where_a_graph_runs_naming_a_free_one(tmp_path):
+    """Regression (issue 23): a second graph in the domain of a running one talked to it (~180 'bridge waits
+    at tick 16227, the MCU expected tick 807' lines in 15 s). Now one line, exit 1, within 10 s."""
+    env = private_domain_env(40)
+    domain = env["ROS_DOMAIN_ID"]
+    spin = "import rclpy; rclpy.init(); rclpy.spin(rclpy.create_node('cpg_node'))"
+    with processes(tmp_path) as procs:
+        procs.start("cpg_node", [PYTHON, "-c", spin], env=env)
+        wait_for(lambda: "/cpg_node" in subprocess.run(["ros2", "node", "list"], capture_output=True, text=True,
+                                                       env=env, timeout=30).stdout, 30.0, 0.2, "the fake graph node")
+        start = time.monotonic()
+        out = subprocess.run(["amphibot", "launch", "--no-optimizer"], capture_output=True, text=True, env=env,
+                             timeout=30, cwd=tmp_path)
+        took = time.monotonic() - start
+    assert out.returncode == 1 and took < 10.0, (out.returncode, took, out.stderr)
+    [line] = out.stderr.splitlines()
+    assert f"ROS_DOMAIN_ID {domain}" in line and "/cpg_node" in line, line
+    free = re.search(r"ROS_DOMAIN_ID=(\d+) amphibot launch", line)
+    assert free and free.group(1) != domain, line
+    assert not (tmp_path / "runs").exists(), "nothing started"
+
+
 def test_optimize_json_schema_and_run_folder(tmp_path):
     out = run_cli(["amphibot", "optimize", "--mode", "inprocess", "--budget", "3", "--json", "--out", str(tmp_path),
                    "--run-id", "schema"], timeout=300)
@@ -110,3 +135,45 @@ def test_realtime_optimization_with_the_camera_tracker(tmp_path):
     assert 0.1 < summary["best"]["speed_mps"] < 1.0
     # realtime: the 13 s evaluation took about 13 s of wall time
     assert summary["wall_s"] > 12.0
+
+
+def test_the_runs_sim_seconds_are_its_duration_not_the_clock_at_its_end():
+    """Regression (issue 23): "133 s sim" was the graph's sim clock at the end of an --attach run."""
+    from amphibot.report import Row, run_duration_s, summary
+
+    rows = [Row(0, 0, 0.5, 0.75, 0.5, 0.3, False, "", 113.0, 100.0), Row(1, 0, 0.6, 0.75, 0.5, 0.35, False, "", 133.0,
+                                                                        113.0)]
+    assert run_duration_s(rows) == 33.0 and summary(rows)["sim_s"] == 33.0
+    old = [Row(0, 0, 0.5, 0.75, 0.5, 0.3, False, "", 13.0)]  # a folder written before the send time was kept
+    assert run_duration_s(old) == 13.0
+
+
+def _commands(parser, path=("amphibot",)):
+    import argparse
+
+    yield path, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _commands(sub, (*path, name))
+
+
+def test_every_option_has_help_and_help_shows_the_defaults():
+    """Regression (issue 23): `--help` showed no defaults and `launch --mode` had no help text."""
+    import argparse
+
+    from amphibot.cli import build_parser
+
+    for path, parser in _commands(build_parser()):
+        text = " ".join(parser.format_help().split())
+        for action in parser._actions:
+            if isinstance(action, (argparse._HelpAction, argparse._SubParsersAction)):
+                continue
+            assert action.help, f"{' '.join(path)} {action.option_strings or action.dest}: no help text"
+            if action.option_strings and action.default not in (None, False, ""):
+                flag = action.option_strings[-1]
+                entry = " ".join(parser._get_formatter()._format_action(action).split())
+                assert "default" in entry, f"{' '.join(path)} {flag}: the help shows no default ({entry})"
+        assert text
+    launch = " ".join(build_parser()._subparsers._group_actions[0].choices["launch"].format_help().split())
+    assert "lockstep: deterministic" in launch and "(default: realtime)" in launch

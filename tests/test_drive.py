@@ -51,6 +51,11 @@ def test_drive_steers_the_robot_from_the_keyboard(tmp_path):
     subprocess.run(["tmux", "-L", socket, "new-session", "-d", "-x", "130", "-y", "30", cmd], check=True, timeout=10)
     try:
         _screen_until(socket, r"state driving", 60.0)
+        # Regression (issue 23): lockstep ran ~10x real time, too fast to steer; now paced to the wall clock
+        t0, w0 = float(_screen_until(socket, r"sim time (\d+\.\d) s", 5.0).group(1)), time.monotonic()
+        time.sleep(3.0)
+        t1, w1 = float(_screen_until(socket, r"sim time (\d+\.\d) s", 5.0).group(1)), time.monotonic()
+        assert 0.5 < (t1 - t0) / (w1 - w0) < 1.3, (t0, t1, w1 - w0)
         for _ in range(6):
             _tmux(socket, "send-keys", "w")
             time.sleep(0.1)
@@ -70,3 +75,28 @@ def test_drive_steers_the_robot_from_the_keyboard(tmp_path):
         assert rc.exists() and rc.read_text().strip() == "0", (tmp_path / "stderr").read_text()
     finally:
         _tmux(socket, "kill-server")
+
+
+def test_an_interactive_lockstep_drive_is_paced_to_the_wall_clock_and_a_headless_one_is_not(tmp_path):
+    from amphibot.cli import build_parser
+    from amphibot.drive import drive_graph_specs
+
+    def bridge(*flags: str) -> dict:
+        args = build_parser().parse_args(["drive", "--library", str(tmp_path / "lib.sqlite"), *flags])
+        return next(s for s in drive_graph_specs(args, tmp_path / "lib.sqlite") if s.name == "sim_bridge").parameters
+
+    assert bridge("--mode", "lockstep")["lockstep_realtime_factor"] == 1.0
+    assert "lockstep_realtime_factor" not in bridge("--mode", "lockstep", "--headless")
+    assert "lockstep_realtime_factor" not in bridge("--mode", "realtime")
+
+
+def test_the_screen_says_why_there_is_no_measured_speed():
+    """Regression (issue 23): without --follow the screen showed '-' with no explanation once the robot left."""
+    from amphibot.drive import screen_lines
+
+    status = {"world": "flat", "environment": "flat", "state": "driving", "t_s": 50.0, "top_speed_mps": 0.5,
+              "command": {"speed_mps": 0.3, "turn": 0.0}, "gait": None, "predicted_mps": 0.3, "measured_mps": None,
+              "heading_deg": None, "yaw_rate_rad_s": None, "drop": None, "reoptimization": None}
+    gone = "\n".join(screen_lines({**status, "visible": False}, 0.3, 0.0, "", []))
+    assert "measured - m/s  (the tracker does not see the robot" in gone and "--follow" in gone
+    assert "speed window is not full" in "\n".join(screen_lines({**status, "visible": True}, 0.3, 0.0, "", []))

@@ -61,7 +61,7 @@ PACKAGES: dict[str, Package] = {
     "hr18": Package(ros_side=(), core=("params", "kinematics", "walking", "model", "sim", "controller", "experiment")),
     # The entry script: the graph benchmark and the DDS optimize client are its ROS side.
     "amphibot": Package(
-        ros_side=("graph.bench", "graph.dds_probe", "drive", "optimize"),
+        ros_side=("graph.bench", "graph.dds_probe", "graph.domain", "drive", "optimize"),
         core=("argtypes", "children", "cli", "graph.launch", "graph.record", "inprocess", "report", "media.video",
               "studies.fitting", "studies.reproduce", "studies.sweep"),
     ),
@@ -99,6 +99,7 @@ THIRD_PARTY = {
     "imageio_ffmpeg": "python3-imageio-ffmpeg-pip",
     "rich": "python3-rich-pip",
     "rosbags": "python3-rosbags-pip",
+    "yourdfpy": "python3-yourdfpy-pip",
 }
 RUNTIME_TAGS = ("depend", "exec_depend")
 TEST_TAGS = (*RUNTIME_TAGS, "test_depend")
