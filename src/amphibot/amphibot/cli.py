@@ -31,9 +31,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 from amphibot.argtypes import add_preset_argument, bounded, even_pixels, frequency, gait_point, jobs, seed
-from amphibot.graph.launch import TRACKERS, Graph, GraphFailure, graph_specs, supervise
+from amphibot.graph.launch import TRACKERS, Graph, GraphFailure, graph_specs, hr18_graph_specs, supervise
 from lab_core.gait import AMPLITUDE_GAIN_MAX, AMPLITUDE_SIDE_MAX_RAD, PHASE_LAG_MAX_CYCLES
 from lab_core.robot import RUN_MODES
+from lab_core.robots import DEFAULT_ROBOT, ROBOT_NAMES
 from lab_core.worlds import WORLD_NAMES
 from optimizer_node.campaign import MAX_BUDGET
 from optimizer_node.optimizers import OPTIMIZER_NAMES
@@ -125,15 +126,33 @@ def _link_parameters(args: argparse.Namespace) -> dict[str, object]:
             "link_jitter_ms": args.link_jitter_ms, "link_seed": args.link_seed}
 
 
+def _amphibot_graph(args: argparse.Namespace) -> list:
+    return graph_specs(args.mode, args.world, args.tracker, optimizer=not args.no_optimizer, viewer=args.viewer,
+                       foxglove_port=-1 if args.foxglove is None else args.foxglove, link=_link_parameters(args),
+                       extra={"sim_bridge": {"preset": args.preset}} if args.preset != "sim" else None)
+
+
+def _hr18_graph(args: argparse.Namespace) -> list:
+    amphibot_only = {"--preset": args.preset != "sim", "--world": args.world != "flat",
+                     "--tracker": args.tracker != "head", "--viewer": args.viewer, "--foxglove": args.foxglove is not None,
+                     "--link-*": bool(_link_parameters(args))}
+    given = [flag for flag, set_ in amphibot_only.items() if set_]
+    if given:
+        raise ValueError(f"{', '.join(given)}: the AmphiBot graph's (--robot amphibot), not --robot hr18's")
+    return hr18_graph_specs(args.mode)
+
+
+ROBOT_GRAPHS = {"amphibot": _amphibot_graph, "hr18": _hr18_graph}
+"""The graph ``amphibot launch --robot`` starts, per robot."""
+
+
 def _launch(args: argparse.Namespace) -> int:
     from amphibot.graph.domain import refusal, survey
 
+    specs = ROBOT_GRAPHS[args.robot](args)
     if (line := refusal(survey(tuple(s.name for s in graph_specs(args.mode, viewer=True))))) is not None:
         print(f"amphibot launch: error: {line}", file=sys.stderr, flush=True)
         return 1
-    specs = graph_specs(args.mode, args.world, args.tracker, optimizer=not args.no_optimizer, viewer=args.viewer,
-                        foxglove_port=-1 if args.foxglove is None else args.foxglove, link=_link_parameters(args),
-                        extra={"sim_bridge": {"preset": args.preset}} if args.preset != "sim" else None)
     log_dir = Path(args.log_dir or time.strftime("runs/launch-%Y%m%d-%H%M%S/logs"))
     graph = Graph(specs, log_dir=log_dir)
     print(f"amphibot: node logs in {log_dir}/<node>.log", file=sys.stderr, flush=True)
@@ -206,6 +225,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("launch", help="start the four nodes (Ctrl-C stops them all)")
+    p.add_argument("--robot", choices=ROBOT_NAMES, default=DEFAULT_ROBOT,
+                   help="amphibot (seed 000, default) or hr18 (seed 002: its body, its board walking p^(ini) and the "
+                        "tracker; realtime only, no optimizer yet)")
     p.add_argument("--mode", choices=RUN_MODES, default="realtime",
                    help="realtime: sim time paced to the wall clock, the CPG on its own 10 ms loop; lockstep: "
                         "deterministic, as fast as the nodes answer")

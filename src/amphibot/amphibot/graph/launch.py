@@ -118,6 +118,19 @@ def graph_specs(
     return specs
 
 
+def hr18_graph_specs(mode: str = "realtime") -> list[NodeSpec]:
+    """The HR18 graph (seed 002): its body in the sim bridge, its SH7145 board in the CPG node, the tracker
+    on the trunk's marker (``/sim/led``). Realtime only, so far; the board walks p^(ini) from power-on."""
+    if mode != "realtime":
+        raise ValueError(f"--mode {mode}: robot hr18 runs realtime only (its lockstep graph is not built yet)")
+    return [
+        NodeSpec("sim_bridge", "sim_bridge", {"robot": "hr18", "mode": mode}),
+        NodeSpec("cpg_node", "cpg_node", {"robot": "hr18", "mode": mode, "use_sim_time": True}),
+        NodeSpec("tracker_node", "tracker_node", {"source": "head", "world": "flat", "lockstep": False,
+                                                  "use_sim_time": True}),
+    ]
+
+
 def open_log(path: Path, cmd: list[str]) -> IO[str]:
     """A process's log, opened for appending with a header line naming the start and the command.
 
