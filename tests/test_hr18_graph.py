@@ -7,6 +7,7 @@ joints on ``/joint_states`` and a walk of at least 1 m with table 2's initial se
 
 from __future__ import annotations
 
+import io
 import os
 import re
 import signal
@@ -18,6 +19,8 @@ import pytest
 
 from graph_util import descendants, run_cli, wait_for
 from hr18.model import JOINT_NAMES
+
+yourdfpy = pytest.importorskip("yourdfpy")
 
 STANDING_MARKER_Z_M = 0.2
 """The trunk's marker is ~0.28 m up on a standing robot and ~0.08 m on a fallen one."""
@@ -72,3 +75,72 @@ def test_the_hr18_graph_walks_a_metre_at_100_hz(tmp_path):
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
+
+
+def _inprocess_marker(ticks: int) -> dict[int, tuple[float, float, float]]:
+    """The marker at ticks 0..ticks-1 of one Python loop over the board and the body, walking p^(ini) at the
+    board's default stride from tick 0 (what the board node does from power-on)."""
+    from cpg_node.hr18_node import STEP_LENGTH_M
+    from hr18.controller import Hr18Board
+    from hr18.params import INITIAL_PARAMS
+    from hr18.sim import Hr18Sim
+
+    sim, board = Hr18Sim(), Hr18Board(INITIAL_PARAMS)
+    board.set_step_length_m(STEP_LENGTH_M)
+    board.start_walking()
+    out = {}
+    for k in range(ticks):
+        out[k] = tuple(float(v) for v in sim.marker_position())
+        sim.step(board.step(k, sim.gyro_rad_s(), sim.accel_m_s2()))
+    return out
+
+
+@pytest.mark.graph
+def test_the_hr18_lockstep_graph_is_the_inprocess_loop_to_the_bit(tmp_path):
+    import rclpy
+    from geometry_msgs.msg import PointStamped
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    from graph_util import processes
+    from lab_core.ros import LATCHED
+
+    ticks = 400
+    with processes(tmp_path) as procs:
+        procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "robot:=hr18",
+                                   "-p", "mode:=lockstep", "-p", "lockstep_resend_s:=0.2"])
+        rclpy.init()
+        node = rclpy.create_node("marker_recorder")
+        got: dict[int, tuple[float, float, float]] = {}
+        qos = QoSProfile(depth=10_000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+
+        def on_led(m: PointStamped) -> None:
+            tick = (m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec) // 10_000_000
+            got.setdefault(tick, (m.point.x, m.point.y, m.point.z))
+
+        node.create_subscription(PointStamped, "/sim/led", on_led, qos)
+        urdf: list[str] = []
+        node.create_subscription(String, "/robot_description", lambda m: urdf.append(m.data), LATCHED)
+        try:
+            deadline = time.monotonic() + 60.0
+            while (0 not in got or not urdf) and time.monotonic() < deadline:  # the bridge waits at tick 0, re-announcing it
+                rclpy.spin_once(node, timeout_sec=0.05)
+            assert 0 in got, procs.log("sim_bridge")
+            procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "robot:=hr18",
+                                     "-p", "mode:=lockstep"])
+            deadline = time.monotonic() + 90.0
+            while not all(k in got for k in range(ticks)) and time.monotonic() < deadline:
+                rclpy.spin_once(node, timeout_sec=0.05)
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+        for name in ("sim_bridge", "cpg_node"):
+            assert procs.alive(name), procs.log(name)
+    robot = yourdfpy.URDF.load(io.StringIO(urdf[0]), load_meshes=False, build_collision_scene_graph=False,
+                               load_collision_meshes=False)
+    assert set(JOINT_NAMES) <= set(robot.actuated_joint_names)  # ROS tools read the HR18 from /robot_description
+    missing = [k for k in range(ticks) if k not in got]
+    assert not missing, f"missing {len(missing)} of ticks 0..{ticks - 1}, first {missing[:10]}"
+    reference = _inprocess_marker(ticks)
+    assert {k: got[k] for k in range(ticks)} == reference
+    assert reference[ticks - 1][0] - reference[0][0] > 0.3  # it walked: the comparison is of a moving robot

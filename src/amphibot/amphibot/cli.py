@@ -227,7 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("launch", help="start the four nodes (Ctrl-C stops them all)")
     p.add_argument("--robot", choices=ROBOT_NAMES, default=DEFAULT_ROBOT,
                    help="amphibot (seed 000, default) or hr18 (seed 002: its body, its board walking p^(ini) and the "
-                        "tracker; realtime only, no optimizer yet)")
+                        "tracker; no optimizer node yet)")
     p.add_argument("--mode", choices=RUN_MODES, default="realtime",
                    help="realtime: sim time paced to the wall clock, the CPG on its own 10 ms loop; lockstep: "
                         "deterministic, as fast as the nodes answer")

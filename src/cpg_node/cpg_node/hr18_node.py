@@ -21,7 +21,7 @@ from sensor_msgs.msg import Imu, JointState
 from hr18.controller import Hr18Board
 from hr18.model import JOINT_NAMES
 from hr18.params import INITIAL, LOWER, PARAM_NAMES, PARAM_UNITS, UPPER, WalkParams
-from lab_core.robot import TICK_NS
+from lab_core.robot import RUN_MODES, TICK_NS
 from lab_core.ros import RELIABLE, ns_from_time
 
 STEP_LENGTH_M = 0.21
@@ -49,10 +49,10 @@ class Hr18BoardNode(Node):
         self.declare_parameter("robot", "hr18", ParameterDescriptor(description="the robot (lab_core.robots)",
                                                                     read_only=True))
         mode = self.declare_parameter("mode", "realtime", ParameterDescriptor(
-            description="realtime: one step per 10 ms IMU sample (the HR18 has no lockstep graph yet)",
-            read_only=True)).value
-        if mode != "realtime":
-            raise ValueError(f"mode = {mode!r}: robot hr18 runs realtime only (lockstep is the AmphiBot's so far)")
+            description="realtime | lockstep: either way one step per 10 ms IMU sample (in lockstep the bridge "
+                        "waits for the answer)", read_only=True)).value
+        if mode not in RUN_MODES:
+            raise ValueError(f"mode = {mode!r}, allowed: {', '.join(RUN_MODES)}")
         walk = self.declare_parameter("walk", True, ParameterDescriptor(description="walk from power-on")).value
         length = self.declare_parameter("step_length_m", STEP_LENGTH_M, ParameterDescriptor(
             description="stride of the steps begun from now on [m]",
@@ -68,6 +68,7 @@ class Hr18BoardNode(Node):
         if walk:
             self._board.start_walking()
         self._last_tick = -1
+        self._last: JointState | None = None
         self.add_on_set_parameters_callback(self._check)
         self.add_post_set_parameters_callback(self._apply)
         self.create_subscription(Imu, "/sim/imu", self._on_imu, RELIABLE)
@@ -104,7 +105,10 @@ class Hr18BoardNode(Node):
     def _on_imu(self, msg: Imu) -> None:
         w, a = msg.angular_velocity, msg.linear_acceleration
         tick = ns_from_time(msg.header.stamp) // TICK_NS
-        if tick <= self._last_tick:  # a repeat or a reordered sample: the board has stepped past it
+        if tick == self._last_tick and self._last is not None:  # a re-announced tick: the answer was lost
+            self._pub.publish(self._last)
+            return
+        if tick < self._last_tick:  # a reordered sample: the board has stepped past it
             return
         gyro, accel = np.array([w.x, w.y, w.z]), np.array([a.x, a.y, a.z])
         with self._lock:
@@ -115,4 +119,5 @@ class Hr18BoardNode(Node):
         self._last_tick = tick
         out = JointState(name=list(JOINT_NAMES), position=setpoints.tolist())
         out.header.stamp = msg.header.stamp
+        self._last = out
         self._pub.publish(out)

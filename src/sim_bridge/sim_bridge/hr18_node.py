@@ -1,9 +1,12 @@
 """ROS 2 node of the HR18 humanoid's body (seed 002): ``sim_bridge`` with ``robot:=hr18``.
 
 A thin wrapper of :class:`hr18.sim.Hr18Sim` (the model, its position servos with the DC motor's
-torque-speed line, the hip's gyro and accelerometer), paced to the wall clock like the
-AmphiBot's realtime bridge (``sim_bridge.node``): every 10 ms of sim time it holds the last
-``/cpg/setpoints`` for one tick and publishes the state of the new one.
+torque-speed line, the hip's gyro and accelerometer). Realtime: paced to the wall clock like the
+AmphiBot's realtime bridge (``sim_bridge.node``), every 10 ms of sim time it holds the last
+``/cpg/setpoints`` for one tick and publishes the state of the new one. Lockstep: the bridge
+owns time and the board is the one participant it waits for — it publishes the IMU sample of
+tick k and steps to k + 1 only with the setpoints stamped k, so the graph computes, to the bit,
+what one Python loop over the same board and body computes (``hr18.experiment``).
 """
 
 from __future__ import annotations
@@ -17,17 +20,17 @@ from geometry_msgs.msg import PointStamped, PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
 
 from hr18.model import JOINT_NAMES, ROOT_BODY, build_spec
 from hr18.sim import Hr18Sim
-from lab_core.robot import NS_PER_S, TICK_NS
-from lab_core.ros import LATCHED, RELIABLE, time_from_ns
-
-CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+from lab_core.robot import NS_PER_S, RUN_MODES, TICK_NS
+from lab_core.ros import LATCHED, RELIABLE, ns_from_time, time_from_ns
+from sim_bridge.node import ARENA_FRAME, CLOCK_QOS, transform_msg
+from sim_bridge.urdf import urdf_from_model
 
 
 def hr18_setpoints_by_name(names, positions) -> np.ndarray:
@@ -54,6 +57,8 @@ class Hr18BridgeNode(Node):
 
     Publishes (stamped with the sim time of tick k = k * 10 ms):
         /sim/description (std_msgs/String, latched): the MJCF of the model (robot and carpet).
+        /robot_description (std_msgs/String, latched): its URDF (``sim_bridge.urdf``); /tf every tick while
+            someone subscribes, /tf_static (latched) the fixed frames.
         /clock (rosgraph_msgs/Clock): every tick.
         /joint_states (sensor_msgs/JointState): the 22 servos' encoders, position rad, velocity rad/s,
             effort Nm.
@@ -64,9 +69,11 @@ class Hr18BridgeNode(Node):
     Subscribes:
         /cpg/setpoints (JointState, rad): the servo goals by joint name (all 22, each once, finite,
             within +/-pi rad, else rejected with the reason; the servos keep the last good goals).
+            Lockstep: the goals for the tick of their stamp; others are ignored.
     Parameters:
-        robot (hr18), mode (realtime), physics_dt_s (0.002; must divide the 10 ms period),
-        realtime_factor (1.0), watchdog_s (0.1 s of sim time without setpoints: hold and log).
+        robot (hr18), mode (realtime | lockstep), physics_dt_s (0.002; must divide the 10 ms period),
+        realtime_factor (1.0), watchdog_s (0.1 s of sim time without setpoints: hold and log),
+        lockstep_resend_s (1.0 s wall: re-announce a tick nobody answered).
     """
 
     def __init__(self) -> None:
@@ -76,13 +83,16 @@ class Hr18BridgeNode(Node):
             return self.declare_parameter(name, default, ParameterDescriptor(description=text, read_only=True)).value
 
         d("robot", "hr18", "the robot this bridge simulates (lab_core.robots)")
-        mode = d("mode", "realtime", "realtime: paced to the wall clock (the HR18 has no lockstep graph yet)")
+        mode = d("mode", "realtime", "realtime: paced to the wall clock; lockstep: one tick per answer of the board")
         physics_dt = d("physics_dt_s", 0.002, "physics step [s]; must divide the 10 ms control period")
         self._factor = d("realtime_factor", 1.0, "sim seconds per wall second")
         self._watchdog_ns = round(d("watchdog_s", 0.1, "hold the last goals after this much sim time without "
                                                        "setpoints [s]") * NS_PER_S)
-        if mode != "realtime":
-            raise ValueError(f"mode = {mode!r}: robot hr18 runs realtime only (lockstep is the AmphiBot's so far)")
+        self._resend_s = d("lockstep_resend_s", 1.0, "lockstep: re-announce an unanswered tick after this wall "
+                                                      "time [s]")
+        if mode not in RUN_MODES:
+            raise ValueError(f"mode = {mode!r}, allowed: {', '.join(RUN_MODES)}")
+        self._lockstep = mode == "lockstep"
         if not (math.isfinite(self._factor) and 0.01 <= self._factor <= 100.0):
             raise ValueError(f"realtime_factor = {self._factor!r}, allowed 0.01..100")
         self.sim = Hr18Sim(physics_dt_s=physics_dt)
@@ -90,7 +100,14 @@ class Hr18BridgeNode(Node):
         self._command = self.sim.joint_positions_rad()  # hold the start pose until the board speaks
         self._last_setpoint_ns = 0
         self._holding = False
-        self.create_publisher(String, "/sim/description", LATCHED).publish(String(data=build_spec().to_xml()))
+        mjcf = build_spec().to_xml()
+        self.create_publisher(String, "/sim/description", LATCHED).publish(String(data=mjcf))
+        self._urdf = urdf_from_model(mujoco.MjModel.from_xml_string(mjcf), "hr18", root_link=ARENA_FRAME)
+        self.create_publisher(String, "/robot_description", LATCHED).publish(String(data=self._urdf.xml))
+        self._tf_pub = self.create_publisher(TFMessage, "/tf", RELIABLE)
+        self.create_publisher(TFMessage, "/tf_static", LATCHED).publish(TFMessage(transforms=[
+            transform_msg(parent, child, xyz, quat, time_from_ns(0))
+            for parent, child, xyz, quat in self._urdf.static_transforms()]))
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
         self._joint_pub = self.create_publisher(JointState, "/joint_states", RELIABLE)
         self._imu_pub = self.create_publisher(Imu, "/sim/imu", RELIABLE)
@@ -98,17 +115,30 @@ class Hr18BridgeNode(Node):
         self._pose_pub = self.create_publisher(PoseStamped, "/sim/head_pose", RELIABLE)
         self.create_subscription(JointState, "/cpg/setpoints", self._on_setpoints, RELIABLE)
         self._wall_start, self._tick_start = time.monotonic(), 0
-        self.create_timer(0.005, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._announced_at = time.monotonic()
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        if self._lockstep:
+            self.create_timer(0.25, self._on_resend_timer, clock=steady)
+        else:
+            self.create_timer(0.005, self._on_timer, clock=steady)
         self._publish_state()
         self._publish_imu()
-        self.get_logger().info(f"sim ready: robot=hr18, mode=realtime, physics dt={physics_dt * 1e3:g} ms")
+        self.get_logger().info(f"sim ready: robot=hr18, mode={mode}, physics dt={physics_dt * 1e3:g} ms")
 
     def _on_setpoints(self, msg: JointState) -> None:
+        if self._lockstep and ns_from_time(msg.header.stamp) != self.sim.tick * TICK_NS:
+            return  # an answer to an earlier announcement of a tick already stepped
         try:
             self._command = hr18_setpoints_by_name(msg.name, msg.position)
         except ValueError as exc:
             self.get_logger().warning(f"rejected /cpg/setpoints, the servos keep the last good goals: {exc}",
                                       throttle_duration_sec=2.0)
+            return
+        if self._lockstep:
+            self.sim.step(self._command)
+            self._publish_state()
+            self._publish_imu()
+            self._announced_at = time.monotonic()
             return
         self._last_setpoint_ns = self.sim.tick * TICK_NS
         if self._holding:
@@ -131,6 +161,16 @@ class Hr18BridgeNode(Node):
         if steps > 0:
             self._publish_state()
 
+    def _on_resend_timer(self) -> None:
+        """Lockstep: a tick nobody answered is announced again (its state, for subscribers that joined since,
+        and its IMU sample)."""
+        if time.monotonic() - self._announced_at >= self._resend_s:
+            self.get_logger().info(f"lockstep: waiting at tick {self.sim.tick} for /cpg/setpoints from cpg_node; "
+                                   "re-announcing the tick", throttle_duration_sec=10.0)
+            self._publish_state()
+            self._publish_imu()
+            self._announced_at = time.monotonic()
+
     def _publish_state(self) -> None:
         sim, stamp = self.sim, time_from_ns(self.sim.tick * TICK_NS)
         self._clock_pub.publish(ClockMsg(clock=stamp))
@@ -139,15 +179,18 @@ class Hr18BridgeNode(Node):
         js.header.stamp = stamp
         self._joint_pub.publish(js)
         led = PointStamped()
-        led.header.stamp, led.header.frame_id = stamp, "arena"
+        led.header.stamp, led.header.frame_id = stamp, ARENA_FRAME
         led.point.x, led.point.y, led.point.z = (float(v) for v in sim.marker_position())
         self._led_pub.publish(led)
         pose = PoseStamped()
-        pose.header.stamp, pose.header.frame_id = stamp, "arena"
+        pose.header.stamp, pose.header.frame_id = stamp, ARENA_FRAME
         p, q = pose.pose.position, pose.pose.orientation
         p.x, p.y, p.z = (float(v) for v in sim.data.xpos[self._root_id])
         q.w, q.x, q.y, q.z = (float(v) for v in sim.data.xquat[self._root_id])
         self._pose_pub.publish(pose)
+        if self._tf_pub.get_subscription_count() > 0:
+            self._tf_pub.publish(TFMessage(transforms=[transform_msg(parent, child, xyz, quat, stamp) for
+                                                       parent, child, xyz, quat in self._urdf.transforms(sim.data.qpos)]))
 
     def _publish_imu(self) -> None:
         sim = self.sim

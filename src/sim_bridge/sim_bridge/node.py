@@ -46,9 +46,9 @@ CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 STALL_WARN_S = 5.0
 """Lockstep: after this much wall time without setpoints the re-announcements are logged as warnings [s]."""
 HOLD_REMIND_S = 10.0
+"""Realtime: while the servos hold for want of setpoints, a reminder at most this often [s]."""
 PACE_TIMER_S = 0.002
 """Lockstep paced: how often a due announcement is looked for [s of wall time]."""
-"""Realtime: while the servos hold for want of setpoints, a reminder at most this often [s]."""
 
 
 def setpoints_by_name(names, positions, limit_rad: float = SETPOINT_LIMIT_RAD) -> np.ndarray:
@@ -78,7 +78,7 @@ def setpoints_by_name(names, positions, limit_rad: float = SETPOINT_LIMIT_RAD) -
     return out
 
 
-def _transform(parent: str, child: str, xyz, quat, stamp) -> TransformStamped:
+def transform_msg(parent: str, child: str, xyz, quat, stamp) -> TransformStamped:
     """One /tf entry: ``child``'s frame in ``parent``'s (xyz [m], quat w x y z)."""
     msg = TransformStamped()
     msg.header.stamp, msg.header.frame_id, msg.child_frame_id = stamp, parent, child
@@ -183,7 +183,7 @@ class SimBridgeNode(Node):
         self.create_publisher(String, "/robot_description", LATCHED).publish(String(data=self._urdf.xml))
         self._tf_pub = self.create_publisher(TFMessage, "/tf", RELIABLE)
         self.create_publisher(TFMessage, "/tf_static", LATCHED).publish(TFMessage(transforms=[
-            _transform(parent, child, xyz, quat, time_from_ns(0)) for parent, child, xyz, quat in
+            transform_msg(parent, child, xyz, quat, time_from_ns(0)) for parent, child, xyz, quat in
             self._urdf.static_transforms()]))
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
         self._joint_pub = self.create_publisher(JointState, "/joint_states", RELIABLE)
@@ -246,7 +246,7 @@ class SimBridgeNode(Node):
             point.point.x, point.point.y, point.point.z = sim.led_position()
             self._led_pub.publish(point)
         if tf:
-            self._tf_pub.publish(TFMessage(transforms=[_transform(parent, child, xyz, quat, stamp) for
+            self._tf_pub.publish(TFMessage(transforms=[transform_msg(parent, child, xyz, quat, stamp) for
                                                        parent, child, xyz, quat in self._urdf.transforms(sim.data.qpos)]))
 
     def _count_subscribers(self) -> None:

@@ -120,9 +120,10 @@ def graph_specs(
 
 def hr18_graph_specs(mode: str = "realtime") -> list[NodeSpec]:
     """The HR18 graph (seed 002): its body in the sim bridge, its SH7145 board in the CPG node, the tracker
-    on the trunk's marker (``/sim/led``). Realtime only, so far; the board walks p^(ini) from power-on."""
-    if mode != "realtime":
-        raise ValueError(f"--mode {mode}: robot hr18 runs realtime only (its lockstep graph is not built yet)")
+    on the trunk's marker (``/sim/led``, on sim time in either mode); the board walks p^(ini) from power-on.
+    Lockstep: the bridge waits for the board at every tick (the tracker only watches)."""
+    if mode not in RUN_MODES:
+        raise ValueError(f"mode = {mode!r}, allowed: {', '.join(RUN_MODES)}")
     return [
         NodeSpec("sim_bridge", "sim_bridge", {"robot": "hr18", "mode": mode}),
         NodeSpec("cpg_node", "cpg_node", {"robot": "hr18", "mode": mode, "use_sim_time": True}),
