@@ -70,3 +70,22 @@ def test_flags_of_the_amphibot_study_are_refused_in_one_line(args, message, tmp_
     assert main(["reproduce", "--robot", "hr18", *args, "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err and not (tmp_path / "x").exists()
+
+
+def test_compare_runs_the_optimizers_on_the_ramp_and_resumes(tmp_path, capsys):
+    args = ["compare", "--robot", "hr18", "--seeds", "1", "--budget", "6", "--optimizers", "powell,cmaes", "--json",
+            "--out", str(tmp_path / "c")]
+    assert main(args) == 0
+    first = json.loads(capsys.readouterr().out)
+    by_name = {o["name"]: o for o in first["optimizers"]}
+    assert set(by_name) == {"powell", "cmaes"} and all(o["runs"] == 1 for o in by_name.values())
+    assert first["best_any_m"] == max(max(o["final_best_m"]) for o in by_name.values()) > 0
+    assert first["target_m"] == pytest.approx(0.95 * first["best_any_m"])
+    log = (tmp_path / "c" / "units.jsonl").read_text().splitlines()
+    powell = json.loads(next(line for line in log if '"run/powell/0"' in line))
+    assert powell["rows"][0]["parameters"] == list(INITIAL) and len(powell["rows"]) == 6
+    assert main(args) == 0  # everything logged: nothing measured again, the same summary
+    again = json.loads(capsys.readouterr().out)
+    assert again["optimizers"] == first["optimizers"]
+    assert main([*args[:-1], str(tmp_path / "d"), "--world", "water"]) == 2
+    assert "--world: the AmphiBot comparison's (--robot amphibot), not --robot hr18's" in capsys.readouterr().err

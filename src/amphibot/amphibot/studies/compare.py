@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import importlib
 import json
 import math
 import os
@@ -43,6 +44,7 @@ from amphibot.studies.reproduce import (
     open_workers_and_study,
 )
 from amphibot.studies.study_folder import read_units
+from lab_core.robots import DEFAULT_ROBOT, ROBOT_NAMES
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
 
@@ -72,6 +74,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="", help="output folder (default: runs/compare-<time>-<world>); a comparison "
                    "stopped there resumes when run again with the same settings")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--robot", choices=ROBOT_NAMES, default=DEFAULT_ROBOT,
+                   help="amphibot (default: the gait optimizers against the seed's grid) or hr18 (seed 002's ramp "
+                        "experiment: the optimizers from p^(ini), against the best any of them found)")
     p.add_argument("--rebuild", default=None, metavar="DIR",
                    help="rewrite the tables and figure of an earlier comparison from DIR/units.jsonl (no simulation)")
 
@@ -134,6 +139,26 @@ def summarize(optimizers: list[str], runs: list[dict], grid_max_mps: float | Non
 
 
 def run_compare(args: argparse.Namespace) -> int:
+    """The comparison of ``--robot`` (each robot's own: ``ROBOT_COMPARISONS``)."""
+    if args.robot != DEFAULT_ROBOT:
+        given = [flag for flag, field in (("--world", "world"), ("--protocol", "protocol"), ("--rebuild", "rebuild"),
+                                          ("--scheduler", "scheduler")) if getattr(args, field)
+                 and (flag != "--world" or args.world != "flat")]
+        if args.preset != "sim":
+            given.append("--preset")
+        if given:
+            raise ValueError(f"{', '.join(given)}: the AmphiBot comparison's (--robot amphibot), not --robot {args.robot}'s")
+    module, function = ROBOT_COMPARISONS[args.robot].split(":")
+    return getattr(importlib.import_module(module), function)(args)
+
+
+ROBOT_COMPARISONS: dict[str, str] = {"amphibot": "amphibot.studies.compare:compare_amphibot",
+                                     "hr18": "amphibot.studies.hr18_walk:compare_hr18"}
+"""Each robot's comparison of the optimizers (``module:function``, imported when it runs)."""
+
+
+def compare_amphibot(args: argparse.Namespace) -> int:
+    """The optimizers side by side against the seed 000 grid in one world, several seeds each."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 

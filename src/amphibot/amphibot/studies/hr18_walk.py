@@ -33,6 +33,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import time
 from pathlib import Path
 
@@ -297,3 +298,121 @@ def _best_walk_media(out: Path, x: tuple[float, ...], seed: int, console) -> Non
         picks = [i for i in dict.fromkeys(picks) if math.isfinite(times[i])]
         render_snapshots(out / "best_walk.png", Recording(mjcf, times[picks], qpos[picks]), camera="side",
                          width=_STRIP_SIZE[0], height=_STRIP_SIZE[1], progress=progress)
+
+
+# --- amphibot compare --robot hr18 ---------------------------------------------------------------
+COMPARE_TARGET_FRACTION = 0.95
+"""A run "reaches" when its best score is this share of the best score any run of the comparison found
+(the HR18 has no grid to be judged against)."""
+
+
+def _compare_run(job: tuple[str, int, int]) -> dict:
+    """One optimizer run on the ramp (a worker process): ``budget`` experiments from p^(ini), seeded ``seed``."""
+    from hr18.params import INITIAL, LOWER, UPPER
+    from optimizer_node.optimizers import make_optimizer
+
+    name, seed, budget = job
+    settings = {"lower": LOWER, "upper": UPPER, "x0": INITIAL, "max_evaluations": budget}
+    if name != "powell":
+        settings["seed"] = seed
+    if name in ("kriging", "bayes"):
+        settings["design_step"] = DESIGN_STEP
+    opt = make_optimizer(name, **settings)
+    rows = []
+    for i in range(budget):
+        if opt.done:
+            break
+        x = tuple(float(v) for v in opt.ask())
+        r = _experiment(i, x, seed)
+        opt.tell(x, r["score_m"])
+        rows.append({k: r[k] for k in ("parameters", "score_m", "fell", "steps_walked")})
+    return {"unit": f"run/{name}/{seed}", "optimizer": name, "seed": seed, "rows": rows}
+
+
+def compare_hr18(args: argparse.Namespace) -> int:
+    """``amphibot compare --robot hr18``: the optimizers on seed 002's experiment, ``--seeds`` runs each."""
+    import statistics
+
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from amphibot.studies.compare import _optimizer_list
+    from amphibot.studies.reproduce import Workers
+
+    optimizers = [n for n in _optimizer_list(args.optimizers) if n != "grid"]
+    budget = args.budget or DEFAULT_BUDGET
+    out = Path(args.out or time.strftime("runs/compare-hr18-%Y%m%d-%H%M%S"))
+    settings = {"--robot": "hr18", "--optimizers": ",".join(optimizers), "--seeds": args.seeds, "--budget": budget}
+    jobs = [(o, k, budget) for o in optimizers for k in range(args.seeds)]
+    console = Console(stderr=True)
+    t0 = time.monotonic()
+    with Workers(args.jobs or os.cpu_count() or 1, None) as workers, \
+            open_study(out, "compare", settings, [f"run/{o}/{k}" for o, k, _ in jobs]) as study, \
+            Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                     console=console) as bar:
+        todo = [j for j in jobs if f"run/{j[0]}/{j[1]}" not in study.done]
+        task = bar.add_task(f"HR18: {len(optimizers)} optimizers x {args.seeds} seeds, {budget} experiments each",
+                            total=len(jobs), completed=len(jobs) - len(todo))
+        for result in workers.as_completed(_compare_run, todo):
+            study.record(result)
+            bar.advance(task)
+        runs = [study.done[f"run/{o}/{k}"] for o, k, _ in jobs]
+    best_any = max(r["score_m"] for run in runs for r in run["rows"])
+    target = COMPARE_TARGET_FRACTION * best_any
+    summary_rows = []
+    for name in optimizers:
+        mine = [r for r in runs if r["optimizer"] == name]
+        curves = [np.maximum.accumulate([r["score_m"] for r in run["rows"]]).tolist() for run in mine]
+        reached = [next((i + 1 for i, v in enumerate(c) if v >= target), None) for c in curves]
+        ranks = sorted(math.inf if n is None else n for n in reached)
+        median = ranks[(len(ranks) - 1) // 2] if ranks else math.inf
+        summary_rows.append({
+            "name": name, "runs": len(mine), "final_best_median_m": statistics.median(c[-1] for c in curves),
+            "final_best_m": [c[-1] for c in curves], "evals_to_95_median": None if math.isinf(median) else median,
+            "reached_95": sum(n is not None for n in reached),
+            "falls_median": statistics.median(sum(r["fell"] for r in run["rows"]) for run in mine)})
+    summary = {"robot": "hr18", "budget": budget, "seeds": args.seeds, "best_any_m": best_any, "target_m": target,
+               "optimizers": summary_rows, "wall_s": time.monotonic() - t0, "out": str(out.resolve())}
+    (out / "compare.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
+    table = ["| optimizer | final best, median [m] | experiments to 95 % of the best found (median) | runs reaching it "
+             "| falls per run (median) |", "|---|---|---|---|---|"]
+    table += [f"| {o['name']} | {o['final_best_median_m']:.2f} | "
+              f"{'not reached' if o['evals_to_95_median'] is None else o['evals_to_95_median']} | "
+              f"{o['reached_95']}/{o['runs']} | {o['falls_median']:g} |" for o in summary_rows]
+    head = (f"# Optimizers compared on seed 002's experiment (HR18, the speed ramp)\n\n{args.seeds} seeds x {budget} "
+            f"experiments from p^(ini); the best score any run found: {best_any:.2f} m (95 %: {target:.2f} m).\n\n")
+    (out / "compare.md").write_text(head + "\n".join(table) + "\n\n![best so far](best_so_far.png)\n")
+    _compare_figure(out / "best_so_far.png", optimizers, runs, target)
+    if args.json:
+        print(json.dumps(summary, allow_nan=False))
+    else:
+        print("\n".join(table))
+        print(f"\n{len(jobs)} runs in {summary['wall_s']:.0f} s wall; folder {out}")
+    return 0
+
+
+def _compare_figure(path: Path, optimizers: list[str], runs: list[dict], target: float) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.6))
+    for k, name in enumerate(optimizers):
+        curves = [np.maximum.accumulate([r["score_m"] for r in run["rows"]]) for run in runs if run["optimizer"] == name]
+        n = min(len(c) for c in curves)
+        stack = np.array([c[:n] for c in curves])
+        x = np.arange(1, n + 1)
+        ax.plot(x, np.median(stack, axis=0), color=f"C{k}", label=f"{name} (median of {len(curves)})")
+        ax.fill_between(x, np.percentile(stack, 25, axis=0), np.percentile(stack, 75, axis=0), color=f"C{k}",
+                        alpha=0.15, lw=0)
+    ax.axhline(target, color="0.5", ls=":", lw=1, label="95 % of the best found")
+    ax.set_xlabel("experiment")
+    ax.set_ylabel("best distance so far [m]")
+    ax.set_ylim(bottom=0)
+    ax.xaxis.get_major_locator().set_params(integer=True)
+    ax.set_title("HR18 on the speed ramp: best so far per optimizer (median, quartiles)")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), fontsize=8, ncols=3, frameon=False)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -253,6 +253,10 @@ class Workers:
         """``[fn(x) for x in items]``, computed in parallel (``fn`` a module-level function the workers import)."""
         return list(self._completed(fn, items, ordered=True))
 
+    def as_completed(self, fn: Callable[[T], R], items: list[T]) -> Iterator[R]:
+        """``fn(x)`` for each of ``items``, computed in parallel, yielded as each completes."""
+        yield from self._completed(fn, items, ordered=False)
+
     def _completed(self, fn: Callable[[T], R], items: list[T], ordered: bool) -> Iterator[R]:
         if not items:
             return
