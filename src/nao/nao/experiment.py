@@ -1,0 +1,105 @@
+"""NAO's walking experiment and the seed's fitness (seed 001, sec. 4.2, eq. 4.1).
+
+One experiment (``walk``): the robot stands straight at the origin facing +x, the gait's
+state machine runs (init, then walk; ``nao.gait.setpoints_rad``), one 5 ms controller period
+per ``NaoSim.step``, for ``seconds`` of sim time or until the robot falls. Time is the period
+count; no clock is read; the simulation is deterministic (``seed`` is accepted for the study's
+signature and changes nothing: the model has no noise).
+
+Fallen: the trunk tilted more than ``FALL_TILT_RAD`` = 45° from upright, or its centre below
+``FALL_HEIGHT_M`` = 0.20 m (0.35 m standing straight): a kneeling or sitting robot has fallen.
+
+Measurements, of the ``marker`` site on the trunk: ``distance_m`` its travel along +x from the
+start to the end (the fall's tick if it fell); ``lateral_drift_m`` its final y (+ left);
+``standing_time_s`` the time until the fall (``seconds`` if it did not fall);
+``speed_mps`` = distance / (standing time - the init state's duration), the walk's mean speed.
+
+Eq. 4.1, Fitness = -4·t - d_f + Σ|d_s|, minimized ("all the genetic algorithms used in this
+work minimize the value of the fitness function"; the text: it "tries to maximize the robot
+standing time and forward walking distance, as well as minimize the lateral deviations"):
+t the standing time [s], d_f the forward distance [m], d_s "the total lateral distance". The
+sum over d_s is not explained; we read it as the marker's lateral deviation from the start
+line sampled once a second (``LATERAL_SAMPLE_S``) while standing, |y(1 s)| + |y(2 s)| + ...:
+a robot that drifts is penalized for every second it spends off the line. The units mix
+(s, m) as in the seed: the standing time dominates (a 20 s walk earns -80), so falling
+costs more than any distance.
+
+Measured with the defaults (``sinusoid_gait()``, 20 s; ``tests`` hold its gist):
+see the study's report (``amphibot.studies.nao_walk``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from nao.gait import TrajectoryGait, setpoints_rad
+from nao.model import NaoPhysical
+from nao.sim import CONTROL_PERIOD_S, NaoSim
+
+FALL_TILT_RAD: float = math.radians(45.0)
+FALL_HEIGHT_M: float = 0.20
+LATERAL_SAMPLE_S: float = 1.0
+"""Sampling interval of the lateral deviations d_s of eq. 4.1 [s]."""
+
+
+@dataclasses.dataclass(frozen=True)
+class WalkResult:
+    """One walking experiment (see the module docstring).
+
+    Attributes:
+        speed_mps: mean forward speed of the walk state [m/s].
+        distance_m: forward (+x) travel of the marker [m].
+        lateral_drift_m: the marker's final y [m] (+ left).
+        fell: whether the robot fell.
+        standing_time_s: time until the fall, or ``seconds`` [s].
+        seconds: the experiment's planned length [s].
+        lateral_samples_m: the marker's y every ``LATERAL_SAMPLE_S`` while standing [m].
+    """
+
+    speed_mps: float
+    distance_m: float
+    lateral_drift_m: float
+    fell: bool
+    standing_time_s: float
+    seconds: float
+    lateral_samples_m: tuple[float, ...] = ()
+
+
+def walk(gait: TrajectoryGait, seconds: float = 20.0, seed: int = 0, physical: NaoPhysical | None = None) -> WalkResult:
+    """Run ``gait`` from standing for ``seconds`` of sim time (or until the fall); see the module docstring."""
+    if not (math.isfinite(seconds) and 0 < seconds <= 600):
+        raise ValueError(f"seconds = {seconds!r} must lie in (0, 600]")
+    del seed  # deterministic: no noise in the model
+    sim = NaoSim(physical)
+    start = sim.marker_position()
+    n_ticks = round(seconds / CONTROL_PERIOD_S)
+    per_sample = round(LATERAL_SAMPLE_S / CONTROL_PERIOD_S)
+    samples: list[float] = []
+    fell = False
+    for tick in range(n_ticks):
+        sim.step(setpoints_rad(gait, tick * CONTROL_PERIOD_S))
+        if sim.trunk_tilt_rad() > FALL_TILT_RAD or sim.trunk_position()[2] < FALL_HEIGHT_M:
+            fell = True
+            break
+        if (tick + 1) % per_sample == 0:
+            samples.append(float(sim.marker_position()[1] - start[1]))
+    end = sim.marker_position()
+    standing = sim.time_s if fell else n_ticks * CONTROL_PERIOD_S
+    distance = float(end[0] - start[0])
+    walking = standing - gait.init_duration_s
+    speed = distance / walking if walking > 0 else 0.0
+    return WalkResult(speed, distance, float(end[1] - start[1]), fell, standing, float(seconds), tuple(samples))
+
+
+def fitness(result: WalkResult) -> float:
+    """Eq. 4.1: -4·t - d_f + Σ|d_s| (to be minimized; see the module docstring)."""
+    return eq_4_1(result.standing_time_s, result.distance_m, result.lateral_samples_m)
+
+
+def eq_4_1(standing_time_s: float, forward_distance_m: float, lateral_distances_m: ArrayLike) -> float:
+    """Fitness = -4·t - d_f + Σ|d_s| (seed eq. 4.1), lower is better."""
+    return float(-4.0 * standing_time_s - forward_distance_m + np.sum(np.abs(np.asarray(lateral_distances_m, dtype=float))))
