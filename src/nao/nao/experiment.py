@@ -75,24 +75,34 @@ def walk(gait: TrajectoryGait, seconds: float = 20.0, seed: int = 0, physical: N
         raise ValueError(f"seconds = {seconds!r} must lie in (0, 600]")
     del seed  # deterministic: no noise in the model
     sim = NaoSim(physical)
-    start = sim.marker_position()
     n_ticks = round(seconds / CONTROL_PERIOD_S)
-    per_sample = round(LATERAL_SAMPLE_S / CONTROL_PERIOD_S)
-    samples: list[float] = []
+    track = [sim.marker_position()[:2]]
     fell = False
     for tick in range(n_ticks):
         sim.step(setpoints_rad(gait, tick * CONTROL_PERIOD_S))
+        track.append(sim.marker_position()[:2])
         if sim.trunk_tilt_rad() > FALL_TILT_RAD or sim.trunk_position()[2] < FALL_HEIGHT_M:
             fell = True
             break
-        if (tick + 1) % per_sample == 0:
-            samples.append(float(sim.marker_position()[1] - start[1]))
-    end = sim.marker_position()
-    standing = sim.time_s if fell else n_ticks * CONTROL_PERIOD_S
-    distance = float(end[0] - start[0])
-    walking = standing - gait.init_duration_s
+    return summarize(np.array(track), fell, gait.init_duration_s, seconds)
+
+
+def summarize(track_m: ArrayLike, fell: bool, init_duration_s: float, seconds: float) -> WalkResult:
+    """The measurements of a marker track: (n + 1, 2) x, y [m] at the start and after each of n periods.
+
+    ``fell``: whether the track ends with the fall (else it lasts ``seconds``).
+    """
+    track = np.asarray(track_m, dtype=np.float64)
+    if track.ndim != 2 or track.shape[0] < 1 or track.shape[1] != 2:
+        raise ValueError(f"track_m must be (n + 1, 2) positions, got shape {track.shape}")
+    rel = track - track[0]
+    standing = (track.shape[0] - 1) * CONTROL_PERIOD_S
+    per_sample = round(LATERAL_SAMPLE_S / CONTROL_PERIOD_S)
+    samples = tuple(float(y) for y in rel[per_sample::per_sample, 1])
+    distance = float(rel[-1, 0])
+    walking = standing - init_duration_s
     speed = distance / walking if walking > 0 else 0.0
-    return WalkResult(speed, distance, float(end[1] - start[1]), fell, standing, float(seconds), tuple(samples))
+    return WalkResult(speed, distance, float(rel[-1, 1]), bool(fell), standing, float(seconds), samples)
 
 
 def fitness(result: WalkResult) -> float:

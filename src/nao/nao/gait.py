@@ -174,13 +174,13 @@ def setpoints_rad(gait: TrajectoryGait, t_s: float) -> Vector:
 
 
 def sinusoid_gait(
-    hip_swing_rad: float = 0.25,
+    hip_swing_rad: float = 0.12,
     hip_offset_rad: float = -0.30,
-    knee_offset_rad: float = 0.60,
-    knee_lift_rad: float = 0.40,
-    roll_rad: float = 0.08,
-    roll_lead_cycles: float = 0.25,
-    period_s: float = 0.8,
+    knee_offset_rad: float = 0.46,
+    knee_lift_rad: float = 0.42,
+    roll_rad: float = 0.085,
+    roll_lead_cycles: float = 0.44,
+    period_s: float = 0.41,
     init_duration_s: float = 1.0,
     right_pitch_shift_cycles: float = RIGHT_PITCH_SHIFT_CYCLES,
 ) -> TrajectoryGait:
@@ -188,14 +188,14 @@ def sinusoid_gait(
 
     Crouched stance (hip flexed ``hip_offset_rad``, knee bent ``knee_offset_rad``, the ankle
     keeping the sole parallel to the trunk); the hip pitch swings by ``hip_swing_rad`` as
-    -sin(2πφ) (the leg forward in the first half cycle); the knee bends by up to
-    ``knee_lift_rad`` more in the first half (the swing), the ankle pitch follows so the sole
-    stays level; hip and ankle roll sway the trunk sideways as ±``roll_rad``·sin(2π(φ + lead))
+    -sin(2πφ) (the leg swings forward from phase -0.25 to 0.25); the knee bends by up to
+    ``knee_lift_rad`` more in that half, as cos(2πφ) (the swing, the foot lifted while it moves
+    forward), the ankle pitch follows so the sole stays level; hip and ankle roll sway the trunk sideways as ±``roll_rad``·sin(2π(φ + lead))
     (the ankle opposite, the sole level).
     """
     phases = np.arange(N_POINTS) / N_POINTS
     hip = hip_offset_rad - hip_swing_rad * np.sin(2 * np.pi * phases)
-    knee = knee_offset_rad + knee_lift_rad * np.clip(np.sin(2 * np.pi * phases), 0.0, None)
+    knee = knee_offset_rad + knee_lift_rad * np.clip(np.cos(2 * np.pi * phases), 0.0, None)
     ankle = -(hip + knee)
     roll = roll_rad * np.sin(2 * np.pi * (phases + roll_lead_cycles))
     rows = [hip, roll, knee, ankle, -roll]
