@@ -151,3 +151,21 @@ def add_preset_argument(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", type=preset_name, default="sim",
                    help="robot preset (sim_bridge.presets): sim (the seed's simulator, default), real (the fit to its "
                         "robot: amphibot calibrate) or a preset .yaml file")
+
+
+def refuse_amphibot_flags(robot: str, given: dict[str, bool], what: str) -> None:
+    """For a robot other than the AmphiBot, a ValueError naming the AmphiBot-only flags that were ``given``
+    (flag -> whether it was given); ``what``: the command's thing ("study", "graph", ...)."""
+    from lab_core.robots import DEFAULT_ROBOT
+
+    flags = [flag for flag, set_ in given.items() if set_]
+    if robot != DEFAULT_ROBOT and flags:
+        raise ValueError(f"{', '.join(flags)}: the AmphiBot {what}'s (--robot amphibot), not --robot {robot}'s")
+
+
+def run_robots_own(table: dict[str, str], args: argparse.Namespace) -> int:
+    """``table[args.robot]`` (``module:function``, imported now) run on ``args``: each robot's own command."""
+    import importlib
+
+    module, function = table[args.robot].split(":")
+    return getattr(importlib.import_module(module), function)(args)

@@ -30,7 +30,16 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from amphibot.argtypes import add_preset_argument, bounded, even_pixels, frequency, gait_point, jobs, seed
+from amphibot.argtypes import (
+    add_preset_argument,
+    bounded,
+    even_pixels,
+    frequency,
+    gait_point,
+    jobs,
+    refuse_amphibot_flags,
+    seed,
+)
 from amphibot.graph.launch import TRACKERS, Graph, GraphFailure, graph_specs, hr18_graph_specs, supervise
 from lab_core.gait import AMPLITUDE_GAIN_MAX, AMPLITUDE_SIDE_MAX_RAD, PHASE_LAG_MAX_CYCLES
 from lab_core.robot import RUN_MODES
@@ -133,12 +142,10 @@ def _amphibot_graph(args: argparse.Namespace) -> list:
 
 
 def _hr18_graph(args: argparse.Namespace) -> list:
-    amphibot_only = {"--preset": args.preset != "sim", "--world": args.world != "flat",
-                     "--tracker": args.tracker != "head", "--viewer": args.viewer, "--foxglove": args.foxglove is not None,
-                     "--link-*": bool(_link_parameters(args))}
-    given = [flag for flag, set_ in amphibot_only.items() if set_]
-    if given:
-        raise ValueError(f"{', '.join(given)}: the AmphiBot graph's (--robot amphibot), not --robot hr18's")
+    refuse_amphibot_flags(args.robot, {"--preset": args.preset != "sim", "--world": args.world != "flat",
+                                       "--tracker": args.tracker != "head", "--viewer": args.viewer,
+                                       "--foxglove": args.foxglove is not None,
+                                       "--link-*": bool(_link_parameters(args))}, "graph")
     return hr18_graph_specs(args.mode)
 
 

@@ -15,7 +15,6 @@ import math
 import time
 
 import mujoco
-import numpy as np
 from geometry_msgs.msg import PointStamped, PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
@@ -29,27 +28,8 @@ from hr18.model import JOINT_NAMES, ROOT_BODY, build_spec
 from hr18.sim import Hr18Sim
 from lab_core.robot import NS_PER_S, RUN_MODES, TICK_NS
 from lab_core.ros import LATCHED, RELIABLE, ns_from_time, time_from_ns
-from sim_bridge.node import ARENA_FRAME, CLOCK_QOS, transform_msg
+from sim_bridge.node import ARENA_FRAME, CLOCK_QOS, setpoints_by_name, transform_msg
 from sim_bridge.urdf import urdf_from_model
-
-
-def hr18_setpoints_by_name(names, positions) -> np.ndarray:
-    """The 22 servo goals [rad] of a JointState's ``names`` and ``positions`` in ``hr18.model.JOINT_NAMES``
-    order; raises ValueError naming the field (unknown, repeated or missing joints, non-finite values)."""
-    names, positions = list(names), list(positions)
-    if len(names) != len(positions):
-        raise ValueError(f"name has {len(names)} entries and position {len(positions)}, expected equal lengths")
-    unknown = [n for n in names if n not in JOINT_NAMES]
-    if unknown:
-        raise ValueError(f"name holds unknown joints {unknown}, allowed {list(JOINT_NAMES)}")
-    if len(set(names)) != len(names) or len(names) != len(JOINT_NAMES):
-        raise ValueError(f"name must hold each of the {len(JOINT_NAMES)} HR18 joints once, got {len(names)} names")
-    values = np.asarray(positions, dtype=float)
-    if not np.all(np.isfinite(values)) or np.any(np.abs(values) > math.pi):
-        raise ValueError(f"position must be finite and within +/-pi rad: {positions}")
-    out = np.empty(len(JOINT_NAMES))
-    out[[JOINT_NAMES.index(n) for n in names]] = values
-    return out
 
 
 class Hr18BridgeNode(Node):
@@ -129,7 +109,7 @@ class Hr18BridgeNode(Node):
         if self._lockstep and ns_from_time(msg.header.stamp) != self.sim.tick * TICK_NS:
             return  # an answer to an earlier announcement of a tick already stepped
         try:
-            self._command = hr18_setpoints_by_name(msg.name, msg.position)
+            self._command = setpoints_by_name(msg.name, msg.position, joint_names=JOINT_NAMES)
         except ValueError as exc:
             self.get_logger().warning(f"rejected /cpg/setpoints, the servos keep the last good goals: {exc}",
                                       throttle_duration_sec=2.0)

@@ -51,8 +51,10 @@ PACE_TIMER_S = 0.002
 """Lockstep paced: how often a due announcement is looked for [s of wall time]."""
 
 
-def setpoints_by_name(names, positions, limit_rad: float = SETPOINT_LIMIT_RAD) -> np.ndarray:
-    """The servo targets (7, rad, joint_1..joint_7) of a JointState's ``names`` and ``positions``, in any order.
+def setpoints_by_name(names, positions, limit_rad: float = SETPOINT_LIMIT_RAD,
+                      joint_names: tuple[str, ...] = JOINT_NAMES) -> np.ndarray:
+    """The servo targets [rad] in ``joint_names`` order (the AmphiBot's joint_1..joint_7 by default) of a
+    JointState's ``names`` and ``positions``, in any order.
 
     Raises ValueError naming the field: unknown, repeated or missing joint names, a length
     mismatch, non-finite values or values beyond +/- ``limit_rad``.
@@ -60,21 +62,21 @@ def setpoints_by_name(names, positions, limit_rad: float = SETPOINT_LIMIT_RAD) -
     names, positions = list(names), list(positions)
     if len(names) != len(positions):
         raise ValueError(f"name has {len(names)} entries and position {len(positions)}, expected equal lengths")
-    unknown = [n for n in names if n not in JOINT_NAMES]
+    unknown = [n for n in names if n not in joint_names]
     if unknown:
-        raise ValueError(f"name holds unknown joints {unknown}, allowed {list(JOINT_NAMES)}")
+        raise ValueError(f"name holds unknown joints {unknown}, allowed {list(joint_names)}")
     if len(set(names)) != len(names):
         raise ValueError(f"name repeats joints: {names}")
-    if len(names) != len(JOINT_NAMES):
-        missing = [n for n in JOINT_NAMES if n not in names]
+    if len(names) != len(joint_names):
+        missing = [n for n in joint_names if n not in names]
         raise ValueError(f"name lacks joints {missing}: every joint needs its setpoint")
     values = np.asarray(positions, dtype=float)
     if not np.all(np.isfinite(values)):
         raise ValueError(f"position holds non-finite values: {positions}")
     if np.any(np.abs(values) > limit_rad):
         raise ValueError(f"position beyond +/-{limit_rad:.4g} rad: {positions}")
-    out = np.empty(len(JOINT_NAMES))
-    out[[JOINT_NAMES.index(n) for n in names]] = values
+    out = np.empty(len(joint_names))
+    out[[joint_names.index(n) for n in names]] = values
     return out
 
 

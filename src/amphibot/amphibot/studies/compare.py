@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import importlib
 import json
 import math
 import os
@@ -33,7 +32,7 @@ import statistics
 import time
 from pathlib import Path
 
-from amphibot.argtypes import add_preset_argument, bounded, frequency
+from amphibot.argtypes import add_preset_argument, bounded, frequency, refuse_amphibot_flags, run_robots_own
 from amphibot.studies.reproduce import (
     DEFAULT_BUDGET,
     Unit,
@@ -139,17 +138,12 @@ def summarize(optimizers: list[str], runs: list[dict], grid_max_mps: float | Non
 
 
 def run_compare(args: argparse.Namespace) -> int:
-    """The comparison of ``--robot`` (each robot's own: ``ROBOT_COMPARISONS``)."""
-    if args.robot != DEFAULT_ROBOT:
-        given = [flag for flag, field in (("--world", "world"), ("--protocol", "protocol"), ("--rebuild", "rebuild"),
-                                          ("--scheduler", "scheduler")) if getattr(args, field)
-                 and (flag != "--world" or args.world != "flat")]
-        if args.preset != "sim":
-            given.append("--preset")
-        if given:
-            raise ValueError(f"{', '.join(given)}: the AmphiBot comparison's (--robot amphibot), not --robot {args.robot}'s")
-    module, function = ROBOT_COMPARISONS[args.robot].split(":")
-    return getattr(importlib.import_module(module), function)(args)
+    """The comparison of ``--robot`` (each robot's own: ``ROBOT_COMPARISONS``); the AmphiBot comparison's own
+    flags are refused for another robot."""
+    refuse_amphibot_flags(args.robot, {"--world": args.world != "flat", "--protocol": bool(args.protocol),
+                                       "--rebuild": bool(args.rebuild), "--scheduler": bool(args.scheduler),
+                                       "--preset": args.preset != "sim"}, "comparison")
+    return run_robots_own(ROBOT_COMPARISONS, args)
 
 
 ROBOT_COMPARISONS: dict[str, str] = {"amphibot": "amphibot.studies.compare:compare_amphibot",

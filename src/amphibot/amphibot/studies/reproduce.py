@@ -32,7 +32,6 @@ written to ``--out``.
 from __future__ import annotations
 
 import argparse
-import importlib
 import itertools
 import json
 import math
@@ -46,7 +45,7 @@ from functools import cache
 from pathlib import Path
 from typing import TypeVar
 
-from amphibot.argtypes import bounded, jobs, numbers, preset_name, seed
+from amphibot.argtypes import bounded, jobs, numbers, preset_name, refuse_amphibot_flags, run_robots_own, seed
 from amphibot.children import die_with_parent
 from amphibot.studies.conditions import CONDITIONS, get_conditions
 from amphibot.studies.study_folder import Study, open_study, read_units
@@ -375,21 +374,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 
-AMPHIBOT_ONLY = {"--conditions": "conditions", "--preset": "preset", "--rebuild": "rebuild", "--readme": "readme",
-                 "--scheduler": "scheduler", "--list": "list"}
-"""Flags of the AmphiBot's study that another robot's study refuses when given."""
-
-
 def run_reproduce(args: argparse.Namespace) -> int:
-    """The study of ``--robot`` (each robot's own: ``ROBOT_STUDIES``)."""
-    if args.robot != DEFAULT_ROBOT:
-        given = [flag for flag, field in AMPHIBOT_ONLY.items() if getattr(args, field)]
-        if args.mode != "inprocess":
-            given.append("--mode")
-        if given:
-            raise ValueError(f"{', '.join(given)}: the AmphiBot study's (--robot amphibot), not --robot {args.robot}'s")
-    module, function = ROBOT_STUDIES[args.robot].split(":")
-    return getattr(importlib.import_module(module), function)(args)
+    """The study of ``--robot`` (each robot's own: ``ROBOT_STUDIES``); the AmphiBot study's own flags are
+    refused for another robot."""
+    refuse_amphibot_flags(args.robot, {"--conditions": bool(args.conditions), "--preset": bool(args.preset),
+                                       "--rebuild": bool(args.rebuild), "--readme": bool(args.readme),
+                                       "--scheduler": bool(args.scheduler), "--list": args.list,
+                                       "--mode": args.mode != "inprocess"}, "study")
+    return run_robots_own(ROBOT_STUDIES, args)
 
 
 ROBOT_STUDIES: dict[str, str] = {"amphibot": "amphibot.studies.reproduce:run_seed000",
