@@ -24,8 +24,20 @@ a robot that drifts is penalized for every second it spends off the line. The un
 (s, m) as in the seed: the standing time dominates (a 20 s walk earns -80), so falling
 costs more than any distance.
 
-Measured with the defaults (``sinusoid_gait()``, 20 s; ``tests`` hold its gist):
-see the study's report (``amphibot.studies.nao_walk``).
+Measured (20 s, the default model; the package's tests hold the first row's gist at 10 s):
+
+========================================  ===========  =====  ==========  =============  =======
+gait                                      speed        fell   distance    lateral drift  eq. 4.1
+========================================  ===========  =====  ==========  =============  =======
+``sinusoid_gait()`` (hand-designed)       0.234 m/s    no     4.44 m      -0.37 m        -81.57
+the same, right pitch shifted 90°         0.053 m/s    yes    0.12 m      +0.29 m        (3.3 s)
+GA best (24 x 10, ``nao_walk`` defaults)  0.236 m/s    no     4.49 m      -0.25 m        -83.21
+========================================  ===========  =====  ==========  =============  =======
+
+Against the thesis: 0.14 m/s (table 4.6, Webots), 0.13 (table 4.5, Webots), 0.04 (SimTwo).
+Ours is faster than both: the hand gait's short 0.41 s cycle takes many small steps, and
+MuJoCo's soft contacts with 0.8 friction hold the feet better than the SimTwo (ODE) ones the
+thesis found "very limited". One 20 s walk takes about 1.3 s of wall time on one core.
 """
 
 from __future__ import annotations

@@ -21,10 +21,10 @@ What we made of it:
   Reasoning and measurement: in a walk each leg swings while the other stands, so their
   pitch signals are half a cycle apart, the left leg's swing falling in the sway onto the
   right foot; with a 90° shift both legs are off the ground together for a quarter cycle
-  or both stand; the hand-designed gait below falls within a few cycles with 0.25
-  (``RIGHT_PITCH_SHIFT_CYCLES``; see ``nao.experiment`` for the numbers). The 90° of the
-  seed is the quarter-cycle delay between the hip pitch and the roll sway, which [45]'s data
-  also shows, our reading.
+  or both stand. Measured: the hand-designed gait below walks 20 s at 0.23 m/s with 0.5 and
+  falls after 3.3 s (2.3 s of walking) with 0.25 (five good sinusoid gaits of a random search all fell within
+  1.6-4.4 s at 0.25; ``RIGHT_PITCH_SHIFT_CYCLES``). Why the seed writes 90° we cannot tell
+  from the text (its source [45] is cited, in sec. 3, for gaits adapted from human-measured data).
 - The arms are not part of the seed's search: they hold ``ARM_POSE_RAD`` (hanging).
 - The state machine (fig. 4.6 is an image the OCR lost; its states from the text): ``init``
   from t = 0 for ``init_duration_s``: every joint's setpoint moves linearly from the standing
