@@ -2,7 +2,7 @@
 
 The controller period: appendix A's joint controllers run with ``period="5"`` (ms) and
 ``kp="150"``: every 5 ms each joint's position controller sets its motor's voltage
-V = kp·(setpoint - angle), kp = 150 V/rad, clipped to ±V_max (SimTwo's "state" controller
+V = kp·(setpoint - angle), kp = 150 V/rad (the unit is our reading: the XML gives none), clipped to ±V_max (SimTwo's "state" controller
 with ki = kd = 0 is this P law; the motor's back-EMF is its damping). Between two periods the
 voltage is held; MuJoCo runs five 1 ms physics steps, in each of which the actuator force is
 ``nao.motor``'s torque for that voltage at the joint's present speed (general actuators with

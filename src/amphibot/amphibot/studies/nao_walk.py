@@ -31,6 +31,11 @@ sinusoids sampled at the ten points, 0.23 m/s) and 23 copies of it with every ge
 a normal draw of ``INITIAL_SPREAD`` (3 %) of its range. The defaults (24 x 10 generations,
 24 + 9·23 = 231 walks; a walk that falls ends early) take about 1.5-2 minutes on 2 cores.
 
+Flags (read from ``args`` with defaults, as ``amphibot reproduce`` passes them): ``population``,
+``generations``; ``budget`` (walks in all) stands for generations = 1 + (budget - population) //
+(population - 1) when ``generations`` is not given; ``seed`` (the GA's draws), ``seconds``
+(each walk's length, 20 s), ``out``, ``json``, ``no_video``.
+
 Each generation is logged as it ends (``units.jsonl`` through
 ``amphibot.studies.study_folder.open_study``); a killed study resumes: the GA is replayed
 from the log with the same random draws (``numpy.random.default_rng(seed)``), so it asks the
