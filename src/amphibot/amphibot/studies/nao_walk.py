@@ -28,8 +28,14 @@ scored by eq. 4.1 (``nao.experiment.fitness``, minimized), the generation's walk
 The start point: the seed's GA started from random points; with a population of 16 instead
 of 1500, ours starts from a hand-designed gait that already walks (``nao.gait.sinusoid_gait``:
 sinusoids sampled at the ten points, 0.23 m/s) and 23 copies of it with every gene moved by
-a normal draw of ``INITIAL_SPREAD`` (3 %) of its range. The defaults (24 x 10 generations,
-24 + 9·23 = 231 walks; a walk that falls ends early) take about 1.5-2 minutes on 2 cores.
+a normal draw of ``INITIAL_SPREAD`` (3 %) of its range. (Uniform random gaits in the box, the
+seed's start, do not stand: 0 of 60 stood 20 s, median 0.86 s, none past 2.3 s.)
+
+Measured with the defaults (24 x 10 generations, 24 + 9·23 = 231 walks, seed 0; 118 s of wall
+time on 2 shared cores, a walk that falls ends early): the best gait walks 0.236 m/s for 20 s
+without falling, drifting 0.25 m (5.6 %) over 4.49 m, fitness -83.21 against the hand gait's
+-81.57 (0.234 m/s, 0.37 m drift): the GA straightens the walk more than it speeds it up, as
+eq. 4.1's weights ask (the 80 of the standing time are the same for both).
 
 Flags (read from ``args`` with defaults, as ``amphibot reproduce`` passes them): ``population``,
 ``generations``; ``budget`` (walks in all) stands for generations = 1 + (budget - population) //
