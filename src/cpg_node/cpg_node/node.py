@@ -482,4 +482,4 @@ NODES = {"amphibot": "cpg_node.node:CpgNode", "hr18": "cpg_node.hr18_node:Hr18Bo
 
 
 def main(args: list[str] | None = None) -> None:
-    spin_node(lambda: robot_node(NODES, args), args)
+    spin_node(robot_node(NODES, args), args)

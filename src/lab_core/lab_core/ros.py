@@ -297,8 +297,14 @@ def robot_argument(args: list[str] | None = None) -> str:
     return value
 
 
-def robot_node(nodes: dict[str, str], args: list[str] | None = None) -> Node:
-    """The node of the robot the executable is started with: ``nodes`` maps each robot the lab holds to
-    its node class (``module:Class``, imported only for that robot)."""
-    module, name = nodes[robot_argument(args)].split(":")
-    return getattr(importlib.import_module(module), name)()
+def robot_node(nodes: dict[str, str], args: list[str] | None = None) -> type[Node]:
+    """The node class of the robot the executable is started with, for :func:`spin_node`: ``nodes`` maps
+    each robot the lab holds to its node class (``module:Class``, imported only for that robot). A robot
+    the lab does not hold stops the executable with one line and :data:`EXIT_CONFIGURATION`."""
+    try:
+        robot = robot_argument(args)
+    except ValueError as exc:
+        print(configuration_message(os.path.basename(sys.argv[0]) or "node", exc), file=sys.stderr, flush=True)
+        raise SystemExit(EXIT_CONFIGURATION) from None
+    module, name = nodes[robot].split(":")
+    return getattr(importlib.import_module(module), name)

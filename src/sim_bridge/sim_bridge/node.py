@@ -373,4 +373,4 @@ NODES = {"amphibot": "sim_bridge.node:SimBridgeNode", "hr18": "sim_bridge.hr18_n
 
 
 def main(args: list[str] | None = None) -> None:
-    spin_node(lambda: robot_node(NODES, args), args)
+    spin_node(robot_node(NODES, args), args)
