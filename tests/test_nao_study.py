@@ -12,10 +12,10 @@ import json
 
 import numpy as np
 import pytest
-from nao.experiment import fitness, walk
-from nao.gait import TrajectoryGait, sinusoid_gait
 
 from amphibot.studies.nao_walk import breed, initial_population, run_nao
+from nao.experiment import fitness, walk
+from nao.gait import TrajectoryGait, sinusoid_gait
 
 SETTINGS = {"population": 4, "generations": 3, "seconds": 5.0, "seed": 1}
 

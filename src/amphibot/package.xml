@@ -23,6 +23,7 @@
   <exec_depend>optimizer_node</exec_depend>
   <exec_depend>viewer_node</exec_depend>
   <exec_depend>hr18</exec_depend>
+  <exec_depend>nao</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -167,5 +167,7 @@ def run_robots_own(table: dict[str, str], args: argparse.Namespace) -> int:
     """``table[args.robot]`` (``module:function``, imported now) run on ``args``: each robot's own command."""
     import importlib
 
+    if args.robot not in table:
+        raise ValueError(f"--robot {args.robot}: this command has no {args.robot} yet (it has {', '.join(table)})")
     module, function = table[args.robot].split(":")
     return getattr(importlib.import_module(module), function)(args)

@@ -156,6 +156,8 @@ ROBOT_GRAPHS = {"amphibot": _amphibot_graph, "hr18": _hr18_graph}
 def _launch(args: argparse.Namespace) -> int:
     from amphibot.graph.domain import refusal, survey
 
+    if args.robot not in ROBOT_GRAPHS:
+        raise ValueError(f"--robot {args.robot}: no {args.robot} graph yet (graphs: {', '.join(ROBOT_GRAPHS)})")
     specs = ROBOT_GRAPHS[args.robot](args)
     if (line := refusal(survey(tuple(s.name for s in graph_specs(args.mode, viewer=True))))) is not None:
         print(f"amphibot launch: error: {line}", file=sys.stderr, flush=True)

@@ -306,5 +306,10 @@ def robot_node(nodes: dict[str, str], args: list[str] | None = None) -> type[Nod
     except ValueError as exc:
         print(configuration_message(os.path.basename(sys.argv[0]) or "node", exc), file=sys.stderr, flush=True)
         raise SystemExit(EXIT_CONFIGURATION) from None
+    if robot not in nodes:
+        print(configuration_message(os.path.basename(sys.argv[0]) or "node",
+                                    ValueError(f"robot = {robot!r} has no such node yet (this one serves "
+                                               f"{', '.join(nodes)})")), file=sys.stderr, flush=True)
+        raise SystemExit(EXIT_CONFIGURATION)
     module, name = nodes[robot].split(":")
     return getattr(importlib.import_module(module), name)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from nao.experiment import eq_4_1, fitness, summarize, walk
 from nao.gait import sinusoid_gait
 from nao.sim import CONTROL_PERIOD_S

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from nao.gait import N_POINTS, TrajectoryGait, bounds, interpolate, setpoints_rad, sinusoid_gait
 from nao.model import JOINT_INDEX, LEG_JOINTS
 

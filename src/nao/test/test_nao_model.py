@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+
 from nao.model import (
     DEFAULT_PHYSICAL,
     JOINT_NAMES,

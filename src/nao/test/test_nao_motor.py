@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from nao.motor import M1, M2, DcMotor
 
 

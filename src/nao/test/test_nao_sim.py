@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from nao.model import JOINT_INDEX, JOINT_NAMES
 from nao.sim import CONTROL_PERIOD_S, NaoSim
 

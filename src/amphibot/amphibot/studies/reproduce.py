@@ -367,9 +367,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--readme", default=None, metavar="README.md",
                    help="also rewrite the measured block of this README (between its reproduce markers)")
     p.add_argument("--robot", choices=ROBOT_NAMES, default=DEFAULT_ROBOT,
-                   help="whose study: amphibot (seed 000, the ten conditions; default) or hr18 (seed 002: Algorithm 1 "
-                        "on the speed ramp, --budget 50 by default)")
+                   help="whose study: amphibot (seed 000, the ten conditions; default), hr18 (seed 002: Algorithm 1 "
+                        "on the speed ramp, --budget 50 by default) or nao (seed 001: the GA on the trajectory gait)")
     p.add_argument("--no-video", action="store_true", help="--robot hr18: skip the best walk's video and strip")
+    p.add_argument("--population", type=bounded("--population", 2, 10_000, integer=True), default=None,
+                   help="--robot nao: the GA's population (default 24; the thesis' 1500)")
+    p.add_argument("--generations", type=bounded("--generations", 1, 1000, integer=True), default=None,
+                   help="--robot nao: the GA's generations (default 10; the thesis' 45)")
 
 
 
@@ -385,7 +389,8 @@ def run_reproduce(args: argparse.Namespace) -> int:
 
 
 ROBOT_STUDIES: dict[str, str] = {"amphibot": "amphibot.studies.reproduce:run_seed000",
-                                 "hr18": "amphibot.studies.hr18_walk:run_hr18"}
+                                 "hr18": "amphibot.studies.hr18_walk:run_hr18",
+                                 "nao": "amphibot.studies.nao_walk:run_nao"}
 """Each robot's reproduction of its seed (``module:function``, imported when it runs)."""
 
 
