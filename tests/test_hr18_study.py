@@ -53,7 +53,7 @@ def test_a_killed_study_resumes_to_the_same_result(study, tmp_path, capsys):
     cut = tmp_path / "cut"
     cut.mkdir()
     (cut / "study.json").write_text((out / "study.json").read_text())
-    (cut / "units.jsonl").write_text("".join((out / "units.jsonl").read_text().splitlines(keepends=True)[:10]))
+    (cut / "units.jsonl").write_text("".join((out / "units.jsonl").read_text().splitlines(keepends=True)[:-1]))
     assert main([*ARGS, "--out", str(cut)]) == 0
     captured = capsys.readouterr()
     resumed = json.loads(captured.out)

@@ -55,18 +55,17 @@ def test_lockstep_optimization_with_30_percent_loss_finds_the_same_best_gait(tmp
 def test_a_lossy_delaying_link_voids_nothing_the_link_free_run_does_not(tmp_path, world, protocol):
     """Regression (issue 22): with --link-latency-ms 20 every `simulation` evaluation was voided as an
     unrequested restart (the protocol's own reset ran 20 ms late). With 30 % loss and 20 ms latency, every
-    protocol gives the link-free run's voids (none) with the same seed."""
-    voided = {}
+    protocol voids nothing, as the link-free lockstep graph does (that one equals the in-process runner,
+    which voids nothing on these gaits: test_graph_lockstep, test_faults)."""
     short = [] if protocol == "swim" else ["--protocol-settings", "settle_s=0.5,measure_s=1"]
-    for name, extra in (("clean", []), ("link", ["--link-loss", "0.3", "--link-latency-ms", "20"])):
-        out = run_cli(["amphibot", "optimize", "--mode", "lockstep", "--world", world, "--protocol", protocol, *short,
-                       "--budget", "2", "--json", "--no-video", "--out", str(tmp_path), "--run-id", name, *extra],
-                      timeout=240)
-        assert out.returncode == 0, out.stderr[-3000:]
-        summary = json.loads(out.stdout)
-        assert summary["evaluations"] == 2, summary
-        voided[name] = [e for e in json.loads((tmp_path / name / "evaluations.json").read_text()) if e["voided"]]
-    assert voided["link"] == voided["clean"] == [], voided
+    out = run_cli(["amphibot", "optimize", "--mode", "lockstep", "--world", world, "--protocol", protocol, *short,
+                   "--budget", "2", "--json", "--no-video", "--out", str(tmp_path), "--run-id", "link",
+                   "--link-loss", "0.3", "--link-latency-ms", "20"], timeout=240)
+    assert out.returncode == 0, out.stderr[-3000:]
+    summary = json.loads(out.stdout)
+    assert summary["evaluations"] == 2, summary
+    voided = [e for e in json.loads((tmp_path / "link" / "evaluations.json").read_text()) if e["voided"]]
+    assert voided == [], voided
 
 
 @pytest.mark.parametrize("args, message", [
