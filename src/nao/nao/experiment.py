@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -81,8 +82,10 @@ class WalkResult:
     lateral_samples_m: tuple[float, ...] = ()
 
 
-def walk(gait: TrajectoryGait, seconds: float = 20.0, seed: int = 0, physical: NaoPhysical | None = None) -> WalkResult:
-    """Run ``gait`` from standing for ``seconds`` of sim time (or until the fall); see the module docstring."""
+def walk(gait: TrajectoryGait, seconds: float = 20.0, seed: int = 0, physical: NaoPhysical | None = None,
+         on_tick: Callable[[NaoSim], None] | None = None) -> WalkResult:
+    """Run ``gait`` from standing for ``seconds`` of sim time (or until the fall); see the module docstring.
+    ``on_tick``: called with the simulation after every control period (a recorder); it must not change it."""
     if not (math.isfinite(seconds) and 0 < seconds <= 600):
         raise ValueError(f"seconds = {seconds!r} must lie in (0, 600]")
     del seed  # deterministic: no noise in the model
@@ -92,6 +95,8 @@ def walk(gait: TrajectoryGait, seconds: float = 20.0, seed: int = 0, physical: N
     fell = False
     for tick in range(n_ticks):
         sim.step(setpoints_rad(gait, tick * CONTROL_PERIOD_S))
+        if on_tick is not None:
+            on_tick(sim)
         track.append(sim.marker_position()[:2])
         if sim.trunk_tilt_rad() > FALL_TILT_RAD or sim.trunk_position()[2] < FALL_HEIGHT_M:
             fell = True

@@ -484,3 +484,17 @@ def run_snapshots(args: argparse.Namespace) -> int:
                         spec=load_preset(args.preset).spec)
     print(f"{out}: {n} snapshots every {args.every:g} s ({args.width} x {args.height}, camera {args.camera})")
     return 0
+
+
+def write_walk_media(video: Path, strip: Path, mjcf: str, times_s: NDArray[np.float64], qpos: NDArray[np.float64],
+                     strip_times_s: Sequence[float], *, console: Console | None = None,
+                     video_size: tuple[int, int] = (480, 360), strip_size: tuple[int, int] = (1200, 400)) -> None:
+    """A recorded walk of any robot (``mjcf``'s model, ``qpos`` at ``times_s``, evenly spaced): a follow-camera
+    video of every pose and a side-view strip of the poses nearest ``strip_times_s``."""
+    picks = list(dict.fromkeys(int(np.argmin(np.abs(times_s - t))) for t in strip_times_s))
+    fps = 1.0 / float(times_s[1] - times_s[0]) if len(times_s) > 1 else 1.0
+    with Progress(console=console or Console(stderr=True), transient=True) as progress:
+        render_video(video, Recording(mjcf, times_s, qpos), fps=fps, camera="follow", width=video_size[0],
+                     height=video_size[1], progress=progress)
+        render_snapshots(strip, Recording(mjcf, times_s[picks], qpos[picks]), camera="side", width=strip_size[0],
+                         height=strip_size[1], progress=progress)

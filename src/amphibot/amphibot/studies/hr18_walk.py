@@ -270,9 +270,7 @@ def _figure(path: Path, s: dict) -> None:
 
 def _best_walk_media(out: Path, x: tuple[float, ...], seed: int, console) -> None:
     """The best set's ramp again, recorded: a side-view strip (one pose per step) and a follow-camera video."""
-    from rich.progress import Progress
-
-    from amphibot.media.video import Recording, render_snapshots, render_video
+    from amphibot.media.video import write_walk_media
     from hr18.experiment import run_ramp
     from hr18.model import build_spec
     from hr18.params import TICKS_PER_STEP, WalkParams
@@ -286,18 +284,11 @@ def _best_walk_media(out: Path, x: tuple[float, ...], seed: int, console) -> Non
             frames.append((sim.time_s, sim.data.qpos.copy()))
 
     run_ramp(WalkParams.from_vector(x), seed=seed, on_tick=keep)
-    mjcf = build_spec().to_xml()
-    times = np.array([t for t, _ in frames])
-    qpos = np.array([q for _, q in frames])
-    with Progress(console=console, transient=True) as progress:
-        render_video(out / "best_walk.mp4", Recording(mjcf, times, qpos), fps=1.0 / (every * CONTROL_PERIOD_S),
-                     camera="follow", width=_VIDEO_SIZE[0], height=_VIDEO_SIZE[1], progress=progress)
-        # one pose per step over 10 steps of the steady part (steps 20-30 of the ramp)
-        per_step = TICKS_PER_STEP * CONTROL_PERIOD_S
-        picks = [int(np.argmin(np.abs(times - (0.3 + k * per_step)))) for k in range(20, 31)]
-        picks = [i for i in dict.fromkeys(picks) if math.isfinite(times[i])]
-        render_snapshots(out / "best_walk.png", Recording(mjcf, times[picks], qpos[picks]), camera="side",
-                         width=_STRIP_SIZE[0], height=_STRIP_SIZE[1], progress=progress)
+    per_step = TICKS_PER_STEP * CONTROL_PERIOD_S  # one pose per step over steps 20-30 of the ramp (its steady part)
+    write_walk_media(out / "best_walk.mp4", out / "best_walk.png", build_spec().to_xml(),
+                     np.array([t for t, _ in frames]), np.array([q for _, q in frames]),
+                     [0.3 + k * per_step for k in range(20, 31)], console=console, video_size=_VIDEO_SIZE,
+                     strip_size=_STRIP_SIZE)
 
 
 # --- amphibot compare --robot hr18 ---------------------------------------------------------------

@@ -50,8 +50,8 @@ same individuals, and only the missing generations are walked.
 Output (``--out DIR``): ``report.md`` (the best gait's speed beside tables 4.5/4.6),
 ``fig_fitness.png`` (best fitness per generation, as fig. 4.9), ``summary.json``
 (``trajectory_gait``: the best gait's speed_mps, fell, seconds, lateral_drift_m, ...;
-``wall_s``), ``best_gait.json`` (its 57 parameters). No video is made (``--no-video`` is
-accepted and changes nothing).
+``wall_s``), ``best_gait.json`` (its 57 parameters), ``best_walk.mp4`` and ``best_walk.png`` (the best
+gait's walk, a follow-camera video and a side-view strip, a pose per cycle; ``--no-video`` skips them).
 """
 
 from __future__ import annotations
@@ -207,6 +207,9 @@ def run_nao(args: argparse.Namespace) -> int:
     summary["wall_s"] = time.monotonic() - t0
     (out / "best_gait.json").write_text(json.dumps(best_x) + "\n")
     _figure(out / "fig_fitness.png", summary)
+    if not getattr(args, "no_video", False):
+        _best_walk_media(out, best_x, seconds)
+    summary["wall_s"] = time.monotonic() - t0
     _report(out / "report.md", summary)
     (out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
     if getattr(args, "json", False):
@@ -217,6 +220,36 @@ def run_nao(args: argparse.Namespace) -> int:
               f"({'fell' if t['fell'] else 'did not fall'}, drift {t['lateral_drift_m']:+.2f} m over "
               f"{t['distance_m']:.2f} m; thesis 0.14 m/s); report {out / 'report.md'} ({summary['wall_s']:.0f} s)")
     return 0
+
+
+VIDEO_FPS = 20.0
+"""Frames per second of sim time of the best walk's video."""
+
+
+def _best_walk_media(out: Path, best_x: list[float], seconds: float) -> None:
+    """The best gait walked again, recorded: ``best_walk.mp4`` (follow camera) and ``best_walk.png`` (side view,
+    one pose per walking cycle over eight cycles from 5 s on)."""
+    from amphibot.media.video import write_walk_media
+    from nao.experiment import walk
+    from nao.gait import TrajectoryGait
+    from nao.model import build_spec
+    from nao.sim import CONTROL_PERIOD_S
+
+    every = max(1, round(1.0 / (VIDEO_FPS * CONTROL_PERIOD_S)))
+    frames: list[tuple[float, np.ndarray]] = []
+    ticks = [0]
+
+    def keep(sim) -> None:
+        ticks[0] += 1
+        if ticks[0] % every == 0:
+            frames.append((ticks[0] * CONTROL_PERIOD_S, sim.data.qpos.copy()))
+
+    gait = TrajectoryGait.from_vector(best_x)
+    walk(gait, seconds=seconds, on_tick=keep)
+    start = min(5.0, seconds / 2)
+    write_walk_media(out / "best_walk.mp4", out / "best_walk.png", build_spec().to_xml(),
+                     np.array([t for t, _ in frames]), np.array([q for _, q in frames]),
+                     [start + k * gait.period_s for k in range(9)])
 
 
 def _figure(path: Path, s: dict) -> None:
@@ -267,5 +300,11 @@ def _report(path: Path, s: dict) -> None:
         "Best fitness per generation: " + ", ".join(f"{g['best_fitness']:.2f}" for g in s["generations"])
         + " (fig_fitness.png).",
         "",
+        "![fitness per generation](fig_fitness.png)",
+        "",
     ]
+    if (path.parent / "best_walk.png").is_file():
+        lines += ["The best gait's walk, one pose per cycle over eight cycles (side view), and its video "
+                  "`best_walk.mp4`:", "",
+                  "![best walk](best_walk.png)", ""]
     path.write_text("\n".join(lines))
