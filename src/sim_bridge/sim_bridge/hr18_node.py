@@ -3,7 +3,11 @@
 A thin wrapper of :class:`hr18.sim.Hr18Sim` (the model, its position servos with the DC motor's
 torque-speed line, the hip's gyro and accelerometer). Realtime: paced to the wall clock like the
 AmphiBot's realtime bridge (``sim_bridge.node``), every 10 ms of sim time it holds the last
-``/cpg/setpoints`` for one tick and publishes the state of the new one. Lockstep: the bridge
+``/cpg/setpoints`` for one tick and publishes the state of the new one; but the closed loop of a
+walking humanoid does not survive a starved emulator process (goals of a tick the board has not
+answered yet are stale), so once the board speaks the sim never steps past a tick it has not
+answered: sim time slips behind the wall clock instead (not at all on an idle machine), until the
+answer comes or the watchdog (``watchdog_s`` of sim time, as wall time) gives up on the board. Lockstep: the bridge
 owns time and the board is the one participant it waits for — it publishes the IMU sample of
 tick k and steps to k + 1 only with the setpoints stamped k, so the graph computes, to the bit,
 what one Python loop over the same board and body computes (``hr18.experiment``).
@@ -80,6 +84,8 @@ class Hr18BridgeNode(Node):
         self._command = self.sim.joint_positions_rad()  # hold the start pose until the board speaks
         self._last_setpoint_ns = 0
         self._holding = False
+        self._answered = -1  # the last tick the board sent goals for (-1: none yet)
+        self._waiting_since: float | None = None
         mjcf = build_spec().to_xml()
         self.create_publisher(String, "/sim/description", LATCHED).publish(String(data=mjcf))
         self._urdf = urdf_from_model(mujoco.MjModel.from_xml_string(mjcf), "hr18", root_link=ARENA_FRAME)
@@ -121,9 +127,14 @@ class Hr18BridgeNode(Node):
             self._announced_at = time.monotonic()
             return
         self._last_setpoint_ns = self.sim.tick * TICK_NS
+        self._answered = max(self._answered, ns_from_time(msg.header.stamp) // TICK_NS)
         if self._holding:
             self._holding = False
             self.get_logger().info("setpoints are back")
+        if self._waiting_since is not None:  # the tick waited for this answer: sim time slips by the wait
+            self._wall_start += time.monotonic() - self._waiting_since
+            self._waiting_since = None
+            self._on_timer()
 
     def _on_timer(self) -> None:
         target = self._tick_start + int((time.monotonic() - self._wall_start) * self._factor / 0.01)
@@ -132,6 +143,15 @@ class Hr18BridgeNode(Node):
             self.get_logger().warning(f"sim fell {steps} ticks behind the wall clock; skipping ahead")
             self._wall_start, self._tick_start, steps = time.monotonic(), self.sim.tick, 1
         for _ in range(max(0, steps)):
+            if self._answered >= 0 and self._answered < self.sim.tick and not self._holding:
+                # The board has not answered this tick's sample yet: the real board never misses its 10 ms
+                # interrupt, a starved emulator process must not make the robot walk on stale goals. Sim time
+                # slips by the wait (see _on_setpoints) until the answer comes, or the watchdog gives up on it.
+                now = time.monotonic()
+                self._waiting_since = self._waiting_since or now
+                if (now - self._waiting_since) * self._factor * NS_PER_S < self._watchdog_ns:
+                    break
+                self._waiting_since = None
             if not self._holding and self.sim.tick * TICK_NS - self._last_setpoint_ns > self._watchdog_ns:
                 self._holding = True
                 self.get_logger().warning(f"no /cpg/setpoints (cpg_node) for {self._watchdog_ns / 1e6:.0f} ms of sim "
