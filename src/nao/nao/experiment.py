@@ -49,7 +49,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from nao.gait import TrajectoryGait, setpoints_rad
+from nao.controller import GaitProgram, NaoBoard
 from nao.model import NaoPhysical
 from nao.sim import CONTROL_PERIOD_S, NaoSim
 
@@ -82,19 +82,21 @@ class WalkResult:
     lateral_samples_m: tuple[float, ...] = ()
 
 
-def walk(gait: TrajectoryGait, seconds: float = 20.0, seed: int = 0, physical: NaoPhysical | None = None,
+def walk(gait: GaitProgram, seconds: float = 20.0, seed: int = 0, physical: NaoPhysical | None = None,
          on_tick: Callable[[NaoSim], None] | None = None) -> WalkResult:
-    """Run ``gait`` from standing for ``seconds`` of sim time (or until the fall); see the module docstring.
+    """Run ``gait`` (a ``TrajectoryGait``, a ``nao.cpg.CpgGait``: any ``nao.controller.GaitProgram``) on the
+    board (``nao.controller.NaoBoard``) from standing for ``seconds`` of sim time (or until the fall); see the module docstring.
     ``on_tick``: called with the simulation after every control period (a recorder); it must not change it."""
     if not (math.isfinite(seconds) and 0 < seconds <= 600):
         raise ValueError(f"seconds = {seconds!r} must lie in (0, 600]")
     del seed  # deterministic: no noise in the model
     sim = NaoSim(physical)
+    board = NaoBoard(gait)
     n_ticks = round(seconds / CONTROL_PERIOD_S)
     track = [sim.marker_position()[:2]]
     fell = False
     for tick in range(n_ticks):
-        sim.step(setpoints_rad(gait, tick * CONTROL_PERIOD_S))
+        sim.step(board.step())
         if on_tick is not None:
             on_tick(sim)
         track.append(sim.marker_position()[:2])

@@ -104,6 +104,12 @@ class TrajectoryGait:
         if not (math.isfinite(self.right_pitch_shift_cycles) and 0.0 <= self.right_pitch_shift_cycles < 1.0):
             raise ValueError(f"right_pitch_shift_cycles = {self.right_pitch_shift_cycles!r} must lie in [0, 1)")
 
+    def program(self):
+        """The board's setpoint source (``nao.controller.GaitProgram``): tick -> ``setpoints_rad(self, tick · 5 ms)``."""
+        from nao.sim import CONTROL_PERIOD_S
+
+        return lambda tick: setpoints_rad(self, tick * CONTROL_PERIOD_S)
+
     # --- the GA's genes ---------------------------------------------------------------------
 
     def to_vector(self) -> Vector:
@@ -207,3 +213,35 @@ def sinusoid_gait(
                   zip(LEG_JOINTS, (hip_offset_rad, 0.0, knee_offset_rad, -(hip_offset_rad + knee_offset_rad), 0.0),
                       strict=True))
     return TrajectoryGait(tuple(pts), period_s, init_duration_s, start, right_pitch_shift_cycles)
+
+
+def load_gait(path: str):
+    """A gait from a JSON file: a list of the 57 numbers of :meth:`TrajectoryGait.to_vector` (what
+    ``amphibot reproduce --robot nao`` writes as ``best_gait.json``), or an object with ``"kind"``:
+    ``"trajectory"`` (its ``"parameters"``, the 57 numbers) or ``"matsuoka_cpg"`` (``nao.cpg.CpgGait``'s
+    ``to_json``; ``cpg_gait.json``). Returns a ``nao.controller.GaitProgram``.
+
+    Raises:
+        ValueError: the file is not one of these (the message names the file and what is wrong).
+    """
+    import json
+
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read a gait ({exc})") from exc
+    if isinstance(data, list):
+        data = {"kind": "trajectory", "parameters": data}
+    kind = data.get("kind") if isinstance(data, dict) else None
+    try:
+        if kind == "trajectory":
+            return TrajectoryGait.from_vector(data["parameters"])
+        if kind == "matsuoka_cpg":
+            from nao.cpg import CpgGait
+
+            return CpgGait.from_json(data)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f"{path}: not a valid {kind} gait ({exc})") from exc
+    raise ValueError(f"{path}: a gait file is a list of 57 numbers or an object with kind 'trajectory' or "
+                     f"'matsuoka_cpg', got {type(data).__name__} {kind!r}")
