@@ -47,8 +47,8 @@ class Package:
 # The one table: every package in src/, its ROS-side modules and a sample of its core.
 PACKAGES: dict[str, Package] = {
     "lab_core": Package(ros_side=("ros",), core=("robot", "robots", "gait", "worlds")),
-    "cpg_node": Package(ros_side=("node", "hr18_node"), core=("model", "fixed_point", "mcu", "oscillators"), node=True),
-    "sim_bridge": Package(ros_side=("node", "hr18_node"), core=("robot", "friction", "sim"), node=True),
+    "cpg_node": Package(ros_side=("node", "hr18_node", "nao_node"), core=("model", "fixed_point", "mcu", "oscillators"), node=True),
+    "sim_bridge": Package(ros_side=("node", "board_bridge", "hr18_node", "nao_node"), core=("robot", "friction", "sim"), node=True),
     "tracker_node": Package(
         ros_side=("node",), core=("homography", "spot", "camera", "head", "tcp_server", "frame_clock"), node=True
     ),
