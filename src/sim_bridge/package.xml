@@ -17,6 +17,7 @@
   <exec_depend>amphibot_msgs</exec_depend>
   <exec_depend>lab_core</exec_depend>
   <exec_depend>hr18</exec_depend>
+  <exec_depend>nao</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -1,6 +1,6 @@
 """The `amphibot` entry script: launch the graph, optimize, sweep, bench.
 
-    amphibot launch   [--mode realtime|lockstep] [--world W] [--tracker head|camera] [--no-optimizer]
+    amphibot launch   [--robot amphibot|hr18|nao] [--gait FILE (nao)] [--mode realtime|lockstep] [--world W] [--tracker head|camera] [--no-optimizer]
                       [--viewer] [--foxglove [PORT]] [--record DIR] [--log-dir DIR] [--link-loss P ...]
     amphibot optimize --world flat --frequency 1.0 --optimizer powell [--mode lockstep|realtime|inprocess]
                       [--protocol online|reset|swim] [--budget N] [--seed S] [--json] [--attach] [--out DIR]
@@ -40,7 +40,15 @@ from amphibot.argtypes import (
     refuse_amphibot_flags,
     seed,
 )
-from amphibot.graph.launch import TRACKERS, Graph, GraphFailure, graph_specs, hr18_graph_specs, supervise
+from amphibot.graph.launch import (
+    TRACKERS,
+    Graph,
+    GraphFailure,
+    graph_specs,
+    hr18_graph_specs,
+    nao_graph_specs,
+    supervise,
+)
 from lab_core.gait import AMPLITUDE_GAIN_MAX, AMPLITUDE_SIDE_MAX_RAD, PHASE_LAG_MAX_CYCLES
 from lab_core.robot import RUN_MODES
 from lab_core.robots import DEFAULT_ROBOT, ROBOT_NAMES
@@ -135,21 +143,45 @@ def _link_parameters(args: argparse.Namespace) -> dict[str, object]:
             "link_jitter_ms": args.link_jitter_ms, "link_seed": args.link_seed}
 
 
+def _amphibot_graph_flags(args: argparse.Namespace) -> dict[str, bool]:
+    """The AmphiBot graph's own flags -> whether each was given (``refuse_amphibot_flags``)."""
+    return {"--preset": args.preset != "sim", "--world": args.world != "flat", "--tracker": args.tracker != "head",
+            "--viewer": args.viewer, "--foxglove": args.foxglove is not None, "--link-*": bool(_link_parameters(args))}
+
+
+def _refuse_nao_gait(args: argparse.Namespace) -> None:
+    if args.gait:
+        raise ValueError(f"--gait {args.gait}: the NAO graph's (--robot nao), not --robot {args.robot}'s")
+
+
 def _amphibot_graph(args: argparse.Namespace) -> list:
+    _refuse_nao_gait(args)
     return graph_specs(args.mode, args.world, args.tracker, optimizer=not args.no_optimizer, viewer=args.viewer,
                        foxglove_port=-1 if args.foxglove is None else args.foxglove, link=_link_parameters(args),
                        extra={"sim_bridge": {"preset": args.preset}} if args.preset != "sim" else None)
 
 
 def _hr18_graph(args: argparse.Namespace) -> list:
-    refuse_amphibot_flags(args.robot, {"--preset": args.preset != "sim", "--world": args.world != "flat",
-                                       "--tracker": args.tracker != "head", "--viewer": args.viewer,
-                                       "--foxglove": args.foxglove is not None,
-                                       "--link-*": bool(_link_parameters(args))}, "graph")
+    refuse_amphibot_flags(args.robot, _amphibot_graph_flags(args), "graph")
+    _refuse_nao_gait(args)
     return hr18_graph_specs(args.mode)
 
 
-ROBOT_GRAPHS = {"amphibot": _amphibot_graph, "hr18": _hr18_graph}
+def _nao_graph(args: argparse.Namespace) -> list:
+    from nao.gait import load_gait
+
+    refuse_amphibot_flags(args.robot, _amphibot_graph_flags(args), "graph")
+    if not args.gait:
+        return nao_graph_specs(args.mode)
+    gait_file = str(Path(args.gait).resolve())  # the nodes may run elsewhere than here
+    try:
+        load_gait(gait_file)  # refused here in one line rather than by the board node after the bridge started
+    except ValueError as exc:
+        raise ValueError(f"--gait: {exc}") from None
+    return nao_graph_specs(args.mode, gait_file)
+
+
+ROBOT_GRAPHS = {"amphibot": _amphibot_graph, "hr18": _hr18_graph, "nao": _nao_graph}
 """The graph ``amphibot launch --robot`` starts, per robot."""
 
 
@@ -235,11 +267,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("launch", help="start the four nodes (Ctrl-C stops them all)")
     p.add_argument("--robot", choices=ROBOT_NAMES, default=DEFAULT_ROBOT,
-                   help="amphibot (seed 000, default) or hr18 (seed 002: its body, its board walking p^(ini) and the "
-                        "tracker; no optimizer node yet)")
+                   help="amphibot (seed 000, default), hr18 (seed 002: its body, its board walking p^(ini) and the "
+                        "tracker; no optimizer node yet) or nao (seed 001: its body, its board walking --gait, the "
+                        "tracker)")
     p.add_argument("--mode", choices=RUN_MODES, default="realtime",
                    help="realtime: sim time paced to the wall clock, the CPG on its own 10 ms loop; lockstep: "
                         "deterministic, as fast as the nodes answer")
+    p.add_argument("--gait", metavar="FILE", default="",
+                   help="--robot nao: the board's gait, a gait JSON file (the best_gait.json of `amphibot reproduce "
+                        "--robot nao`, a Matsuoka CPG gait); default the hand-designed sinusoid gait")
     add_preset_argument(p)
     p.add_argument("--world", choices=WORLD_NAMES, default="flat", help="the world: the robot's ground or water and its arena (README: Worlds)")
     p.add_argument("--tracker", choices=TRACKERS, default="head", help=TRACKER_HELP)

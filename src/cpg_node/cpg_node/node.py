@@ -477,8 +477,10 @@ class CpgNode(Node):
                     self._publish(tick * TICK_NS, row)
 
 
-NODES = {"amphibot": "cpg_node.node:CpgNode", "hr18": "cpg_node.hr18_node:Hr18BoardNode"}
-"""Each robot's onboard controller (``lab_core.robots``): AmphiBot II's head MCU, HR18's SH7145 board."""
+NODES = {"amphibot": "cpg_node.node:CpgNode", "hr18": "cpg_node.hr18_node:Hr18BoardNode",
+         "nao": "cpg_node.nao_node:NaoBoardNode"}
+"""Each robot's onboard controller (``lab_core.robots``): AmphiBot II's head MCU, HR18's SH7145 board, NAO's
+gait program."""
 
 
 def main(args: list[str] | None = None) -> None:

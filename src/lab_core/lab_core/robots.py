@@ -4,9 +4,10 @@
 :mod:`lab_core.robot`, its body in ``sim_bridge``, its head MCU in ``cpg_node``. ``hr18``
 (seed 002): the HR18 humanoid, all of it in the ROS-free package ``hr18`` (model, walking
 generator and board, the speed-ramp experiment). ``nao`` (seed 001): the NAO humanoid of the
-thesis, in the ROS-free package ``nao`` (its 12 cuboids, DC motors, the trajectory gait, the walk);
-so far its GA study only (``amphibot reproduce --robot nao``), no nodes yet. Commands take
-``--robot NAME``; a command a robot does not have yet says so in one line.
+thesis, in the ROS-free package ``nao`` (its 12 cuboids, DC motors, the trajectory gait, the walk),
+its body and board in ``sim_bridge`` and ``cpg_node`` with ``robot:=nao``, its GA study ``amphibot
+reproduce --robot nao``. Commands take ``--robot NAME``; a command a robot does not have yet says so
+in one line.
 """
 
 from __future__ import annotations

@@ -22,12 +22,15 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from lab_core.robot import NS_PER_S
 from nao.model import JOINT_NAMES, MARKER_SITE, ROOT_BODY, START_KEY, NaoPhysical, build_spec, joint_motor
 
 Vector = NDArray[np.float64]
 
 CONTROL_PERIOD_S: float = 0.005
 """The joint controllers' period [s] (appendix A: ``period="5"`` ms)."""
+TICK_NS: int = round(CONTROL_PERIOD_S * NS_PER_S)
+"""The period in integer nanoseconds: the ROS graph stamps tick k with k * TICK_NS exactly."""
 PHYSICS_DT_S: float = 0.001
 """MuJoCo's step [s]: five per controller period."""
 

@@ -368,7 +368,8 @@ class SimBridgeNode(Node):
         self._wait()
 
 
-NODES = {"amphibot": "sim_bridge.node:SimBridgeNode", "hr18": "sim_bridge.hr18_node:Hr18BridgeNode"}
+NODES = {"amphibot": "sim_bridge.node:SimBridgeNode", "hr18": "sim_bridge.hr18_node:Hr18BridgeNode",
+         "nao": "sim_bridge.nao_node:NaoBridgeNode"}
 """Each robot's body (``lab_core.robots``)."""
 
 

@@ -122,11 +122,25 @@ def hr18_graph_specs(mode: str = "realtime") -> list[NodeSpec]:
     """The HR18 graph (seed 002): its body in the sim bridge, its SH7145 board in the CPG node, the tracker
     on the trunk's marker (``/sim/led``, on sim time in either mode); the board walks p^(ini) from power-on.
     Lockstep: the bridge waits for the board at every tick (the tracker only watches)."""
+    return _board_graph_specs("hr18", mode, {})
+
+
+def nao_graph_specs(mode: str = "realtime", gait_file: str = "") -> list[NodeSpec]:
+    """The NAO graph (seed 001): its body in the sim bridge, its gait program in the CPG node (``gait_file``:
+    a gait JSON file, ``nao.gait.load_gait``; "" the hand-designed sinusoid gait), the tracker on the trunk's
+    marker (``/sim/led``, on sim time in either mode); the board walks from power-on. Lockstep: the bridge
+    waits for the board at every 5 ms tick (the tracker only watches)."""
+    return _board_graph_specs("nao", mode, {"gait_file": gait_file} if gait_file else {})
+
+
+def _board_graph_specs(robot: str, mode: str, board: dict[str, object]) -> list[NodeSpec]:
+    """A humanoid's graph: its body (``sim_bridge.board_bridge``), its board with ``board``'s parameters, the
+    tracker watching the marker."""
     if mode not in RUN_MODES:
         raise ValueError(f"mode = {mode!r}, allowed: {', '.join(RUN_MODES)}")
     return [
-        NodeSpec("sim_bridge", "sim_bridge", {"robot": "hr18", "mode": mode}),
-        NodeSpec("cpg_node", "cpg_node", {"robot": "hr18", "mode": mode, "use_sim_time": True}),
+        NodeSpec("sim_bridge", "sim_bridge", {"robot": robot, "mode": mode}),
+        NodeSpec("cpg_node", "cpg_node", {"robot": robot, "mode": mode, "use_sim_time": True, **board}),
         NodeSpec("tracker_node", "tracker_node", {"source": "head", "world": "flat", "lockstep": False,
                                                   "use_sim_time": True}),
     ]
