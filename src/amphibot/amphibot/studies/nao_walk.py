@@ -118,8 +118,10 @@ def initial_population(size: int, rng: np.random.Generator) -> np.ndarray:
     return np.vstack([u0, others])
 
 
-def breed(genes: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """The next generation's unit genes: the elite (lowest fitness), then roulette/crossover/mutation children."""
+def breed(genes: np.ndarray, fitness: np.ndarray, rng: np.random.Generator,
+          crossover: float = CROSSOVER_PROBABILITY) -> np.ndarray:
+    """The next generation's unit genes: the elite (lowest fitness), then roulette/crossover/mutation children
+    (``crossover``: the probability that a pair is crossed; the oscillator fits use 0.65)."""
     from optimizer_node.genetic import blend_crossover, roulette_select, shifted_fitness
 
     size = genes.shape[0]
@@ -127,7 +129,7 @@ def breed(genes: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> n
     children = [genes[int(np.argmin(fitness))]]
     while len(children) < size:
         first, second = genes[roulette_select(weights, rng)], genes[roulette_select(weights, rng)]
-        pair = blend_crossover(first, second, rng) if rng.random() < CROSSOVER_PROBABILITY else np.array([first, second])
+        pair = blend_crossover(first, second, rng) if rng.random() < crossover else np.array([first, second])
         mutate = rng.random(pair.shape) < MUTATION_PROBABILITY
         pair = np.where(mutate, pair + rng.uniform(-MUTATION_REACH, MUTATION_REACH, pair.shape), pair)
         children.extend(np.clip(pair, 0.0, 1.0)[: size - len(children)])
@@ -135,7 +137,8 @@ def breed(genes: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> n
 
 
 def run_nao(args: argparse.Namespace) -> int:
-    from nao.gait import sinusoid_gait
+    from amphibot.studies import nao_oscillators as osc
+    from nao.gait import TrajectoryGait, sinusoid_gait
 
     population = int(getattr(args, "population", None) or DEFAULT_POPULATION)
     generations = getattr(args, "generations", None)
@@ -148,9 +151,10 @@ def run_nao(args: argparse.Namespace) -> int:
     seed = int(getattr(args, "seed", 0) or 0)
     seconds = float(getattr(args, "seconds", None) or WALK_SECONDS)
     out = Path(getattr(args, "out", None) or time.strftime("runs/reproduce-nao-%Y%m%d-%H%M%S"))
+    part = osc.Settings.from_args(args)
     settings = {"--robot": "nao", "--population": population, "--generations": generations, "--seed": seed,
-                "--seconds": seconds}
-    keys = [f"generation/{g}" for g in range(generations)]
+                "--seconds": seconds, **part.flags()}
+    keys = [f"generation/{g}" for g in range(generations)] + osc.unit_keys(part)
     box = _Box()
     rng = np.random.default_rng(seed)
     t0 = time.monotonic()
@@ -183,7 +187,8 @@ def run_nao(args: argparse.Namespace) -> int:
                             "fell": sum(r["fell"] for r in results), "best": results[best]})
             print(f"nao generation {g + 1}/{generations}: best fitness {results[best]['fitness']:.2f} "
                   f"({results[best]['speed_mps']:.3f} m/s, fell {results[best]['fell']})", flush=True, file=sys.stderr)
-    assert elite is not None
+        assert elite is not None
+        oscillators = osc.run_part(study, TrajectoryGait.from_vector(elite[0]), part, seed, seconds, pool)
     # The hand gait is individual 0 of generation 1 (through the unit box, to rounding).
     first = study.done[keys[0]]
     if not np.allclose(first["parameters"][0], sinusoid_gait().to_vector(), rtol=0.0, atol=1e-9):
@@ -201,16 +206,32 @@ def run_nao(args: argparse.Namespace) -> int:
         "start_gait": {k: start[k] for k in keep},
         "generations": [{k: h[k] for k in ("generation", "best_fitness", "mean_fitness", "fell")} for h in history],
         "thesis": THESIS,
+        "oscillators": {name: {k: row[k] for k in ("parameters", "fitness", "relative_to_van_der_pol", "rank",
+                                                    "delay_ticks", "population", "generations", "history", "thesis",
+                                                    "wall_s")}
+                        for name, row in oscillators["oscillators"].items()},
+        "cpg_gait": oscillators["cpg_gait"],
+        "cpg_entrained_walk": oscillators["entrained_walk"],
+        "entrainment": oscillators["entrainment"],
+        "refinement": oscillators["refinement"],
+        "unsupervised": oscillators.get("unsupervised"),
+        "oscillator_settings": part.flags(),
         "best_parameters": best_x,
         "out": str(out.resolve()),
     }
     summary["wall_s"] = time.monotonic() - t0
     (out / "best_gait.json").write_text(json.dumps(best_x) + "\n")
+    (out / "cpg_gait.json").write_text(json.dumps(oscillators["cpg_refined"].to_json()) + "\n")
+    (out / "cpg_entrained.json").write_text(json.dumps(oscillators["cpg_entrained"].to_json()) + "\n")
     _figure(out / "fig_fitness.png", summary)
+    osc.figures(out, TrajectoryGait.from_vector(best_x), oscillators["cpg_entrained"], summary)
     if not getattr(args, "no_video", False):
-        _best_walk_media(out, best_x, seconds)
+        _best_walk_media(out, TrajectoryGait.from_vector(best_x), seconds, "best_walk")
+        _best_walk_media(out, oscillators["cpg_refined"], seconds, "cpg_walk")
     summary["wall_s"] = time.monotonic() - t0
     _report(out / "report.md", summary)
+    with (out / "report.md").open("a") as f:
+        f.write("\n".join(osc.report_lines(summary, out)) + "\n")
     (out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
     if getattr(args, "json", False):
         print(json.dumps(summary, allow_nan=False))
@@ -218,7 +239,9 @@ def run_nao(args: argparse.Namespace) -> int:
         t = summary["trajectory_gait"]
         print(f"NAO trajectory gait after {generations} generations of {population}: {t['speed_mps']:.3f} m/s "
               f"({'fell' if t['fell'] else 'did not fall'}, drift {t['lateral_drift_m']:+.2f} m over "
-              f"{t['distance_m']:.2f} m; thesis 0.14 m/s); report {out / 'report.md'} ({summary['wall_s']:.0f} s)")
+              f"{t['distance_m']:.2f} m; thesis 0.14 m/s); CPG gait {summary['cpg_gait']['speed_mps']:.3f} m/s "
+              f"({'fell' if summary['cpg_gait']['fell'] else 'did not fall'}); report {out / 'report.md'} "
+              f"({summary['wall_s']:.0f} s)")
     return 0
 
 
@@ -226,12 +249,11 @@ VIDEO_FPS = 20.0
 """Frames per second of sim time of the best walk's video."""
 
 
-def _best_walk_media(out: Path, best_x: list[float], seconds: float) -> None:
-    """The best gait walked again, recorded: ``best_walk.mp4`` (follow camera) and ``best_walk.png`` (side view,
-    one pose per walking cycle over eight cycles from 5 s on)."""
+def _best_walk_media(out: Path, gait, seconds: float, stem: str) -> None:
+    """A gait (the best trajectory gait, the CPG) walked again, recorded: ``<stem>.mp4`` (follow camera) and
+    ``<stem>.png`` (side view, one pose per walking cycle over eight cycles from 5 s on)."""
     from amphibot.media.video import write_walk_media
     from nao.experiment import walk
-    from nao.gait import TrajectoryGait
     from nao.model import build_spec
     from nao.sim import CONTROL_PERIOD_S
 
@@ -244,10 +266,9 @@ def _best_walk_media(out: Path, best_x: list[float], seconds: float) -> None:
         if ticks[0] % every == 0:
             frames.append((ticks[0] * CONTROL_PERIOD_S, sim.data.qpos.copy()))
 
-    gait = TrajectoryGait.from_vector(best_x)
     walk(gait, seconds=seconds, on_tick=keep)
     start = min(5.0, seconds / 2)
-    write_walk_media(out / "best_walk.mp4", out / "best_walk.png", build_spec().to_xml(),
+    write_walk_media(out / f"{stem}.mp4", out / f"{stem}.png", build_spec().to_xml(),
                      np.array([t for t, _ in frames]), np.array([q for _, q in frames]),
                      [start + k * gait.period_s for k in range(9)])
 
