@@ -58,7 +58,7 @@ PACKAGES: dict[str, Package] = {
         node=True,
     ),
     "viewer_node": Package(ros_side=("node",), core=("scene", "foxglove_link"), node=True),
-    "nao": Package(ros_side=(), core=("motor", "model", "gait", "sim", "experiment")),
+    "nao": Package(ros_side=(), core=("motor", "model", "gait", "sim", "controller", "oscillators", "cpg", "experiment")),
     "hr18": Package(ros_side=(), core=("params", "kinematics", "walking", "model", "sim", "controller", "experiment")),
     # The entry script: the graph benchmark and the DDS optimize client are its ROS side.
     "amphibot": Package(

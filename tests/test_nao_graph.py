@@ -1,7 +1,7 @@
 """The NAO's graph (issue 25): its body (``sim_bridge`` robot:=nao) and board (``cpg_node`` robot:=nao) over DDS.
 
 Lockstep is the in-process walk (``nao.experiment.walk``) to the bit, marker and joints at every 5 ms
-tick, with a gait file on the board; realtime, ``amphibot launch --robot nao`` walks the hand gait
+tick, with a gait file on the board (a trajectory gait, and the study's Matsuoka CPG); realtime, ``amphibot launch --robot nao`` walks the hand gait
 forward without falling; a gait file that is not one refuses the board in one line.
 """
 
@@ -14,6 +14,7 @@ import os
 import signal
 import subprocess
 import time
+from pathlib import Path
 
 import pytest
 
@@ -50,8 +51,13 @@ def _inprocess(gait, ticks: int) -> dict[int, tuple[tuple[float, ...], tuple[flo
     return out
 
 
+CPG_GAIT = Path(__file__).resolve().parents[1] / "docs" / "nao" / "cpg_gait.json"
+"""The Matsuoka CPG gait that `amphibot reproduce --robot nao` entrained (and refined), as committed in docs/nao."""
+
+
 @pytest.mark.graph
-def test_the_nao_lockstep_graph_is_the_inprocess_walk_to_the_bit(tmp_path):
+@pytest.mark.parametrize("kind", ["trajectory", "matsuoka_cpg"])
+def test_the_nao_lockstep_graph_is_the_inprocess_walk_to_the_bit(tmp_path, kind):
     import rclpy
     from geometry_msgs.msg import PointStamped
     from sensor_msgs.msg import JointState
@@ -62,7 +68,10 @@ def test_the_nao_lockstep_graph_is_the_inprocess_walk_to_the_bit(tmp_path):
     from nao.gait import load_gait, sinusoid_gait
 
     gait_file = tmp_path / "gait.json"  # not the default gait: the board reads its gait_file
-    gait_file.write_text(json.dumps(sinusoid_gait(period_s=0.45).to_vector().tolist()))
+    if kind == "trajectory":
+        gait_file.write_text(json.dumps(sinusoid_gait(period_s=0.45).to_vector().tolist()))
+    else:  # the onboard CPG: the board integrates the oscillators one period at a time
+        gait_file.write_text(CPG_GAIT.read_text())
     ticks = 600
     with processes(tmp_path) as procs:
         procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "robot:=nao",

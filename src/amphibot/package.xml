@@ -31,6 +31,7 @@
   <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>python3-imageio-ffmpeg-pip</exec_depend>
   <exec_depend>python3-dask-pip</exec_depend>
+  <exec_depend>python3-cma-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

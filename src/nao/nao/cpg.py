@@ -8,13 +8,21 @@ CPG walks (table 4.6: 0.14 m/s, as the trajectory gait). Fig. 4.10 is an image t
 what we built from the text:
 
 - Ten two-neuron Matsuoka oscillators, one per leg joint (``CHAIN_SIGNALS``), in three
-  stages (``STAGES``): the four hips (table 4.4's network: every hip neuron inhibits or
-  excites every other, ``nao.oscillators.MatsuokaNetwork``), the two knees (each driven by
-  the four neurons of its own leg's hips), the four ankles (each driven by its own leg's
-  knee and by the other ankle oscillator of its leg). Nothing feeds back to an earlier
-  stage, so a stage can be fitted with the earlier ones fixed: the thesis' step-wise
-  entrainment. 76 + 2 × 15 + 4 × 15 = 166 parameters.
-- Outputs: oscillator i's g_i (y_{2i} − y_{2i+1}) is its joint's normalized signal; the
+  stages (``STAGES``): the four hips, the two knees, the four ankles. Each oscillator is
+  driven only by earlier ones (``DRIVERS``): the left hip pitch is the pacemaker, the right
+  hip pitch follows it, the hip rolls follow both hip pitches, each knee its leg's hip pitch
+  and roll, each ankle pitch its leg's knee and hip pitch (the sole's pitch follows both),
+  each ankle roll its leg's knee and hip roll. Nothing feeds back, so the oscillators can be
+  fitted one after the other with the earlier ones fixed: the thesis' step-wise
+  entrainment, hips, then knees, then ankles, taken down to single oscillators.
+  Why not table 4.4's hip network (all four hips coupled both ways) as the hip stage: fitted
+  to the hips it reaches only eq. 4.2 ≈ 8 (rms 0.3 of the ±1 signals) with a GA and CMA-ES
+  polish, because four mutually coupled oscillators must find their relative phases from one
+  fixed start; a driven oscillator locks to its driver and only its shape and lag are left to
+  fit (rms 0.01-0.1 here). Per oscillator: tr, ta, b, s, an output gain g and an output
+  offset o (a stance joint that holds still is both neurons silent, o), the two weights of
+  its pair, 4 weights per driver: 148 parameters.
+- Outputs: oscillator i's g_i (y_{2i} − y_{2i+1}) + o_i is its joint's normalized signal; the
   setpoint is mid_i + half_i × that (the normalization of the reference it was fitted to,
   ``nao.oscillators.References``). The arms hold ``nao.gait.ARM_POSE_RAD``.
 - The board: the same init state machine as the trajectory gait (fig. 4.6: from standing
@@ -146,7 +154,7 @@ class CpgGait:
     """An entrained chain CPG and its init state machine (a ``nao.controller.GaitProgram``).
 
     Attributes:
-        params: the 166 parameters of ``network()``.
+        params: the 148 parameters of ``network()``.
         mid_rad, half_rad: (10,) each signal's centre and half range [rad] (``CHAIN_SIGNALS`` order).
         period_s: the cycle the CPG was fitted at [s] (its cycle time is t / period_s).
         init_duration_s, start_pose_rad: the init state (as ``nao.gait.TrajectoryGait``'s).

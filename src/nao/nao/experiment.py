@@ -95,7 +95,7 @@ def walk(gait: GaitProgram, seconds: float = 20.0, seed: int = 0, physical: NaoP
     n_ticks = round(seconds / CONTROL_PERIOD_S)
     track = [sim.marker_position()[:2]]
     fell = False
-    for tick in range(n_ticks):
+    for _ in range(n_ticks):
         sim.step(board.step())
         if on_tick is not None:
             on_tick(sim)

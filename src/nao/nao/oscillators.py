@@ -51,10 +51,15 @@ What the OCR and the counts left to reasoning, and what we concluded:
   with mid and half the centre and half the range of each signal. The points: the
   oscillators run ``SETTLE_CYCLES`` = 1 cycle from their start state, then are compared over
   ``COMPARE_CYCLES`` = 2 cycles, one point per 5 ms controller period (the thesis does not
-  give its n, so its values compare through their ratios).
+  give its n, so its values compare through their ratios). The networks are compared at
+  their best start delay within one cycle (``hip_fitness``): they are autonomous, so where
+  their cycle sits in time is set by when they are started.
 
-Integration: classical Runge-Kutta, ``SUBSTEPS`` = 4 steps per 5 ms controller period, the
-same on the board (``nao.cpg``). A diverging or non-finite run scores ``inf``.
+Integration: classical Runge-Kutta, ``SUBSTEPS`` = 2 steps per 5 ms controller period
+(h = 2.5 ms), the same on the board (``nao.cpg``). The stiffest rate in the boxes is
+Matsuoka's 1/tr with tr ≥ 0.01 cycle, 3 ms at the shortest cycle (0.3 s): h/tr ≤ 0.83, inside
+RK4's stability (2.8); the example-based start (tr ≈ 0.057 cycle) has h/tr ≈ 0.1 at the study's
+0.41 s cycle. A diverging or non-finite run scores ``inf``.
 """
 
 from __future__ import annotations
@@ -79,7 +84,7 @@ SETTLE_CYCLES: int = 3
 COMPARE_CYCLES: int = 2
 """Cycles compared with the reference (eq. 4.2)."""
 SUBSTEPS: int = 2
-"""Runge-Kutta steps per 5 ms controller period (h = 2.5 ms, a fifth of the box's shortest tr at a 1.2 s cycle... see below)."""
+"""Runge-Kutta steps per 5 ms controller period (see the module docstring)."""
 DIVERGED: float = 1e3
 """|state| beyond which a run counts as diverged (fitness ``inf``)."""
 DUFFING_PARTNER: tuple[int, ...] = (1, 0, 3, 2)

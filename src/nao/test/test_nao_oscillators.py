@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from nao.controller import NaoBoard
-from nao.cpg import CHAIN_SIGNALS, STAGES, CpgGait, extend, network, stage_indices
+from nao.cpg import CHAIN_SIGNALS, CpgGait, extend, network, oscillator_indices
 from nao.gait import load_gait, sinusoid_gait
 from nao.model import JOINT_INDEX
 from nao.oscillators import (
@@ -17,7 +17,6 @@ from nao.oscillators import (
     SETTLE_CYCLES,
     aligned_eq_4_2,
     eq_4_2,
-    hip_fitness,
     references,
     simulate,
     walk_start_tick,
@@ -72,24 +71,24 @@ def test_the_aligned_fit_finds_the_start_delay_of_a_delayed_copy():
     assert delay[0] == 6 and value[0] == pytest.approx(0.0, abs=1e-12)
 
 
-def test_a_stage_added_to_the_chain_leaves_the_earlier_stages_outputs_bit_for_bit():
+def test_an_oscillator_added_to_the_chain_leaves_the_earlier_ones_outputs_to_rounding():
+    # (numpy's matrix products sum a longer row of zeros in another order: equal to 1e-12, not to the bit)
     refs = references(sinusoid_gait(), CHAIN_SIGNALS)
     rng = np.random.default_rng(3)
     fitted = np.zeros(0)
     previous_out = None
-    for stage in range(len(STAGES)):
-        idx = stage_indices(stage)
-        low, high = network(stage + 1).bounds()
+    for osc in range(len(CHAIN_SIGNALS)):
+        idx = oscillator_indices(osc)
+        low, high = network(osc + 1).bounds()
         genes = low[idx] + rng.random(idx.size) * (high[idx] - low[idx])
-        full = extend(fitted, stage, genes)
+        full = extend(fitted, osc, genes)
         np.testing.assert_array_equal(full[0, idx], genes)
-        out, _ = simulate(network(stage + 1), full, 60, refs.tick_tau)
+        out, _ = simulate(network(osc + 1), full, 60, refs.tick_tau)
         if previous_out is not None:
             n_prev = previous_out.shape[2]
-            np.testing.assert_array_equal(out[:, :, :n_prev], previous_out)
+            np.testing.assert_allclose(out[:, :, :n_prev], previous_out, rtol=0, atol=1e-12)
         previous_out, fitted = out, full[0]
-    assert fitted.size == network().n_parameters == 166
-    assert sorted(np.concatenate([stage_indices(s) for s in range(1)]).tolist()) == list(range(76))
+    assert fitted.size == network().n_parameters
 
 
 def _random_cpg(seed: int = 5, delay: int = 9) -> tuple[CpgGait, object]:
@@ -130,9 +129,38 @@ def test_a_cpg_gait_file_round_trips_and_a_broken_one_is_refused(tmp_path):
         load_gait(str(path))
 
 
-def test_a_network_that_fits_nothing_scores_worse_than_the_silent_one():
-    refs = references(sinusoid_gait())
-    m = MODELS["van_der_pol"]
-    silent = np.zeros(m.n_parameters)  # a = p = w = k = 0: x stays at its start value
-    f_silent, _ = hip_fitness(m, silent[None], refs)
-    assert np.isfinite(f_silent[0]) and f_silent[0] > 0
+def _steady_amplitude(model, params, cycles: int = 80, tick_tau: float = 0.01) -> np.ndarray:
+    out, _ = simulate(model, np.asarray(params)[None], round(cycles / tick_tau), tick_tau)
+    last = out[0, -round(5 / tick_tau):]
+    return (last.max(axis=0) - last.min(axis=0)) / 2.0
+
+
+def _vector(model, **blocks) -> np.ndarray:
+    return np.concatenate([np.broadcast_to(np.asarray(blocks[p.name], float), (p.size,)) for p in model.layout])
+
+
+def test_appendix_b_van_der_pol_and_rayleigh_with_k_identity_have_their_closed_form_amplitudes():
+    eye = np.eye(4).ravel()
+    # weakly nonlinear: Van der Pol's x swings 2p, Rayleigh's v swings 2p/sqrt(3), so x = that / w
+    vdp = _vector(MODELS["van_der_pol"], a=1.0, p=0.4, w=2 * np.pi, k=eye)
+    np.testing.assert_allclose(_steady_amplitude(MODELS["van_der_pol"], vdp), 0.8, rtol=0.02)
+    ray = _vector(MODELS["rayleigh"], a=0.05, p=3.0, w=2 * np.pi, k=eye)
+    np.testing.assert_allclose(_steady_amplitude(MODELS["rayleigh"], ray), 2 * 3.0 / np.sqrt(3) / (2 * np.pi), rtol=0.02)
+
+
+def test_a_linear_duffing_network_has_the_forced_oscillators_closed_form_amplitude():
+    p, q, s, w = 2.0, 30.0, 10.0, 2 * np.pi
+    vec = _vector(MODELS["duffing"], p=p, q=q, b=0.0, r=0.0, s=s, w=w, psi=0.0, k=0.0)
+    expected = s / np.hypot(q - w ** 2, p * w)
+    np.testing.assert_allclose(_steady_amplitude(MODELS["duffing"], vec), expected, rtol=0.01)
+
+
+def test_the_matsuoka_example_time_scaled_to_a_cycle_has_a_period_of_one_cycle():
+    from nao.oscillators import MatsuokaNetwork, matsuoka_example
+
+    net = MatsuokaNetwork(1)
+    out, _ = simulate(net, matsuoka_example(net)[None], 4000, 0.005)
+    y = out[0, 2000:, 0]
+    up = np.nonzero((y[:-1] < 0) & (y[1:] >= 0))[0]
+    assert np.mean(np.diff(up)) * 0.005 == pytest.approx(1.0, rel=0.01)
+    assert (y.max() - y.min()) / 2 == pytest.approx(1.0, rel=0.02)  # its gain scales the swing to +-1

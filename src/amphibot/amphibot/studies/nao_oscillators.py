@@ -244,7 +244,7 @@ REFINE_OFFSET_RAD = 0.05
 REFINE_SCALE = 0.2
 """... and scales its swing by 1 ± this [1]."""
 REFINE_POPSIZE = 10
-REFINE_GENERATIONS = 8
+REFINE_GENERATIONS = 20
 
 
 def refined_gait(cpg, u: np.ndarray):
@@ -298,6 +298,27 @@ ENTRAIN_GENERATIONS = 30
 ENTRAIN_POPULATION_PER_PARAMETER = 10
 ENTRAIN_POLISH_EVALUATIONS = 2000
 KEEP = ("speed_mps", "fell", "seconds", "lateral_drift_m", "distance_m", "standing_time_s", "fitness")
+
+
+NAO_OSCILLATOR_FLAGS: tuple[tuple[str, int, str], ...] = (
+    ("--fit-generations", 1, "table 4.4's GA generations (default 50, the thesis')"),
+    ("--fit-population-per-parameter", 2, "table 4.4's population per parameter (default 15, the thesis')"),
+    ("--entrain-generations", 1, "the CPG's entrainment: GA generations per oscillator (default 30)"),
+    ("--entrain-population-per-parameter", 2, "the entrainment's population per parameter (default 10)"),
+    ("--polish-evaluations", 0, "the entrainment's CMA-ES polish per start and oscillator (default 2000; 0: none)"),
+    ("--refine-generations", 0, "CMA-ES generations of 10 walks refining the CPG's output map (default 20; 0: none)"),
+    ("--unsupervised-population", 2, "the unsupervised CPG GA's population (default 20)"),
+    ("--unsupervised-generations", 0, "the unsupervised CPG GA's generations (default 4; 0: skip it)"),
+)
+"""The oscillator part's flags (:class:`Settings`): flag, least value, help."""
+
+
+def add_nao_arguments(p) -> None:
+    """The oscillator part's flags on a parser (``amphibot reproduce``, ``amphibot oscillators``)."""
+    from amphibot.argtypes import bounded
+
+    for flag, low, text in NAO_OSCILLATOR_FLAGS:
+        p.add_argument(flag, type=bounded(flag, low, 100_000, integer=True), default=None, help="--robot nao: " + text)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -482,6 +503,21 @@ def report_lines(s: dict, out) -> list[str]:
         lines.append(f"| {labels[name]} | {r['parameters']} | {r['fitness']:.2f} | {r['relative_to_van_der_pol']:.3f} | "
                      f"{r['rank']} | {r['thesis']['fitness']:.2f} | {r['thesis']['relative_to_van_der_pol']:.3f} | "
                      f"{r['thesis']['rank']} |")
+    ours = [n for n in sorted(osc, key=lambda n: osc[n]["rank"])]
+    theirs = sorted(osc, key=lambda n: osc[n]["thesis"]["rank"])
+    if ours != theirs:
+        lines += ["", f"The ranking differs from the thesis' ({', '.join(labels[n] for n in ours)} here; "
+                  f"{', '.join(labels[n] for n in theirs)} there). What we can say why: every network starts "
+                  "from a uniform random population in its box and one fixed start state, and the four hips must "
+                  "find their relative phases (left and right pitch half a cycle apart, the rolls together) "
+                  "through the coupling. Duffing is forced: its response is periodic at the forcing's own w "
+                  "whatever the rest, and its phase ψ is a parameter, so the period and the phase are two genes "
+                  "per oscillator; Matsuoka's period and phases come out of all 76 parameters at once, and most "
+                  "random networks in its box do not oscillate at the gait's cycle at all. The thesis' start "
+                  "state, boxes and point count are not printed, and its Matsuoka count (76) matches no split of "
+                  "its code's arrays (`nao.oscillators`). That Matsuoka oscillators can follow these signals "
+                  "when each only has to lock to a driver is shown below: the entrained chain reaches rms "
+                  "0.01-0.10 of the ±1 signals."]
     lines += ["", "![table 4.4 convergence](fig_table_4_4.png)", "",
               "## The Matsuoka CPG that walks (sec. 4.3.2)", "",
               f"The chain hip → knee → ankle of ten two-neuron Matsuoka oscillators (`nao.cpg`), entrained to the "
@@ -509,7 +545,9 @@ def report_lines(s: dict, out) -> list[str]:
               f"generations of CMA-ES, popsize {REFINE_POPSIZE}, on eq. 4.1 walks) moves only each joint's output "
               f"centre (±{REFINE_OFFSET_RAD} rad) and swing (×1 ± {REFINE_SCALE}); the oscillators and their "
               "parameters stay the entrained ones. The thesis' entrained CPG walked \"without any further "
-              "adaption\"; here the fitted one stands for the time in the table's second row."]
+              "adaption\"; here the fitted one " + (f"falls after {e['standing_time_s']:.1f} s" if e["fell"] else
+              "does not fall") + " (second row): the fit's few degrees of error near foot contact (fig_cpg_signals.png) "
+              "are enough to topple a gait the GA tuned to this simulator."]
     u = s.get("unsupervised")
     if u:
         b = u["best"]
@@ -521,3 +559,51 @@ def report_lines(s: dict, out) -> list[str]:
     if (out / "cpg_walk.png").is_file():
         lines += ["", "The CPG gait's walk (`cpg_walk.mp4`):", "", "![cpg walk](cpg_walk.png)"]
     return lines
+
+
+def run_nao_oscillators(args) -> int:
+    """`amphibot oscillators --robot nao [--gait FILE]`: this part alone on a given trajectory gait (default the
+    hand-designed one; ``best_gait.json`` of `amphibot reproduce --robot nao` for the study's), into ``--out``."""
+    import json
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    from pathlib import Path
+
+    from amphibot.studies.nao_walk import WALK_SECONDS, _walk
+    from amphibot.studies.study_folder import open_study
+    from nao.gait import TrajectoryGait, load_gait, sinusoid_gait
+
+    gait = load_gait(args.gait) if getattr(args, "gait", None) else sinusoid_gait()
+    if not isinstance(gait, TrajectoryGait):
+        raise ValueError(f"--gait {args.gait}: the oscillators are fitted to a trajectory gait, not a {type(gait).__name__}")
+    s = Settings.from_args(args)
+    seed = int(getattr(args, "seed", 0) or 0)
+    seconds = float(getattr(args, "seconds", None) or WALK_SECONDS)
+    out = Path(getattr(args, "out", None) or time.strftime("runs/oscillators-nao-%Y%m%d-%H%M%S"))
+    settings = {"--robot": "nao", "--gait": gait.to_vector().tolist(), "--seed": seed, "--seconds": seconds,
+                **s.flags()}
+    t0 = time.monotonic()
+    with open_study(out, "oscillators", settings, unit_keys(s)) as study, \
+            ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("fork")) as pool:
+        part = run_part(study, gait, s, seed, seconds, pool)
+    trajectory = _walk((gait.to_vector().tolist(), seconds, seed))
+    summary = {"robot": "nao", "seed_paper": "001", "seed": seed, "trajectory_gait": {k: trajectory[k] for k in KEEP},
+               "oscillators": {name: {k: v for k, v in row.items() if k != "best"}
+                               for name, row in part["oscillators"].items()},
+               "cpg_gait": part["cpg_gait"], "cpg_entrained_walk": part["entrained_walk"],
+               "entrainment": part["entrainment"], "refinement": part["refinement"],
+               "unsupervised": part.get("unsupervised"), "oscillator_settings": s.flags()}
+    (out / "cpg_gait.json").write_text(json.dumps(part["cpg_refined"].to_json()) + "\n")
+    (out / "cpg_entrained.json").write_text(json.dumps(part["cpg_entrained"].to_json()) + "\n")
+    figures(out, gait, part["cpg_entrained"], summary)
+    summary["wall_s"] = time.monotonic() - t0
+    (out / "report.md").write_text("\n".join(["# NAO oscillators (seed 001, sec. 4.3), `amphibot oscillators --robot nao`",
+                                              ""] + report_lines(summary, out)) + "\n")
+    (out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
+    if getattr(args, "json", False):
+        print(json.dumps(summary, allow_nan=False))
+    else:
+        c = summary["cpg_gait"]
+        print(f"NAO CPG gait {c['speed_mps']:.3f} m/s ({'fell' if c['fell'] else 'did not fall'}) against the trajectory "
+              f"gait's {summary['trajectory_gait']['speed_mps']:.3f}; report {out / 'report.md'}")
+    return 0

@@ -217,7 +217,7 @@ def run_nao(args: argparse.Namespace) -> int:
         "unsupervised": oscillators.get("unsupervised"),
         "oscillator_settings": part.flags(),
         "best_parameters": best_x,
-        "out": str(out.resolve()),
+        "out": str(out),
     }
     summary["wall_s"] = time.monotonic() - t0
     (out / "best_gait.json").write_text(json.dumps(best_x) + "\n")

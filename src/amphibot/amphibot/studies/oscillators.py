@@ -58,6 +58,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="crawl settle before the speed is measured [s] (default 5), below --seconds")
     p.add_argument("--out", default="", help="output folder (default: runs/oscillators-<time>)")
     p.add_argument("--json", action="store_true", help="print the results as one JSON object")
+    p.add_argument("--robot", choices=("amphibot", "nao"), default="amphibot",
+                   help="amphibot (default: the models on the snake's joints) or nao (table 4.4 on the NAO's hip "
+                        "signals and the entrained Matsuoka CPG, `--gait` the trajectory gait)")
+    p.add_argument("--gait", default=None, metavar="FILE",
+                   help="--robot nao: the trajectory gait (best_gait.json of `amphibot reproduce --robot nao`; "
+                        "default the hand-designed gait)")
+    from amphibot.studies.nao_oscillators import add_nao_arguments
+
+    add_nao_arguments(p)
 
 
 def crawl_speed(oscillator, seconds: float, settle_s: float) -> float:
@@ -141,6 +150,16 @@ def best_sine_fitness(reference: np.ndarray) -> float:
 
 
 def run_oscillators(args: argparse.Namespace) -> int:
+    if getattr(args, "robot", "amphibot") == "nao":
+        if args.quick or args.generations is not None or args.settle is not None:
+            raise ValueError("--quick, --generations and --settle are the snake's; for --robot nao use "
+                             "--fit-generations and the other --robot nao flags")
+        from amphibot.studies.nao_oscillators import run_nao_oscillators
+
+        return run_nao_oscillators(args)
+    nao_only = [flag for flag in ("gait",) if getattr(args, flag, None) is not None]
+    if nao_only:
+        raise ValueError(f"--{nao_only[0]} is for --robot nao only")
     from amphibot.studies.fitting import REFERENCES, GaSettings, fit
     from amphibot.studies.switching import JUMP_SCHEDULE, TimeIndexedSine
     from cpg_node.model import FloatCpg

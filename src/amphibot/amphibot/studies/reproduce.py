@@ -374,23 +374,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="--robot nao: the GA's population (default 24; the thesis' 1500)")
     p.add_argument("--generations", type=bounded("--generations", 1, 1000, integer=True), default=None,
                    help="--robot nao: the GA's generations (default 10; the thesis' 45)")
-    for flag, low, text in NAO_OSCILLATOR_FLAGS:
-        p.add_argument(flag, type=bounded(flag, low, 100_000, integer=True), default=None, help="--robot nao: " + text)
+    from amphibot.studies.nao_oscillators import add_nao_arguments
+
+    add_nao_arguments(p)
 
 
-
-
-NAO_OSCILLATOR_FLAGS: tuple[tuple[str, int, str], ...] = (
-    ("--fit-generations", 1, "table 4.4's GA generations (default 50, the thesis')"),
-    ("--fit-population-per-parameter", 2, "table 4.4's population per parameter (default 15, the thesis')"),
-    ("--entrain-generations", 1, "the CPG's entrainment: GA generations per oscillator (default 30)"),
-    ("--entrain-population-per-parameter", 2, "the entrainment's population per parameter (default 10)"),
-    ("--polish-evaluations", 0, "the entrainment's CMA-ES polish per start and oscillator (default 2000; 0: none)"),
-    ("--refine-generations", 0, "CMA-ES generations of 10 walks refining the CPG's output map (default 8; 0: none)"),
-    ("--unsupervised-population", 2, "the unsupervised CPG GA's population (default 20)"),
-    ("--unsupervised-generations", 0, "the unsupervised CPG GA's generations (default 4; 0: skip it)"),
-)
-"""The NAO study's oscillator flags (``amphibot.studies.nao_oscillators.Settings``): flag, least value, help."""
 
 
 def run_reproduce(args: argparse.Namespace) -> int:
