@@ -22,7 +22,7 @@ from hr18.controller import Hr18Board
 from hr18.model import JOINT_NAMES
 from hr18.params import INITIAL, LOWER, PARAM_NAMES, PARAM_UNITS, UPPER, WalkParams
 from lab_core.robot import RUN_MODES, TICK_NS
-from lab_core.ros import RELIABLE, ns_from_time
+from lab_core.ros import RELIABLE, TickAnswers, ns_from_time
 
 STEP_LENGTH_M = 0.21
 """The stride the board walks by default [m]: the one the seed's 30 cm/s implies (``hr18.experiment``)."""
@@ -67,8 +67,7 @@ class Hr18BoardNode(Node):
         self._board.set_step_length_m(length)
         if walk:
             self._board.start_walking()
-        self._last_tick = -1
-        self._last: JointState | None = None
+        self._answers = TickAnswers()
         self.add_on_set_parameters_callback(self._check)
         self.add_post_set_parameters_callback(self._apply)
         self.create_subscription(Imu, "/sim/imu", self._on_imu, RELIABLE)
@@ -105,19 +104,15 @@ class Hr18BoardNode(Node):
     def _on_imu(self, msg: Imu) -> None:
         w, a = msg.angular_velocity, msg.linear_acceleration
         tick = ns_from_time(msg.header.stamp) // TICK_NS
-        if tick == self._last_tick and self._last is not None:  # a re-announced tick: the answer was lost
-            self._pub.publish(self._last)
-            return
-        if tick < self._last_tick:  # a reordered sample: the board has stepped past it
+        if self._answers.handled(tick, self._pub.publish):  # re-announced (the answer was lost) or reordered
             return
         gyro, accel = np.array([w.x, w.y, w.z]), np.array([a.x, a.y, a.z])
         with self._lock:
             # A sample lost on the way: the board's interrupt still ran at every tick, on the last sample it had.
-            first = tick if self._last_tick < 0 else self._last_tick + 1
+            first = tick if self._answers.last_tick < 0 else self._answers.last_tick + 1
             for k in range(first, tick + 1):
                 setpoints = self._board.step(k, gyro, accel)
-        self._last_tick = tick
         out = JointState(name=list(JOINT_NAMES), position=setpoints.tolist())
         out.header.stamp = msg.header.stamp
-        self._last = out
+        self._answers.answered(tick, out)
         self._pub.publish(out)

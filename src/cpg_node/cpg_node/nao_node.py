@@ -15,7 +15,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 
 from lab_core.robot import RUN_MODES
-from lab_core.ros import RELIABLE, ns_from_time
+from lab_core.ros import RELIABLE, TickAnswers, ns_from_time
 from nao.controller import NaoBoard
 from nao.gait import load_gait, sinusoid_gait
 from nao.model import JOINT_NAMES
@@ -53,8 +53,7 @@ class NaoBoardNode(Node):
         except ValueError as exc:
             raise ValueError(f"gait_file: {exc}") from None  # the message names the file
         self._board = NaoBoard(gait)
-        self._last_tick = -1
-        self._last: JointState | None = None
+        self._answers = TickAnswers()
         self.create_subscription(Imu, "/sim/imu", self._on_sample, RELIABLE)
         self._pub = self.create_publisher(JointState, "/cpg/setpoints", RELIABLE)
         self.get_logger().info(f"NAO board ready: {type(gait).__name__} from {gait_file or 'sinusoid_gait()'}, "
@@ -62,16 +61,12 @@ class NaoBoardNode(Node):
 
     def _on_sample(self, msg: Imu) -> None:
         tick = ns_from_time(msg.header.stamp) // TICK_NS
-        if tick == self._last_tick and self._last is not None:  # a re-announced tick: the answer was lost
-            self._pub.publish(self._last)
-            return
-        if tick < self._last_tick:  # a reordered sample: the board has stepped past it
+        if self._answers.handled(tick, self._pub.publish):  # re-announced (the answer was lost) or reordered
             return
         # A sample lost on the way: the board's program still ran at every tick.
-        for _ in range(1 if self._last_tick < 0 else tick - self._last_tick):
+        for _ in range(1 if self._answers.last_tick < 0 else tick - self._answers.last_tick):
             setpoints = self._board.step()
-        self._last_tick = tick
         out = JointState(name=list(JOINT_NAMES), position=setpoints.tolist())
         out.header.stamp = msg.header.stamp
-        self._last = out
+        self._answers.answered(tick, out)
         self._pub.publish(out)

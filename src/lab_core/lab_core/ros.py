@@ -313,3 +313,25 @@ def robot_node(nodes: dict[str, str], args: list[str] | None = None) -> type[Nod
         raise SystemExit(EXIT_CONFIGURATION)
     module, name = nodes[robot].split(":")
     return getattr(importlib.import_module(module), name)
+
+
+class TickAnswers:
+    """A board node's record of the ticks it answered (the HR18's and the NAO's boards, one answer per sample).
+
+    A sample of a tick already answered (the bridge re-announces it when the answer was lost) gets the same
+    answer again; a sample of an older tick (reordered) gets none: the board has stepped past it.
+    """
+
+    def __init__(self) -> None:
+        self.last_tick = -1
+        self.last = None
+
+    def handled(self, tick: int, publish) -> bool:
+        """True when ``tick`` needs no new step (re-announced: ``publish(last answer)`` is called; or older)."""
+        if tick == self.last_tick and self.last is not None:
+            publish(self.last)
+            return True
+        return tick < self.last_tick
+
+    def answered(self, tick: int, msg) -> None:
+        self.last_tick, self.last = tick, msg

@@ -162,22 +162,20 @@ class VanDerPol(HipModel):
     name = "van_der_pol"
     layout = (Param("a", N_HIP, 0.0, 10.0), Param("p", N_HIP, 0.0, 2.0), Param("w", N_HIP, 0.0, 4 * math.pi),
               Param("k", N_HIP * N_HIP, -2.0, 2.0))
+    coupled: int = 0
+    """The state the damping's coupling reads: 0 the positions (B.1), 1 the velocities (B.2, Rayleigh)."""
 
     def derivative(self, state, p, tau):
         x, v = state[:, 0], state[:, 1]
-        inter = _coupled(p["k"], x)
+        inter = _coupled(p["k"], state[:, self.coupled])
         return np.stack([v, p["a"] * (p["p"] ** 2 - inter ** 2) * v - p["w"] ** 2 * x], axis=1)
 
 
-class Rayleigh(HipModel):
+class Rayleigh(VanDerPol):
     name = "rayleigh"
     layout = (Param("a", N_HIP, 0.0, 10.0), Param("p", N_HIP, 0.0, 16.0), Param("w", N_HIP, 0.0, 4 * math.pi),
               Param("k", N_HIP * N_HIP, -2.0, 2.0))
-
-    def derivative(self, state, p, tau):
-        x, v = state[:, 0], state[:, 1]
-        inter = _coupled(p["k"], v)
-        return np.stack([v, p["a"] * (p["p"] ** 2 - inter ** 2) * v - p["w"] ** 2 * x], axis=1)
+    coupled = 1
 
 
 class Duffing(HipModel):
