@@ -142,3 +142,11 @@ def test_amphibot_oscillators_robot_nao_fits_a_given_trajectory_gait(study, tmp_
     assert "trajectory gait" in capsys.readouterr().err
     assert main(["oscillators", "--robot", "nao", "--quick", "--out", str(tmp_path / "y")]) != 0
     assert "--fit-generations" in capsys.readouterr().err
+
+
+def test_the_walks_run_on_dask_with_the_same_results(study, tmp_path) -> None:
+    _, s = study
+    rc, on_dask = _run(tmp_path / "dask", scheduler="local", jobs=2)
+    assert rc == 0
+    for key in ("trajectory_gait", "cpg_gait", "cpg_entrained_walk", "unsupervised", "best_parameters"):
+        assert on_dask[key] == s[key], key

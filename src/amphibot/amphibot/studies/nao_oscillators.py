@@ -565,11 +565,10 @@ def run_nao_oscillators(args) -> int:
     """`amphibot oscillators --robot nao [--gait FILE]`: this part alone on a given trajectory gait (default the
     hand-designed one; ``best_gait.json`` of `amphibot reproduce --robot nao` for the study's), into ``--out``."""
     import json
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
     from pathlib import Path
 
     from amphibot.studies.nao_walk import WALK_SECONDS, _walk
+    from amphibot.studies.reproduce import Workers
     from amphibot.studies.study_folder import open_study
     from nao.gait import TrajectoryGait, load_gait, sinusoid_gait
 
@@ -583,8 +582,7 @@ def run_nao_oscillators(args) -> int:
     settings = {"--robot": "nao", "--gait": gait.to_vector().tolist(), "--seed": seed, "--seconds": seconds,
                 **s.flags()}
     t0 = time.monotonic()
-    with open_study(out, "oscillators", settings, unit_keys(s)) as study, \
-            ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("fork")) as pool:
+    with Workers(2, None) as pool, open_study(out, "oscillators", settings, unit_keys(s)) as study:
         part = run_part(study, gait, s, seed, seconds, pool)
     trajectory = _walk((gait.to_vector().tolist(), seconds, seed))
     summary = {"robot": "nao", "seed_paper": "001", "seed": seed, "trajectory_gait": {k: trajectory[k] for k in KEEP},

@@ -37,7 +37,8 @@ without falling, drifting 0.25 m (5.6 %) over 4.49 m, fitness -83.21 against the
 -81.57 (0.234 m/s, 0.37 m drift): the GA straightens the walk more than it speeds it up, as
 eq. 4.1's weights ask (the 80 of the standing time are the same for both).
 
-Flags (read from ``args`` with defaults, as ``amphibot reproduce`` passes them): ``population``,
+Flags (read from ``args`` with defaults, as ``amphibot reproduce`` passes them): ``jobs``, ``scheduler``,
+``scheduler_timeout`` (where the walks run), ``population``,
 ``generations``; ``budget`` (walks in all) stands for generations = 1 + (budget - population) //
 (population - 1) when ``generations`` is not given; ``seed`` (the GA's draws), ``seconds``
 (each walk's length, 20 s), ``out``, ``json``, ``no_video``.
@@ -58,15 +59,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
+from amphibot.studies.reproduce import SCHEDULER_TIMEOUT_S, Workers
 from amphibot.studies.study_folder import open_study
 
 DEFAULT_POPULATION = 24
@@ -159,9 +159,12 @@ def run_nao(args: argparse.Namespace) -> int:
     rng = np.random.default_rng(seed)
     t0 = time.monotonic()
     history: list[dict] = []
-    workers = max(1, min(2, os.cpu_count() or 1))
-    with open_study(out, "reproduce", settings, keys) as study, \
-            ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
+    jobs = int(getattr(args, "jobs", 0) or 0) or max(1, min(2, os.cpu_count() or 1))
+    scheduler = getattr(args, "scheduler", None)
+    # the walks of a generation in parallel: a local process pool, or Dask (--scheduler tcp://HOST:PORT | local);
+    # the scheduler is reached before the study folder is written
+    with Workers(jobs, scheduler, getattr(args, "scheduler_timeout", SCHEDULER_TIMEOUT_S)) as pool, \
+            open_study(out, "reproduce", settings, keys) as study:
         genes = initial_population(population, rng)
         elite: tuple[list[float], dict] | None = None
         results: list[dict] = []

@@ -383,10 +383,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run_reproduce(args: argparse.Namespace) -> int:
     """The study of ``--robot`` (each robot's own: ``ROBOT_STUDIES``); the AmphiBot study's own flags are
-    refused for another robot."""
+    refused for another robot (``--scheduler`` also runs the NAO's walks on Dask)."""
     refuse_amphibot_flags(args.robot, {"--conditions": bool(args.conditions), "--preset": bool(args.preset),
                                        "--rebuild": bool(args.rebuild), "--readme": bool(args.readme),
-                                       "--scheduler": bool(args.scheduler), "--list": args.list,
+                                       "--scheduler": bool(args.scheduler) and args.robot != "nao", "--list": args.list,
                                        "--mode": args.mode != "inprocess"}, "study")
     return run_robots_own(ROBOT_STUDIES, args)
 
