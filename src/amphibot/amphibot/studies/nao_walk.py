@@ -138,6 +138,7 @@ def breed(genes: np.ndarray, fitness: np.ndarray, rng: np.random.Generator,
 
 def run_nao(args: argparse.Namespace) -> int:
     from amphibot.studies import nao_oscillators as osc
+    from amphibot.studies import nao_oscillators_report as osc_report
     from nao.gait import TrajectoryGait, sinusoid_gait
 
     population = int(getattr(args, "population", None) or DEFAULT_POPULATION)
@@ -227,14 +228,14 @@ def run_nao(args: argparse.Namespace) -> int:
     (out / "cpg_gait.json").write_text(json.dumps(oscillators["cpg_refined"].to_json()) + "\n")
     (out / "cpg_entrained.json").write_text(json.dumps(oscillators["cpg_entrained"].to_json()) + "\n")
     _figure(out / "fig_fitness.png", summary)
-    osc.figures(out, TrajectoryGait.from_vector(best_x), oscillators["cpg_entrained"], summary)
+    osc_report.figures(out, TrajectoryGait.from_vector(best_x), oscillators["cpg_entrained"], summary)
     if not getattr(args, "no_video", False):
         _best_walk_media(out, TrajectoryGait.from_vector(best_x), seconds, "best_walk")
         _best_walk_media(out, oscillators["cpg_refined"], seconds, "cpg_walk")
     summary["wall_s"] = time.monotonic() - t0
     _report(out / "report.md", summary)
     with (out / "report.md").open("a") as f:
-        f.write("\n".join(osc.report_lines(summary, out)) + "\n")
+        f.write("\n".join(osc_report.report_lines(summary, out)) + "\n")
     (out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
     if getattr(args, "json", False):
         print(json.dumps(summary, allow_nan=False))
