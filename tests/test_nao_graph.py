@@ -188,3 +188,44 @@ def test_a_bad_gait_file_refuses_the_board_and_the_launch_in_one_line(tmp_path):
     other = subprocess.run(["amphibot", "launch", "--robot", "hr18", "--gait", str(bad)], capture_output=True,
                            text=True, timeout=60, cwd=tmp_path)
     assert other.returncode == 2 and "--robot nao" in other.stderr, other.stderr
+
+
+@pytest.mark.graph
+def test_a_recorded_nao_lockstep_graph_holds_the_boards_setpoints_tick_for_tick(tmp_path):
+    """`amphibot launch --robot nao --mode lockstep --record DIR`: the bag's /cpg/setpoints are, at every recorded
+    tick, what the board computes in process (``NaoBoard``, the hand gait), and the body's topics are in it."""
+    import re
+
+    import numpy as np
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    from nao.controller import NaoBoard
+    from nao.gait import sinusoid_gait
+
+    bag = tmp_path / "bag"
+    wanted = {"/cpg/setpoints", "/sim/imu", "/sim/led", "/joint_states"}
+    with processes(tmp_path) as procs:
+        launch = procs.start("launch", ["amphibot", "launch", "--robot", "nao", "--mode", "lockstep", "--record", str(bag)])
+        wait_for(lambda: wanted <= set(re.findall(r"Subscribed to topic '([^']+)'", procs.log("launch")))
+                 or not procs.alive("launch"), 120.0, 0.2, what="launch --record subscribed to the NAO's topics")
+        assert procs.alive("launch"), procs.log("launch")
+        time.sleep(4.0)
+        os.killpg(launch.pid, signal.SIGINT)
+        assert launch.wait(timeout=60) == 0, procs.log("launch")
+    store = get_typestore(Stores.EMPTY)
+    setpoints: dict[int, tuple[float, ...]] = {}
+    counts: dict[str, int] = {}
+    with Reader(bag) as reader:
+        for c in reader.connections:
+            store.register(get_types_from_msg(c.msgdef.data, c.msgtype))
+        for c, _, raw in reader.messages():
+            counts[c.topic] = counts.get(c.topic, 0) + 1
+            if c.topic == "/cpg/setpoints":
+                m = store.deserialize_cdr(bytes(raw), c.msgtype)
+                setpoints.setdefault(_tick(m.header.stamp), tuple(np.asarray(m.position).tolist()))
+    assert wanted <= set(counts), counts
+    assert len(setpoints) >= 50, f"only {len(setpoints)} ticks recorded"
+    board = NaoBoard(sinusoid_gait())
+    expected = [tuple(board.step().tolist()) for _ in range(max(setpoints) + 1)]
+    assert {k: v for k, v in setpoints.items()} == {k: expected[k] for k in setpoints}

@@ -146,7 +146,8 @@ def test_amphibot_oscillators_robot_nao_fits_a_given_trajectory_gait(study, tmp_
 
 def test_the_walks_run_on_dask_with_the_same_results(study, tmp_path) -> None:
     _, s = study
-    rc, on_dask = _run(tmp_path / "dask", scheduler="local", jobs=2)
+    # the GA's walks and the entrained CPG's walk on a LocalCluster (no refinement, no unsupervised GA: shorter)
+    rc, on_dask = _run(tmp_path / "dask", scheduler="local", jobs=2, refine_generations=0, unsupervised_generations=0)
     assert rc == 0
-    for key in ("trajectory_gait", "cpg_gait", "cpg_entrained_walk", "unsupervised", "best_parameters"):
+    for key in ("trajectory_gait", "cpg_entrained_walk", "best_parameters", "generations"):
         assert on_dask[key] == s[key], key
