@@ -16,8 +16,8 @@ what we built from the text:
   fitted one after the other with the earlier ones fixed: the thesis' step-wise
   entrainment, hips, then knees, then ankles, taken down to single oscillators.
   Why not table 4.4's hip network (all four hips coupled both ways) as the hip stage: fitted
-  to the hips it reaches only eq. 4.2 ≈ 8 (rms 0.3 of the ±1 signals) with a GA and CMA-ES
-  polish, because four mutually coupled oscillators must find their relative phases from one
+  to the hips it reaches only eq. 4.2 ≈ 4.4-8 (rms 0.17-0.3 of the ±1 signals) with a GA and
+  CMA-ES polish, as four mutually coupled oscillators must find their relative phases from one
   fixed start; a driven oscillator locks to its driver and only its shape and lag are left to
   fit (rms 0.01-0.1 here). Per oscillator: tr, ta, b, s, an output gain g and an output
   offset o (a stance joint that holds still is both neurons silent, o), the two weights of
