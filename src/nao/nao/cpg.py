@@ -45,7 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from nao.gait import ARM_POSE_RAD
 from nao.model import JOINT_INDEX, JOINT_NAMES, LEG_JOINTS
-from nao.oscillators import MatsuokaNetwork, simulate, walk_start_tick
+from nao.oscillators import MatsuokaNetwork, integrate, walk_start_tick
 from nao.sim import CONTROL_PERIOD_S
 
 Vector = NDArray[np.float64]
@@ -212,7 +212,7 @@ class _CpgProgram:
     def __init__(self, gait: CpgGait) -> None:
         self.gait = gait
         self.net = network()
-        self.params = np.asarray(gait.params)[None]
+        self.params = self.net.prepare(self.net.unpack(gait.params))  # once: the board reuses them every tick
         self.state: Vector | None = None
         self.walk_tick = walk_start_tick(gait.init_duration_s)
         self.start_tick = self.walk_tick - gait.settle_ticks - gait.delay_ticks
@@ -220,17 +220,18 @@ class _CpgProgram:
         self.last = np.zeros(len(CHAIN_SIGNALS))
         self.idx = np.array([JOINT_INDEX[n] for n in CHAIN_SIGNALS])
         self.mid, self.half = np.asarray(gait.mid_rad), np.asarray(gait.half_rad)
+        self.arms = np.zeros(len(JOINT_NAMES))  # every setpoint starts from the arms' pose (the legs overwritten)
+        for side in ("left", "right"):
+            for joint, angle in ARM_POSE_RAD.items():
+                self.arms[JOINT_INDEX[f"{side}_{joint}"]] = angle
 
     def _advance(self, ticks: int) -> None:
-        out, self.state = simulate(self.net, self.params, ticks, self.tick_tau, state=self.state)
+        out, self.state = integrate(self.net, self.params, ticks, self.tick_tau, state=self.state)
         self.last = out[0, -1]
 
     def __call__(self, tick: int) -> Vector:
         g = self.gait
-        out = np.zeros(len(JOINT_NAMES))
-        for side in ("left", "right"):
-            for joint, angle in ARM_POSE_RAD.items():
-                out[JOINT_INDEX[f"{side}_{joint}"]] = angle
+        out = self.arms.copy()
         if tick >= self.start_tick:
             # the setpoint of this period is the CPG's output after (tick - start_tick + 1) integrated periods
             # (the fit's output index settle + delay + k for walk tick k)

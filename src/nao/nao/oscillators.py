@@ -145,7 +145,12 @@ class HipModel:
         return np.broadcast_to(one, (batch, 2, self.n_osc)).copy()
 
     def derivative(self, state: Vector, p: dict[str, Vector], tau: float) -> Vector:
+        """d(state)/dτ of a batch (each model its own equations)."""
         raise NotImplementedError
+
+    def prepare(self, p: dict[str, Vector]) -> dict[str, Vector]:
+        """The arrays the derivative needs, computed once per run from the unpacked blocks (here: the blocks)."""
+        return p
 
     def output(self, state: Vector, p: dict[str, Vector]) -> Vector:
         """The signals (B, n_osc)."""
@@ -288,9 +293,13 @@ def simulate(model: HipModel, params: ArrayLike, n_ticks: int, tick_tau: float, 
     Returns (outputs (B, n_ticks, n_osc) at the end of each tick, the final state). A member
     whose state leaves ±``DIVERGED`` or turns non-finite gets NaN outputs from then on.
     """
-    p = model.unpack(params)
-    if hasattr(model, "prepare"):
-        p = model.prepare(p)
+    return integrate(model, model.prepare(model.unpack(params)), n_ticks, tick_tau, substeps, state)
+
+
+def integrate(model: HipModel, p: dict[str, Vector], n_ticks: int, tick_tau: float, substeps: int = SUBSTEPS,
+              state: Vector | None = None) -> tuple[Vector, Vector]:
+    """:func:`simulate` on parameters already unpacked and prepared (``model.prepare(model.unpack(x))``), for a
+    caller that integrates the same network tick after tick (the board)."""
     batch = next(iter(p.values())).shape[0]
     z = model.start_state(batch) if state is None else np.array(state, dtype=np.float64)
     h = tick_tau / substeps

@@ -11,14 +11,14 @@ uniform random population in each model's box (the fits are cheap: a generation 
 integration of the whole population).
 
 The CPG (sec. 4.3.2, ``nao.cpg``): the chain hip → knee → ankle of ten Matsuoka oscillators,
-entrained step-wise: the hip stage *is* table 4.4's Matsuoka network (its best fit), the knee
-stage (30 parameters) and then the ankle stage (60) are fitted with the same GA to their
-joints' signals, the earlier stages fixed. The GA's best of each stage is then polished by
-CMA-ES (``cma``, ``POLISH_EVALUATIONS`` evaluations from the GA's best, step 0.1 of the box):
-the thesis' supervised entrainment does not name its optimizer beyond the GA, and a GA of 50
-generations leaves the fit well short of what a local search finds from its best (both are
+entrained step-wise, one oscillator after the other in ``nao.cpg.CHAIN_SIGNALS`` order (each
+driven only by earlier ones, which stay fixed), each fitted to its joint's signal by the GA
+(``ENTRAIN_*`` settings) and then polished by CMA-ES (``cma``, ``ENTRAIN_POLISH_EVALUATIONS``
+evaluations, step 0.1 of the box) from the GA's best and from the thesis' example oscillator;
+the better is kept. The thesis' supervised entrainment names no optimizer beyond the GA, and
+a GA leaves the fit well short of what a local search finds from its best (both are
 reported). The entrained CPG walks on the board (``nao.controller.NaoBoard``) for the same
-20 s as the trajectory gait.
+20 s as the trajectory gait; ``refine`` then tunes its output map by walking (eq. 4.1).
 
 The thesis' unsupervised attempt (a GA on all the CPG's parameters with eq. 4.1, population
 2500, 50 generations, "several days"): run with a budget that fits (``UNSUPERVISED_*``), from
@@ -41,12 +41,13 @@ CROSSOVER_PROBABILITY = 0.65
 MUTATION_PROBABILITY = 0.05
 POPULATION_PER_PARAMETER = 15
 GENERATIONS = 50
-POLISH_EVALUATIONS = 4000
 POLISH_POPSIZE = 40
 POLISH_SIGMA = 0.1
 UNSUPERVISED_POPULATION = 20
 UNSUPERVISED_GENERATIONS = 4
-THESIS_SPEEDS_MPS = {"trajectory_table_4_6": 0.14, "cpg_table_4_6": 0.14, "standard_nao_table_4_6": 0.16}
+ENTRAIN_GENERATIONS = 30
+ENTRAIN_POPULATION_PER_PARAMETER = 10
+ENTRAIN_POLISH_EVALUATIONS = 2000
 
 
 @dataclasses.dataclass(frozen=True)
@@ -134,8 +135,8 @@ def table_4_4(refs, seed: int, generations: int = GENERATIONS, population_per_pa
     return out
 
 
-def entrain(gait, seed: int, generations: int = GENERATIONS,
-            population_per_parameter: int = POPULATION_PER_PARAMETER, polish: int = POLISH_EVALUATIONS):
+def entrain(gait, seed: int, generations: int = ENTRAIN_GENERATIONS,
+            population_per_parameter: int = ENTRAIN_POPULATION_PER_PARAMETER, polish: int = ENTRAIN_POLISH_EVALUATIONS):
     """The step-wise entrainment of the chain CPG to ``gait`` (a ``TrajectoryGait``): oscillator after
     oscillator in ``CHAIN_SIGNALS`` order (hips, knees, ankles), each fitted to its joint's signal with the
     earlier ones fixed. Returns (``nao.cpg.CpgGait``, one report row per oscillator)."""
@@ -294,9 +295,6 @@ def refine(cpg, seed: int, seconds: float, pool, generations: int = REFINE_GENER
 
 # --- the study's part: table 4.4, the entrained CPG, its refinement, the unsupervised attempt ----------------------
 
-ENTRAIN_GENERATIONS = 30
-ENTRAIN_POPULATION_PER_PARAMETER = 10
-ENTRAIN_POLISH_EVALUATIONS = 2000
 KEEP = ("speed_mps", "fell", "seconds", "lateral_drift_m", "distance_m", "standing_time_s", "fitness")
 
 
