@@ -10,6 +10,7 @@
                        [--mode inprocess|lockstep] [--out DIR] [--json]
     amphibot compare  [--world W] [--frequency F] [--optimizers a,b,...] [--seeds 5] [--budget 40] [--json]
                       [--grid-amplitudes DEG,...] [--grid-phase-lags PHI,...]
+    amphibot tune     [--optimizer powell|kriging|bayes|...] [--candidates NAME=V,...;...] [--runs 5] [--json]
     amphibot bench    [--json]
     amphibot oscillators [--generations N] [--quick] [--seed S] [--out DIR] [--json]
     amphibot video    --world W --frequency F --gait A_DEG,PHI,ALPHA1 [--seconds S] [--camera top|side|follow]
@@ -345,6 +346,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     _module_command(sub, "compare", "amphibot.studies.compare",
                     "the optimizers side by side against the grid, several seeds each")
+
+    _module_command(sub, "tune", "amphibot.studies.tune",
+                    "an optimizer's settings chosen on conditions the studies never judge (0.7 Hz)")
 
     _module_command(sub, "calibrate", "amphibot.studies.calibrate",
                     "fit the real preset to the seed's real-robot figures (CMA-ES, in stages)")

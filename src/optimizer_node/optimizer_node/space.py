@@ -43,6 +43,28 @@ DEFAULT_UPPER: tuple[float, float, float] = (math.radians(60.0), 1.5, 1.0)
 """Upper corner of the default search box: A = 60 deg [rad], Phi = 1.5 [cycles], alpha_1 = 1."""
 
 
+START_SPREAD = 0.1
+"""Half-width of the box around the seed's start point from which repeated runs draw theirs [fraction of each
+parameter's range]: 6 deg of A, 0.15 of Phi, 0.1 of alpha_1 (the size of seed 002's design step)."""
+
+
+def start_point(run: int, seed: int, spread: float = START_SPREAD,
+                center: Sequence[float] = SEED_START) -> tuple[float, ...]:
+    """Where run ``run`` of a study starts: run 0 at ``center`` (the seed's start point), run k > 0 at a point drawn
+    uniformly within +/- ``spread`` of each range of the default box around it (``numpy.random.default_rng(seed)``),
+    clipped into the box. ``spread`` 0 starts every run at ``center``.
+
+    The simulated conditions' physics is deterministic after the full reset, so runs from one start point differ
+    only by the tracker's noise; drawn starts make repeated runs repeated experiments.
+    """
+    spread = validate.number("start spread", spread, 0.0, 0.5)
+    if run == 0 or spread == 0.0:
+        return tuple(float(c) for c in center)
+    box = UnitBox(DEFAULT_LOWER, DEFAULT_UPPER)
+    u = box.to_unit(center) + np.random.default_rng(seed).uniform(-spread, spread, box.dimension)
+    return tuple(float(c) for c in box.from_unit(u))
+
+
 def describe(x: Sequence[float]) -> str:
     """Human-readable form of a point ``(A rad, Phi cycles, alpha_1)``, A in degrees."""
     amplitude_rad, phase_lag, gain = (float(c) for c in x)

@@ -52,6 +52,23 @@ _SQP_OPTIONS = {"ftol": 1e-10, "maxiter": 100}
 """SLSQP stopping rule; the maximized functions are of order 1 (standardized values)."""
 
 
+TRANSFORMS: tuple[str, ...] = ("signed", "clip", "rank")
+"""The objective transforms the surrogate can be fitted to (``SurrogateSettings.transform``)."""
+
+
+def transformed(values: np.ndarray, transform: str) -> np.ndarray:
+    """The told ``values`` as the model sees them: ``signed`` as they are, ``clip`` ``max(v, 0)``, ``rank`` their
+    ranks (ties averaged) scaled to [0, 1] (all 0 for a single value)."""
+    if transform == "clip":
+        return np.maximum(values, 0.0)
+    if transform == "rank":
+        from scipy.stats import rankdata
+
+        ranks = rankdata(values) - 1.0
+        return ranks / max(len(values) - 1, 1)
+    return values
+
+
 def maximize_in_box(function: Callable[[np.ndarray], tuple[float, np.ndarray]], starts: np.ndarray) -> np.ndarray:
     """The best of SLSQP local maxima of ``function`` in ``[0, 1]^d`` from each start.
 
@@ -120,6 +137,11 @@ class SurrogateSettings:
       (predictor, MSE and EI) on those landscapes, at a quarter of the cost.
     - ``seed``: seed of ``numpy.random.default_rng`` that draws those start points
       once, uniformly in the box; the optimizer draws nothing else.
+    - ``transform``: what the model is fitted to (:data:`TRANSFORMS`, :func:`transformed`):
+      ``signed``, the told values as they are; ``clip``, a value below 0 counted as 0,
+      as seed 002 scores a failed walk (a gait that slides back down a slope is no
+      walk, and its depth says nothing about where the walks are); ``rank``, the
+      values' ranks scaled to [0, 1] (only their order counts).
     - ``max_evaluations``: hard budget; 40 is the issue's limit.
     """
 
@@ -130,6 +152,7 @@ class SurrogateSettings:
     nugget: float = 1e-4
     starts: int = 16
     seed: int = 0
+    transform: str = "signed"
     max_evaluations: int = 40
 
     def __post_init__(self) -> None:
@@ -141,6 +164,8 @@ class SurrogateSettings:
         object.__setattr__(self, "nugget", validate.number("nugget", self.nugget, 1e-10, 1.0))
         validate.integer("starts", self.starts, 1)
         validate.integer("seed", self.seed, 0)
+        if self.transform not in TRANSFORMS:
+            raise ValueError(f"transform must be one of {list(TRANSFORMS)}, got {self.transform!r}")
         validate.integer("max_evaluations", self.max_evaluations, 1)
 
     def to_dict(self) -> dict[str, Any]:
@@ -206,7 +231,7 @@ class SurrogateOptimizer(AskTellOptimizer):
         if told < len(self._design):
             return self._design[told]
         points = np.array([self._box.to_unit(e.x) for e in self._history])
-        values = np.array([e.value for e in self._history])
+        values = transformed(np.array([e.value for e in self._history]), self._settings.transform)
         self._model = fit_dace(points, values, self._settings.nugget)
         order = np.argsort(-values, kind="stable")[:BEST_STARTS]
         starts = np.vstack((points[order], self._seeded_starts))

@@ -12,7 +12,7 @@ from optimizer_node.ask_tell import Status
 from optimizer_node.dace import fit_dace
 from optimizer_node.kriging import KrigingOptimizer, KrigingSettings, kriging_step
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, UnitBox
-from optimizer_node.surrogate import initial_design, maximize_in_box
+from optimizer_node.surrogate import initial_design, maximize_in_box, transformed
 
 LOWER, UPPER, SPAN = SCALED.lower, SCALED.upper, SCALED.span
 quadratic, normalized, face_optimum = SCALED.quadratic, SCALED.normalized, SCALED.face_point
@@ -153,6 +153,7 @@ def test_quadratic_with_maximum_on_a_bound_is_found_on_that_bound():
         ({"nugget": 0.0}, "nugget"),
         ({"nugget": 2.0}, "nugget"),
         ({"starts": 0}, "starts"),
+        ({"transform": "log"}, "transform"),
         ({"seed": -1}, "seed"),
         ({"seed": 1.5}, "seed"),
         ({"max_evaluations": 0}, "max_evaluations"),
@@ -166,3 +167,34 @@ def test_quadratic_with_maximum_on_a_bound_is_found_on_that_bound():
 def test_invalid_settings_are_rejected_naming_the_field(settings, field):
     with pytest.raises(ValueError, match=field):
         KrigingSettings(**settings)
+
+
+def test_the_objective_transforms_clip_slides_to_zero_or_keep_only_the_order():
+    values = np.array([-3.0, 0.2, -0.5, 0.1, 0.2])
+    assert transformed(values, "signed") is values
+    assert transformed(values, "clip").tolist() == [0.0, 0.2, 0.0, 0.1, 0.2]
+    assert transformed(values, "rank").tolist() == [0.0, 0.875, 0.25, 0.5, 0.875]  # ties share their mean rank
+    assert transformed(np.array([4.0]), "rank").tolist() == [0.0]
+
+
+@pytest.mark.parametrize("transform", ["clip", "rank"])
+def test_a_transformed_objective_still_finds_the_quadratic_maximum(transform):
+    # The quadratic's values shifted so that most of the box is negative (a slope's slides):
+    # clipped, the model sees only the positive cap; ranked, only the order.
+    objective = quadratic(INTERIOR)
+    result = run(KrigingOptimizer(box_settings(transform=transform)), lambda x: objective(x) - 0.5)
+    assert np.max(np.abs(normalized(result.best_x) - INTERIOR)) <= 0.05
+    assert first_within(result, 0.5) <= result.evaluations // 2
+
+
+def test_the_transform_changes_what_the_model_is_fitted_to_not_what_is_told():
+    objective = quadratic(INTERIOR)
+    for transform in ("signed", "rank"):
+        optimizer = KrigingOptimizer(box_settings(transform=transform))
+        for _ in range(len(optimizer.design) + 1):
+            x = optimizer.ask()
+            optimizer.tell(x, objective(x) - 0.5)
+        told = np.array([e.value for e in optimizer.result().history])
+        assert told.tolist() == [objective(p) - 0.5 for p in optimizer.design] + [told[-1]]
+        assert optimizer.model is not None  # fitted to every told value, transformed
+        assert optimizer.model.value_mean == pytest.approx(float(np.mean(transformed(told, transform))))

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, UnitBox
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, START_SPREAD, UnitBox, start_point
 
 # Bounds whose span rounds: 0.3 + (0.9 - 0.3) is one ulp above 0.9, -0.7 + (0.2 + 0.7) one ulp below 0.2.
 ROUNDING = UnitBox((0.3, -0.7), (0.9, 0.2))
@@ -59,3 +59,16 @@ def test_lists_and_integers_are_stored_as_tuples_of_floats():
 def test_an_invalid_box_is_refused_naming_the_field(lower, upper, message):
     with pytest.raises(ValueError, match=message):
         UnitBox(lower, upper)
+
+
+def test_run_0_starts_at_the_seed_start_and_later_runs_within_the_spread_around_it():
+    box = UnitBox(DEFAULT_LOWER, DEFAULT_UPPER)
+    assert start_point(0, 7) == SEED_START
+    assert start_point(3, 3, spread=0.0) == SEED_START
+    starts = [start_point(k, k) for k in range(1, 6)]
+    assert len(set(starts)) == 5  # repeated runs are repeated experiments
+    for s in starts:
+        assert np.all(np.abs(box.to_unit(s) - 0.5) <= START_SPREAD)
+    assert start_point(2, 2) == start_point(2, 2)  # a pure function of the run's seed
+    with pytest.raises(ValueError, match="start spread"):
+        start_point(1, 1, spread=0.7)

@@ -1,7 +1,8 @@
 """`amphibot compare`: the optimizers side by side on one world, frequency and protocol.
 
-Each optimizer runs ``--seeds`` times from the seed's start point through the
-in-process runner (run k: tracker-noise seed and optimizer seed ``k``), in parallel
+Each optimizer runs ``--seeds`` times through the in-process runner (run k: tracker-noise
+seed and optimizer seed ``k``; run 0 from the seed's start point, run k > 0 from a point
+drawn within ``--start-spread`` of it, the same point for every optimizer), in parallel
 with the seed's grid on the same protocol (the landscape, noise-free), so every run is
 scored against the grid maximum measured in the same command. The protocol is the one
 the world has in the reproduction of the seed's study: ``simulation`` on flat ground
@@ -46,6 +47,7 @@ from amphibot.studies.study_folder import read_units
 from lab_core.robots import DEFAULT_ROBOT, ROBOT_NAMES
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
+from optimizer_node.space import START_SPREAD
 
 DEFAULT_OPTIMIZERS = tuple(n for n in OPTIMIZER_NAMES if n != "grid")
 """Every optimizer but the grid itself."""
@@ -142,7 +144,8 @@ def run_compare(args: argparse.Namespace) -> int:
     flags are refused for another robot."""
     refuse_amphibot_flags(args.robot, {"--world": args.world != "flat", "--protocol": bool(args.protocol),
                                        "--rebuild": bool(args.rebuild), "--scheduler": bool(args.scheduler),
-                                       "--preset": args.preset != "sim"}, "comparison")
+                                       "--preset": args.preset != "sim",
+                                       "--start-spread": args.start_spread != START_SPREAD}, "comparison")
     return run_robots_own(ROBOT_COMPARISONS, args)
 
 
@@ -168,10 +171,12 @@ def compare_amphibot(args: argparse.Namespace) -> int:
     units = grid_units(label, args.world, args.frequency, protocol, args.grid_amplitudes, args.grid_phase_lags,
                        preset=args.preset) + [
         Unit(label, args.world, args.frequency, protocol, "run", optimizer=o, run=k, noise_std_m=args.noise, seed=k,
-             budget=args.budget, store_dir=str(stores), preset=args.preset) for o in optimizers for k in range(args.seeds)]
+             budget=args.budget, store_dir=str(stores), preset=args.preset, start_spread=args.start_spread)
+        for o in optimizers for k in range(args.seeds)]
     units.sort(key=lambda u: -u.cost)
     settings = {"--world": args.world, "--frequency": args.frequency, "--optimizers": ",".join(optimizers),
-                "--seeds": args.seeds, "--budget": args.budget, "--noise": args.noise, "--protocol": protocol,
+                "--seeds": args.seeds, "--budget": args.budget, "--noise": args.noise,
+                "--start-spread": args.start_spread, "--protocol": protocol,
                 "--grid-amplitudes": list(args.grid_amplitudes), "--grid-phase-lags": list(args.grid_phase_lags)}
     if args.preset != "sim":  # (a comparison folder from before presets has no such setting)
         settings["--preset"] = args.preset
@@ -188,7 +193,7 @@ def compare_amphibot(args: argparse.Namespace) -> int:
                 bar.advance(task)
         results = study.results(units)
     meta = {"world": args.world, "frequency_hz": args.frequency, "preset": args.preset, "protocol": protocol, "seeds": args.seeds,
-            "budget": args.budget, "noise_std_m": args.noise, "wall_s": time.monotonic() - t0,
+            "budget": args.budget, "noise_std_m": args.noise, "start_spread": args.start_spread, "wall_s": time.monotonic() - t0,
             "grid_cells": sum(u.kind == "grid" for u in units)}
     return _finish(out, optimizers, results, meta, args.json)
 
@@ -202,7 +207,8 @@ def _rebuild(folder: Path, as_json: bool) -> int:
     if not (log.is_file() and previous.is_file()):
         raise ValueError(f"--rebuild {folder}: units.jsonl and compare.json must both be there")
     results, _ = read_units(log)
-    keys = ("world", "frequency_hz", "preset", "protocol", "seeds", "budget", "noise_std_m", "wall_s", "grid_cells")
+    keys = ("world", "frequency_hz", "preset", "protocol", "seeds", "budget", "noise_std_m", "start_spread", "wall_s",
+            "grid_cells")
     meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in keys}
     optimizers = list(dict.fromkeys(r["optimizer"] for r in results if r["kind"] == "run"))
     return _finish(folder, optimizers, results, meta, as_json)

@@ -2,8 +2,11 @@
 
 For each condition (``amphibot.studies.conditions``): the seed's grid (A 10..60 deg x Phi
 0.25..1.5 at alpha_1 = 1, each cell a fresh lab, noise-free: the landscape) and
-``--runs`` Powell runs from the seed's start point (30 deg, 0.75, 0.5) that differ only
-by the seed of the tracker's measurement noise (run k uses seed ``--seed + k``).
+``--runs`` Powell runs: run 0 from the seed's start point (30 deg, 0.75, 0.5), run k > 0 from
+a point drawn within ``--start-spread`` (default 10 %) of each range around it, each with
+its own seed of the tracker's measurement noise (run k uses seed ``--seed + k`` for both).
+The simulated conditions' physics is deterministic after the full reset, so runs from one
+start point differ only by the noise; in sim_down_0.4 they were one run five times.
 
 Noise model: the tracker reports the head LED with independent Gaussian errors of
 ``--noise`` [m] standard deviation per axis and frame (default 0.01 m, about one
@@ -43,7 +46,7 @@ from contextlib import contextmanager
 from dataclasses import asdict, dataclass, replace
 from functools import cache
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar
 
 from amphibot.argtypes import bounded, jobs, numbers, preset_name, refuse_amphibot_flags, run_robots_own, seed
 from amphibot.children import die_with_parent
@@ -52,7 +55,7 @@ from amphibot.studies.study_folder import Study, open_study, read_units
 from amphibot.studies.sweep import GRID_AMPLITUDES_DEG, GRID_PHASE_LAGS
 from lab_core.robots import DEFAULT_ROBOT, ROBOT_NAMES
 from optimizer_node.campaign import MAX_BUDGET
-from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, START_SPREAD
 from sim_bridge.presets import load_preset
 from sim_bridge.robot import RobotSpec
 
@@ -93,13 +96,19 @@ class Unit:
     mode: str = "inprocess"
     preset: str = "sim"
     """The robot preset (sim_bridge.presets) its physics runs on."""
+    start_spread: float = 0.0
+    """A run's start point: run 0 at the seed's, run k > 0 drawn within +/- this fraction of each range around it
+    (``optimizer_node.space.start_point`` with ``seed``)."""
+    settings: tuple[tuple[str, Any], ...] = ()
+    """Optimizer settings over its defaults, as (name, value) pairs (e.g. ``amphibot tune``'s candidates)."""
 
     @property
     def key(self) -> str:
         """The unit's name in ``units.jsonl``: unique within a study, independent of the folder."""
         if self.kind == "grid":
             return f"{self.label}/grid/{self.amplitude_deg!r}/{self.phase_lag!r}"
-        return f"{self.label}/{self.optimizer}/run{self.run}"
+        tuned = "".join(f"/{name}={value!r}" for name, value in self.settings)
+        return f"{self.label}/{self.optimizer}{tuned}/run{self.run}"
 
     @property
     def cost(self) -> float:
@@ -135,14 +144,18 @@ def _run(unit: Unit) -> dict:
     from amphibot.report import rows_from_store, summary
     from optimizer_node.campaign import Request
     from optimizer_node.driver import resume_optimizer
-    from optimizer_node.optimizers import SEEDED_OPTIMIZERS
+    from optimizer_node.optimizers import SEEDED_OPTIMIZERS, STARTED_OPTIMIZERS
+    from optimizer_node.space import start_point
     from optimizer_node.store import RunStore
 
-    run_id = f"{unit.label}-{unit.optimizer}-run{unit.run}"
+    tuned = "".join(f"-{name}-{value}" for name, value in unit.settings)
+    run_id = f"{unit.label}-{unit.optimizer}{tuned}-run{unit.run}"
     # The optimizer's own randomness (where it has any) is seeded like the tracker's noise.
     extra = (("seed", unit.seed),) if unit.optimizer in SEEDED_OPTIMIZERS else ()
+    start = start_point(unit.run, unit.seed, unit.start_spread)
     request = Request(world=unit.world, frequency_hz=unit.frequency_hz, optimizer=unit.optimizer,
-                      protocol=unit.protocol, budget=unit.budget, run_id=run_id, extra_settings=extra)
+                      protocol=unit.protocol, budget=unit.budget, run_id=run_id, start=start,
+                      extra_settings=extra + unit.settings)
     store_path = Path(unit.store_dir) / f"{run_id}.sqlite"
     for stale in store_path.parent.glob(store_path.name + "*"):
         stale.unlink()  # a run cut short by a kill starts again: same seeds, same numbers
@@ -167,6 +180,8 @@ def _run(unit: Unit) -> dict:
             "noise_std_m": unit.noise_std_m, "status": out["status"], "message": out["message"],
             "best": out["best"], "evaluations": out["evaluations"], "voided": out["voided"],
             "iterations": iterations, "sim_s": out["sim_s"], "store": str(store_path.resolve()),
+            "start": list(start) if unit.optimizer in STARTED_OPTIMIZERS else None,
+            "settings": [[name, value] for name, value in unit.settings],
             "rows": [asdict(r) for r in rows]}
 
 
@@ -180,14 +195,16 @@ def grid_units(label: str, world: str, frequency_hz: float, protocol: str,
 
 def plan(conditions: list, runs: int, noise_std_m: float, seed: int, budget: int, store_dir: Path,
          amplitudes_deg: tuple[float, ...] = GRID_AMPLITUDES_DEG,
-         phase_lags: tuple[float, ...] = GRID_PHASE_LAGS, preset: str | None = None) -> list[Unit]:
+         phase_lags: tuple[float, ...] = GRID_PHASE_LAGS, preset: str | None = None,
+         start_spread: float = 0.0) -> list[Unit]:
     """Every unit of the study, longest first (so the pool's last units are short); each condition on its own
     preset (:attr:`Condition.preset`) unless ``preset`` names one for all."""
     units = []
     for c in conditions:
         on = preset or c.preset
         units += [Unit(c.name, c.world, c.frequency_hz, c.protocol, "run", run=k, noise_std_m=noise_std_m,
-                       seed=seed + k, budget=budget, store_dir=str(store_dir), preset=on) for k in range(runs)]
+                       seed=seed + k, budget=budget, store_dir=str(store_dir), preset=on, start_spread=start_spread)
+                  for k in range(runs)]
         units += grid_units(c.name, c.world, c.frequency_hz, c.protocol, amplitudes_deg, phase_lags, on)
     return sorted(units, key=lambda u: -u.cost)
 
@@ -329,6 +346,11 @@ def add_study_arguments(p: argparse.ArgumentParser) -> None:
                         "reproduce --robot hr18: experiments in all, default 50)")
     p.add_argument("--noise", type=bounded("--noise", 0.0, 1.0, " m"), default=DEFAULT_NOISE_STD_M,
                    help="tracker noise per axis [m]")
+    p.add_argument("--start-spread", type=bounded("--start-spread", 0.0, 0.5, " of each range"), default=START_SPREAD,
+                   metavar="FRACTION",
+                   help="run 0 starts at the seed's point (30 deg, 0.75, 0.5), run k > 0 at a point drawn within "
+                        f"+/- this fraction of each parameter's range around it (default {START_SPREAD:g}; 0: every "
+                        "run from the seed's point)")
 
 
 def add_grid_arguments(p: argparse.ArgumentParser) -> None:
@@ -348,7 +370,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--list", action="store_true", help="list the conditions and exit")
     p.add_argument("--conditions", default="", help="comma-separated condition names (default: all ten)")
     p.add_argument("--runs", type=bounded("--runs", 1, 100, integer=True), default=5,
-                   help="Powell runs per condition (differing by noise seed), 1..100")
+                   help="Powell runs per condition (differing by start point and noise seed), 1..100")
     add_study_arguments(p)
     p.add_argument("--seed", type=seed, default=0,
                    help="noise seed of run 0 (run k: seed + k)")
@@ -387,7 +409,8 @@ def run_reproduce(args: argparse.Namespace) -> int:
     refuse_amphibot_flags(args.robot, {"--conditions": bool(args.conditions), "--preset": bool(args.preset),
                                        "--rebuild": bool(args.rebuild), "--readme": bool(args.readme),
                                        "--scheduler": bool(args.scheduler) and args.robot != "nao", "--list": args.list,
-                                       "--mode": args.mode != "inprocess"}, "study")
+                                       "--mode": args.mode != "inprocess",
+                                       "--start-spread": args.start_spread != START_SPREAD}, "study")
     return run_robots_own(ROBOT_STUDIES, args)
 
 
@@ -420,10 +443,10 @@ def run_seed000(args: argparse.Namespace) -> int:
     out = Path(args.out or time.strftime("runs/reproduce-%Y%m%d-%H%M%S"))
     store_dir = out / "stores"
     units = plan(conditions, args.runs, args.noise, args.seed, args.budget, store_dir,
-                 args.grid_amplitudes, args.grid_phase_lags, args.preset)
+                 args.grid_amplitudes, args.grid_phase_lags, args.preset, args.start_spread)
     # What decides the study's units and numbers, by flag (study.json: a resume must match it).
     settings = {"--conditions": ",".join(c.name for c in conditions), "--runs": args.runs, "--budget": args.budget,
-                "--noise": args.noise, "--seed": args.seed, "--mode": args.mode,
+                "--noise": args.noise, "--start-spread": args.start_spread, "--seed": args.seed, "--mode": args.mode,
                 "--grid-amplitudes": list(args.grid_amplitudes), "--grid-phase-lags": list(args.grid_phase_lags)}
     if args.preset:  # (a study folder from before presets has no such setting)
         settings["--preset"] = args.preset
