@@ -87,6 +87,14 @@ def test_small_reproduce_writes_the_report_beside_the_seed(small_study):
     # ... and the findings are evaluated where the results allow, and marked untested elsewhere.
     holds = {f["claim"][:40]: f["holds"] for f in summary["findings"]}
     assert len(holds) == 8 and None in holds.values()
+    # Each finding under the seed's criterion: the seed's sentence, the test, the seed's data under it.
+    for f in summary["findings"]:
+        assert f["seed_sentence"] and f["criterion"] and f["seed_sentence"] in report
+        assert f["seed_holds"] is (None if f["id"] == "peaked" else True)
+    # Downhill: the protocol's bounds, the seed's 118.7 m/s beyond both.
+    bounds = summary["sim_down_bounds"]
+    assert round(bounds["frictionless_mps"], 1) == 50.8 and round(bounds["with_mu_parallel_mps"], 1) == 41.3
+    assert bounds["seed_beyond_both"] and "## sim_down as the seed's protocol makes it" in report
 
 
 def test_reproduce_on_a_local_dask_cluster_gives_the_same_numbers(small_study, tmp_path):

@@ -23,18 +23,14 @@ import statistics
 from pathlib import Path
 from typing import Any
 
-from amphibot.studies.conditions import CONDITIONS, MEDIA, Condition, seed_results
-from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER
+from amphibot.studies.conditions import CONDITIONS, Condition, seed_results
+from amphibot.studies.findings import SLIDE, findings, sim_down_bounds, sim_down_lines
 
 TARGET_FRACTION = 0.95
 """The median Powell run must reach this share of the grid maximum ..."""
 
 TARGET_EVALUATIONS = 40
 """... with at most this many evaluations."""
-
-MOVED_FRACTION = 0.1
-"""Two optima differ when one parameter differs by more than this share of its search range."""
-
 
 def summarize_condition(cond: Condition, grid: list[dict], runs: list[dict]) -> dict[str, Any]:
     """Grid maximum, runs, medians and the target check of one condition."""
@@ -68,129 +64,6 @@ def summarize_condition(cond: Condition, grid: list[dict], runs: list[dict]) -> 
     }
 
 
-def _moved(a: dict, b: dict) -> list[str]:
-    """Parameters in which gaits ``a`` and ``b`` (best dicts) differ by more than MOVED_FRACTION of the range."""
-    spans = {"amplitude_deg": math.degrees(DEFAULT_UPPER[0] - DEFAULT_LOWER[0]),
-             "phase_lag": DEFAULT_UPPER[1] - DEFAULT_LOWER[1], "amplitude_gain": DEFAULT_UPPER[2] - DEFAULT_LOWER[2]}
-    return [k for k, span in spans.items() if abs(a[k] - b[k]) > MOVED_FRACTION * span]
-
-
-def _gait(best: dict | None) -> str:
-    if best is None:
-        return "none"
-    return (f"A = {best['amplitude_deg']:.1f} deg, Phi = {best['phase_lag']:.2f}, alpha_1 = {best['amplitude_gain']:.2f} "
-            f"({best['speed_mps']:.3f} m/s)")
-
-
-def findings(summaries: dict[str, dict], grid: list[dict]) -> list[dict[str, Any]]:
-    """The claims of seed sec. VIII, each evaluated on these results: ``claim``, ``holds`` (bool or None), ``evidence``."""
-    out: list[dict[str, Any]] = []
-
-    def add(claim: str, holds: bool | None, evidence: str) -> None:
-        out.append({"claim": claim, "holds": holds, "evidence": evidence})
-
-    def best(name: str) -> dict | None:
-        s = summaries.get(name)
-        return None if s is None else s["best"]
-
-    freqs = ("0.4", "1.0")
-    # 1. Optima differ between media.
-    same, differ = [], []
-    for f in freqs:
-        present = [m for m in MEDIA if best(f"{m}_{f}") is not None]
-        for i, m in enumerate(present):
-            for n in present[i + 1:]:
-                moved = bool(_moved(best(f"{m}_{f}"), best(f"{n}_{f}")))
-                differ.append(moved)
-                if not moved:
-                    same.append(f"{m} and {n} at {f} Hz")
-    add("The fastest gaits differ from one medium to the other",
-        None if not differ else sum(differ) >= 0.8 * len(differ),
-        f"{sum(differ)} of {len(differ)} pairs of media have optima that differ by > {MOVED_FRACTION:.0%} of a "
-        f"parameter's range" + (f"; alike: {', '.join(same)}" if same else ""))
-    # 2. Climbing wants larger amplitudes, descending very small ones.
-    parts, ok = [], []
-    for f in freqs:
-        flat, up, down = best(f"sim_flat_{f}"), best(f"sim_up_{f}"), best(f"sim_down_{f}")
-        if flat and up:
-            ok.append(up["amplitude_deg"] > flat["amplitude_deg"])
-            parts.append(f"{f} Hz: A up {up['amplitude_deg']:.1f} vs flat {flat['amplitude_deg']:.1f} deg")
-        if flat and down:
-            ok.append(down["amplitude_deg"] < 0.5 * flat["amplitude_deg"])
-            parts.append(f"{f} Hz: A down {down['amplitude_deg']:.1f} vs flat {flat['amplitude_deg']:.1f} deg")
-    add("Crawling up a slope needs larger amplitudes than on flat ground, down a slope very small ones (< half)",
-        all(ok) if ok else None, "; ".join(parts) or "needs sim_flat with sim_up or sim_down")
-    # 3. Slow swimming uses shorter phase lags than slow crawling.
-    swim, crawl = best("swim_0.4"), best("crawl_0.4")
-    add("At 0.4 Hz swimming uses a shorter phase lag than crawling",
-        None if not (swim and crawl) else swim["phase_lag"] < crawl["phase_lag"],
-        "needs swim_0.4 and crawl_0.4" if not (swim and crawl)
-        else f"Phi swim {swim['phase_lag']:.2f} vs crawl {crawl['phase_lag']:.2f}")
-    # 4. Speed rises with the frequency at fixed other parameters (the grids of both frequencies, cell by cell).
-    parts, fractions = [], []
-    for m in MEDIA:
-        cells = {}
-        for g in grid:
-            cond = CONDITIONS[g["condition"]]
-            if cond.medium == m and g["speed_mps"] is not None:
-                cells.setdefault((g["amplitude_deg"], g["phase_lag"]), {})[cond.frequency_hz] = g["speed_mps"]
-        both = [v for v in cells.values() if len(v) == 2]
-        if both:
-            faster = sum(v[1.0] > v[0.4] for v in both)
-            fractions.append(faster / len(both))
-            parts.append(f"{m}: {faster}/{len(both)} cells faster at 1.0 Hz")
-    add("With the other parameters fixed, a higher frequency (0.4 -> 1.0 Hz) generally gives a higher speed",
-        None if not fractions else min(fractions) >= 0.75, "; ".join(parts) or "needs the grids of both frequencies"
-        + " (holds: at least 75 % of the cells in every medium)")
-    # 5. The optimum moves with the frequency.
-    parts, moved_any = [], []
-    for m in MEDIA:
-        a, b = best(f"{m}_0.4"), best(f"{m}_1.0")
-        if a and b:
-            moved = _moved(a, b)
-            moved_any.append(bool(moved))
-            parts.append(f"{m}: {', '.join(moved) or 'none'} moved ({_gait(a)} -> {_gait(b)})")
-    add("The optimal gait changes with the frequency",
-        None if not moved_any else sum(moved_any) >= 0.8 * len(moved_any), "; ".join(parts) or "needs both frequencies")
-    # 6. Optima are peaked: the grid neighbours of the best cell are much slower.
-    parts, drops = [], []
-    for name, s in summaries.items():
-        g = s["grid_best"]
-        if g is None or g["speed_mps"] <= 0:
-            continue
-        cells = {(c["amplitude_deg"], c["phase_lag"]): c["speed_mps"] for c in grid
-                 if c["condition"] == name and c["speed_mps"] is not None}
-        a_step, p_step = 10.0, 0.25
-        neighbours = [cells.get((round(g["amplitude_deg"] + da, 9), round(g["phase_lag"] + dp, 9)))
-                      for da, dp in ((-a_step, 0), (a_step, 0), (0, -p_step), (0, p_step))]
-        neighbours = [v for v in neighbours if v is not None]
-        if neighbours:
-            drop = 1.0 - statistics.mean(neighbours) / g["speed_mps"]
-            drops.append(drop)
-            parts.append(f"{name}: -{drop:.0%}")
-    add("Optima are peaked: one grid step away from the best cell the speed drops markedly (median drop >= 20 %)",
-        None if not drops else statistics.median(drops) >= 0.2,
-        "mean speed of the 4 grid neighbours below the best cell: " + ("; ".join(parts) or "no grid"))
-    # 7. Powell needs an order of magnitude fewer evaluations than a 6^3 grid.
-    evals = [r["evaluations"] for s in summaries.values() for r in s["runs"]]
-    full = seed_results()["grid_3d_evaluations"]
-    add(f"Powell needs an order of magnitude fewer evaluations than a 6 x 6 x 6 grid ({full})",
-        None if not evals else statistics.median(evals) <= full / 10,
-        "no run" if not evals else f"median {statistics.median(evals):g} evaluations per run "
-        f"(range {min(evals)}..{max(evals)}; seed: 9..37), {full / statistics.median(evals):.1f}x fewer than {full}")
-    # 8. Powell's best is within a few % of the grid maximum.
-    parts, ok = [], []
-    for name, s in summaries.items():
-        g, med = s["grid_best"], s["median_best_speed_mps"]
-        if g is None or med is None:
-            continue
-        ok.append(med >= g["speed_mps"] - (1.0 - TARGET_FRACTION) * abs(g["speed_mps"]))
-        parts.append(f"{name}: {med:.3f} vs {g['speed_mps']:.3f} m/s")
-    add(f"Powell's best (median run) is within {1 - TARGET_FRACTION:.0%} of the grid maximum in every condition",
-        all(ok) if ok else None, "; ".join(parts) or "no condition")
-    return out
-
-
 def write_report(folder: Path, conditions: list[Condition], results: list[dict], meta: dict) -> dict[str, Any]:
     """Write the report folder from the units' results; returns the summary (the ``--json`` object)."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -199,12 +72,14 @@ def write_report(folder: Path, conditions: list[Condition], results: list[dict],
     summaries = {c.name: summarize_condition(c, [g for g in grid if g["condition"] == c.name],
                                              [r for r in runs if r["condition"] == c.name]) for c in conditions}
     found = findings(summaries, grid)
+    bounds = sim_down_bounds(summaries)
     figures = _figures(folder, conditions, grid, runs)
     strips = _snapshot_strips(folder, summaries)
     for s in summaries.values():
         s["figure"] = figures.get(CONDITIONS[s["name"]].medium)
         s["snapshots"] = strips.get(s["name"])
-    out = {**meta, "conditions": list(summaries.values()), "findings": found, "report": str((folder / "report.md").resolve())}
+    out = {**meta, "conditions": list(summaries.values()), "findings": found, "sim_down_bounds": bounds,
+           "report": str((folder / "report.md").resolve())}
     _write_csvs(folder, summaries, grid, runs)
     (folder / "summary.json").write_text(json.dumps(out, indent=1) + "\n")
     (folder / "report.md").write_text(_markdown(out))
@@ -356,6 +231,12 @@ def _markdown(out: dict) -> str:
             lines.append(f"| {r['run']} | {r['seed']} | {r['status']} | {_num(rb.get('amplitude_deg'), '.1f')} | "
                          f"{_num(rb.get('phase_lag'), '.2f')} | {_num(rb.get('amplitude_gain'), '.2f')} | "
                          f"{_num(rb.get('speed_mps'))} | {r['evaluations']} | {r['voided']} | {r['iterations']} |")
+        bounds = out.get("sim_down_bounds")
+        if c["medium"] == SLIDE and bounds:
+            lines += ["", f"Downhill the seed's protocol bounds a straight slide's average speed to "
+                      f"{bounds['frictionless_mps']:.1f} m/s (frictionless) and {bounds['with_mu_parallel_mps']:.1f} m/s "
+                      f"(μ∥ = {bounds['mu_parallel']:g}): the seed's {so['speed_mps']} m/s is beyond both; compare the "
+                      "optimum's shape, not its speed (see *sim_down as the seed's protocol makes it*)."]
         if seed["uncertain"]:
             lines += ["", "Uncertain seed readings: " + "; ".join(seed["uncertain"])]
         if c.get("figure"):
@@ -364,11 +245,26 @@ def _markdown(out: dict) -> str:
             lines += ["", "The best gait, the body every 0.12 s over one period (seed figs. 7, 9, 12; the oldest "
                       "snapshot yellow, the newest purple):", "", f"![{c['name']}: best gait]({c['snapshots']})"]
         lines.append("")
-    lines += ["## Findings of seed sec. VIII on these results", ""]
-    for f in out["findings"]:
-        verdict = {True: "TRUE", False: "FALSE", None: "NOT TESTED"}[f["holds"]]
-        lines.append(f"- **{verdict}** — {f['claim']}: {f['evidence']}")
+    if any(c["medium"] == SLIDE for c in out["conditions"]) and out.get("sim_down_bounds"):
+        lines += ["## sim_down as the seed's protocol makes it", "", *sim_down_lines(out["sim_down_bounds"]), ""]
+    lines += ["## Findings of seed sec. VIII on these results", "",
+              "Each finding: the seed's sentence, the criterion (its threshold read off the seed's numbers where the "
+              "seed gives them; *measured* where it gives none), the same test on the seed's own numbers "
+              "(`seed_results.yaml`), and this emulator's verdict with its numbers.", ""]
+    for i, f in enumerate(out["findings"], 1):
+        lines += [f"### {i}. {f['claim']}: **{f['verdict'].upper()}**", "",
+                  f"> \"{f['seed_sentence']}\" (seed sec. {f['seed_section']})", ""]
+        if f.get("seed_context"):
+            lines += ["Also read: " + "; ".join(f["seed_context"]), ""]
+        lines += [f"- Criterion: {f['criterion']}.",
+                  f"- The seed's own data: **{_seed_verdict(f)}**: {f['seed_evidence']}.",
+                  f"- This emulator: **{f['verdict']}**: {f['evidence']}.", ""]
     return "\n".join(lines) + "\n"
+
+
+def _seed_verdict(f: dict) -> str:
+    """How the seed's own numbers fare under a finding's criterion."""
+    return {True: "holds", False: "fails", None: "no threshold"}[f["seed_holds"]]
 
 
 README_BEGIN = "<!-- amphibot reproduce: begin (regenerated by `amphibot reproduce --readme README.md`) -->"
@@ -390,10 +286,10 @@ def readme_block(out: dict) -> str:
         lines.append(f"| {c['name']} | {c['preset']} | {_num(g and g['speed_mps'])} | {_num(c['median_best_speed_mps'])}{ratio} | "
                      f"{_num(c['median_evaluations'], 'g')} | {gait} | {sd['optimum']['speed_mps']}, "
                      f"{sd['grid_max']['speed_mps']}, {sd['evaluations']} | {'met' if c['meets_target'] else 'missed'} |")
-    lines += ["", "Findings of seed sec. VIII on these results:", ""]
+    lines += ["", "Findings of seed sec. VIII on these results (each under the seed's own criterion; `report.md` "
+              "quotes the seed and gives the numbers):", ""]
     for f in out["findings"]:
-        verdict = {True: "true", False: "false", None: "not tested"}[f["holds"]]
-        lines.append(f"- {f['claim']}: **{verdict}** ({f['evidence']})")
+        lines.append(f"- {f['claim']}: **{f['verdict']}** (the seed's data: {_seed_verdict(f)}) — {f['key']}")
     lines += ["", README_END]
     return "\n".join(lines)
 

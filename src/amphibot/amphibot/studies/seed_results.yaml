@@ -127,3 +127,59 @@ conditions:
     uncertain:
       - "optimum.amplitude_deg: the OCR reads '/bf: 0.3'; 0.3 is the only number in it"
       - "optimum.speed_mps: 118.7 m/s is the very number given at 0.4 Hz; it may be a copy in the paper or the OCR"
+# The findings of sec. VIII (amphibot.studies.findings holds each to these sentences): the sentence
+# quoted, OCR cleaned; `also` quotes further sentences the criterion reads; `ocr` says what was
+# reasoned out of a garbled reading.
+findings:
+  media_differ:
+    section: VIII
+    sentence: "This work has shown that the fastest gaits are considerably different from one medium to the other."
+    also:
+      - {section: abstract, sentence: "The main outcomes of the experiments are (1) optimal gaits are significantly different from one medium to the other, ..."}
+    ocr: "the abstract's 'significantly differat from' reads 'different from'"
+  slopes:
+    section: VIII
+    sentence: "For instance, crawling up a slope requires undulations with large amplitudes, while crawling down a slope requires very small amplitudes."
+    also:
+      - {section: VII-D, sentence: "The algorithm clearly found waves with higher amplitudes than for crawling on a plane, as it is the case for real snakes [44]."}
+    ocr: "'unduIaupns with large ampllt.udes,e/vhll' reads 'undulations with large amplitudes, while'"
+  phase_lag:
+    section: VIII
+    sentence: "And slow swimming requires shorter phase lags than slow crawling."
+    ocr: "'slow crgwlin' reads 'slow crawling'"
+  frequency_speed:
+    section: VIII
+    sentence: "In agreement with our previous studies [42], [3], frequency is the parameter whose influence on the speed of locomotion is the simplest: with all other parameters fixed (i.e., amplitude, phase lag, and amplitude gain), increasing the frequency generally leads to an increase of speed (in the range tested)."
+    ocr: "'with' and 'other parameters fixed' are split by a line of the other column ('... paranadl-'): the lost word is 'all' (its tail 'adl-'); 'whos' reads 'whose'"
+  frequency_optimum:
+    section: VIII
+    sentence: "But one should notice that the optimal gaits change with the frequency. It is therefore important to adapt all parameters when the frequency is changed."
+    also:
+      - {section: VII-C, sentence: "The amplitude and wavelength of the optimum are similar for the two frequencies, and only the alpha_1 parameter decreases with the frequency."}
+      - {section: VII-D, sentence: "The parameters of the found optima are similar for both frequencies (with a slightly higher amplitude at 0.4 Hz)."}
+      - {section: VII-D, sentence: "The optimal gaits are very similar for both frequencies, ..."}
+    ocr: "'It is tferee important' reads 'It is therefore important'; 'only tlke parameter' is 'only the alpha_1 parameter' (alpha_1 is the one that changes: 0.82 -> 0.45)"
+  peaked:
+    section: VIII
+    sentence: "Another important observation is that the optima are peaked. For a given medium and a given frequency, the speed of locomotion drops rapidly when the parameters are changed compared to their optimal values. In other words, two seemingly very similar gaits might result in dramatically different speeds of locomotion."
+    also:
+      - {section: abstract, sentence: "(2) the optimums are usually peaked, i.e. speed rapidly becomes suboptimal when the parameters are moved away from the optimal values"}
+    ocr: "'dramatigal ... ifferent' (a column break) reads 'dramatically different'"
+  evaluations:
+    section: VIII
+    sentence: "For instance, a systematic exploration of the three-dimensional parameter space considered during our experiments, with six steps for each parameter, would require 216 evaluations of the function, whereas the Powell's method can obtain similar results with an order of magnitude less evaluations (between 9 and 37 during the described experiments)."
+    also:
+      - {section: VIII, sentence: "The optimization takes in average 20 evaluations (i.e., less than [...] minutes), which seems acceptable for finding a good gait."}
+    ocr: "'with[...] steps for each parameter' lost its number at a column break: six (216 = 6^3); 'leas th minutes' lost its number: left out"
+  grid_similar:
+    section: VIII
+    sentence: "... whereas the Powell's method can obtain similar results with an order of magnitude less evaluations (between 9 and 37 during the described experiments)."
+    also:
+      - {section: VII-A, sentence: "The reason for the slightly lower quality of the optima found by Powell's algorithm (and for the fact that different optima were found) is likely due to variations in the estimation of the speed and our relatively large tolerance parameters of Powell's algorithm, which stops it a bit prematurely in this case. In practice this is not a problem since the obtained speeds are reasonable."}
+      - {section: VII-B, sentence: "The average speed obtained with optimization is therefore very similar to the one found during systematic tests, which was 0.222 m/s (0.288 BL/s)."}
+    ocr: "VII-A: 'speed &nd' reads 'speed and', 'Powell's atm' 'Powell's algorithm'"
+# Sec. VII-D on the downhill speeds (amphibot.studies.findings.sim_down_bounds compares them with the protocol).
+sim_down:
+  section: VII-D
+  sentence: "The obtained speeds are clearly physically unrealistic and are caused by the simplicity of the physical model that does not include velocity-dependent friction terms. The optimal gaits are very similar for both frequencies, and can be summarized as having the robot as straight as possible and letting it slide down the slope. This strategy is very different from the one found for climbing."
+  ocr: "'da¢s n ... nclude' reads 'does not include'; 'having trr]'e r?bOt a_?hgtraight as p_ossible(??fd Iettir;gely'ri ... fowndtfe S|9Pg_' reads 'having the robot as straight as possible and letting it slide down the slope' (the verb is the likeliest reading); 'cimbing' 'climbing'"
