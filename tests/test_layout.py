@@ -325,8 +325,8 @@ def test_package_xml_declares_what_the_modules_import(package: str) -> None:
 # uses from another node package (as cpg_node's GA fit once copied the genetic optimizer's operators).
 # (Not "oscillators": amphibot.studies.oscillators is the study, cpg_node.oscillators the models the MCU runs.)
 STUDY_MODULES = (
-    "calibrate", "compare", "conditions", "fitting", "fixed_point_error", "reproduce", "reproduce_report",
-    "study_folder", "sweep", "switching",
+    "calibrate", "compare", "conditions", "findings", "fitting", "fixed_point_error", "reproduce", "reproduce_report",
+    "study_folder", "sweep", "switching", "tune",
 )
 STUDIES = SRC / "amphibot" / "amphibot" / "studies"
 

@@ -300,11 +300,11 @@ COMPARE_TARGET_FRACTION = 0.95
 def _compare_run(job: tuple[str, int, int]) -> dict:
     """One optimizer run on the ramp (a worker process): ``budget`` experiments from p^(ini), seeded ``seed``."""
     from hr18.params import INITIAL, LOWER, UPPER
-    from optimizer_node.optimizers import make_optimizer
+    from optimizer_node.optimizers import SEEDED_OPTIMIZERS, make_optimizer
 
     name, seed, budget = job
     settings = {"lower": LOWER, "upper": UPPER, "x0": INITIAL, "max_evaluations": budget}
-    if name != "powell":
+    if name in SEEDED_OPTIMIZERS:
         settings["seed"] = seed
     if name in ("kriging", "bayes"):
         settings["design_step"] = DESIGN_STEP

@@ -1,0 +1,76 @@
+"""`amphibot tune`: candidates parsed and checked, scored against each tuning condition's grid, the choice rule."""
+
+from __future__ import annotations
+
+import pytest
+
+from amphibot.studies.conditions import FREQUENCIES_HZ
+from amphibot.studies.reproduce import Unit
+from amphibot.studies.tune import (
+    CANDIDATES,
+    KEEP_FRACTION,
+    TUNING_CONDITIONS,
+    TUNING_FREQUENCY_HZ,
+    _label,
+    candidate_list,
+    plan,
+    score,
+)
+
+
+def test_the_tuning_frequency_is_none_the_studies_judge():
+    assert TUNING_FREQUENCY_HZ not in FREQUENCIES_HZ
+    assert min(FREQUENCIES_HZ) < TUNING_FREQUENCY_HZ < max(FREQUENCIES_HZ)
+
+
+def test_candidates_are_parsed_typed_and_checked_by_the_optimizer_itself():
+    assert candidate_list("powell", "xtol=0.1,ftol=0.05;initial_step=0.5") == [
+        {"xtol": 0.1, "ftol": 0.05}, {"initial_step": 0.5}]
+    assert candidate_list("kriging", "transform=rank,starts=8") == [{"transform": "rank", "starts": 8}]
+    assert candidate_list("powell", None) == [dict(c) for c in CANDIDATES["powell"]]
+    with pytest.raises(ValueError, match=r"--candidates xtol=2.0: xtol must be .*\[0.0, 0.5\]"):
+        candidate_list("powell", "xtol=2.0")
+    with pytest.raises(ValueError, match="unknown powell setting"):
+        candidate_list("powell", "speed=1")
+    with pytest.raises(ValueError, match="not name=value"):
+        candidate_list("powell", "xtol")
+    with pytest.raises(ValueError, match="no default candidates"):
+        candidate_list("grid", None)
+
+
+def test_every_candidate_runs_on_every_tuning_condition_with_its_settings_in_the_unit_key(tmp_path):
+    candidates = [{"xtol": 0.1}, {"xtol": 0.2}]
+    units = plan("powell", candidates, 2, 10, 0.01, 0.1, tmp_path)
+    runs = [u for u in units if u.kind == "run"]
+    assert len(runs) == len(TUNING_CONDITIONS) * 2 * 2
+    assert {u.frequency_hz for u in units} == {TUNING_FREQUENCY_HZ}
+    assert len({u.key for u in units}) == len(units)  # the settings tell the candidates' runs apart
+    assert {u.preset for u in runs if u.protocol == "simulation"} == {"sim"}
+    assert {u.preset for u in runs if u.protocol != "simulation"} == {"real"}
+    assert Unit("l", "flat", 0.7, "simulation", "run", settings=(("xtol", 0.1),)).key == "l/powell/xtol=0.1/run0"
+
+
+def _results(fractions: dict[str, list[float]], evaluations: dict[str, int]) -> list[dict]:
+    """Grid maxima of 1 m/s and, per candidate text, one run per tuning condition with best = that fraction."""
+    out = [{"kind": "grid", "condition": _label(w, p), "speed_mps": 1.0} for w, p, _ in TUNING_CONDITIONS]
+    for text, per_condition in fractions.items():
+        name, value = text.split("=")
+        for (w, p, _), fraction in zip(TUNING_CONDITIONS, per_condition, strict=True):
+            out.append({"kind": "run", "condition": _label(w, p), "settings": [[name, float(value)]],
+                        "best": {"speed_mps": fraction}, "evaluations": evaluations[text],
+                        "rows": [{"voided": False, "speed_mps": fraction}]})
+    return out
+
+
+def test_the_chosen_candidate_keeps_95_percent_everywhere_with_the_fewest_evaluations():
+    n = len(TUNING_CONDITIONS)
+    fractions = {"xtol=0.1": [1.0] * n, "xtol=0.2": [1.0] * (n - 1) + [0.5], "xtol=0.15": [0.97] * n}
+    evaluations = {"xtol=0.1": 30, "xtol=0.2": 12, "xtol=0.15": 18}
+    candidates = [{"xtol": 0.1}, {"xtol": 0.2}, {"xtol": 0.15}]
+    summary = score("powell", candidates, _results(fractions, evaluations))
+    rows = {r["text"]: r for r in summary["candidates"]}
+    assert not rows["xtol=0.2"]["qualifies"]  # fewest evaluations, but one condition at half the grid maximum
+    assert rows["xtol=0.2"]["worst_median_fraction"] == 0.5
+    assert rows["xtol=0.15"]["qualifies"] and rows["xtol=0.15"]["worst_median_fraction"] >= KEEP_FRACTION
+    assert summary["chosen"] == {"xtol": 0.15}
+    assert rows["xtol=0.1"]["conditions"][_label("flat", "online")]["reached_95"] == 1
