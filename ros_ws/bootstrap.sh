@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One idempotent set-up of the AmphiBot II workspace, from nothing:
-#   1. system packages the build and the camera need (cmake, g++, libosmesa6), via apt
+#   1. system packages the build and the camera need (cmake, g++, gfortran, libosmesa6), via apt
 #   2. a virtual environment with the pinned Python dependencies and, unless a
 #      system ROS 2 Jazzy is sourced, the pinned ROS 2 Jazzy PyPI wheels
 #   3. repairs of the wheels (cmake exports that hard-code /opt/python/cp311-cp311)
@@ -24,6 +24,7 @@ missing=()
 command -v cmake >/dev/null 2>&1 || missing+=(cmake)
 command -v c++ >/dev/null 2>&1 || missing+=(g++)
 command -v make >/dev/null 2>&1 || missing+=(make)
+command -v gfortran >/dev/null 2>&1 || missing+=(gfortran)  # pdfo's Fortran (step 2)
 ldconfig -p 2>/dev/null | grep -q 'libOSMesa\.so' || missing+=(libosmesa6)
 if [ ${#missing[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
@@ -71,7 +72,13 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   for r in "${reqs[@]}"; do
     "$VENV/bin/python" -m pip install "${pipargs[@]}" -r "$r" 2>&1 | grep -v '^WARNING: Location' || true
   done
-  "$VENV/bin/python" -c 'import mujoco, numpy, rclpy' || { say "venv is incomplete"; exit 1; }
+  # pdfo's PyPI wheel is built against NumPy 1 and does not import with numpy 2: rebuild it from its sdist
+  # against the venv's numpy (gfortran; meson-python, meson and ninja from requirements.txt).
+  pdfo_pin=$(grep -h '^pdfo==' "$WS/requirements.txt")
+  PATH="$VENV/bin:$PATH" "$VENV/bin/python" -m pip install "${pipargs[@]}" --no-cache-dir --no-build-isolation \
+    --no-binary pdfo --no-deps --force-reinstall "$pdfo_pin" 2>&1 | grep -v '^WARNING: Location' || true
+  "$VENV/bin/python" -c 'import mujoco, numpy, rclpy; from pdfo import fbobyqa, fnewuoa' \
+    || { say "venv is incomplete"; exit 1; }
   echo "$want" > "$stamp"
 fi
 

@@ -94,6 +94,7 @@ THIRD_PARTY = {
     "pytest": "python3-pytest",
     "mujoco": "python3-mujoco-pip",
     "cma": "python3-cma-pip",
+    "pdfo": "python3-pdfo-pip",
     "smt": "python3-smt-pip",
     "dask": "python3-dask-pip",
     "foxglove": "python3-foxglove-sdk-pip",

@@ -16,6 +16,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-cma-pip</exec_depend>
+  <exec_depend>python3-pdfo-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-smt-pip</test_depend>
   <export>

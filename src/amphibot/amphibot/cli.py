@@ -296,7 +296,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_preset_argument(p)
     p.add_argument("--frequency", type=frequency, default=1.0, help="CPG frequency [Hz]")
     p.add_argument("--optimizer", choices=OPTIMIZER_NAMES, default="powell",
-                   help="powell (the seed's), grid (its 36 cells), genetic, kriging, cmaes, bayes")
+                   help="powell (the seed's), grid (its 36 cells), genetic, kriging, cmaes, bayes, bobyqa, newuoa")
     p.add_argument("--mode", choices=("lockstep", "realtime", "inprocess"), default="lockstep",
                    help="lockstep: the four-node graph, deterministic; realtime: the graph paced to the wall "
                         "clock; inprocess: the same core objects in one process, no DDS (same numbers as lockstep)")

@@ -5,7 +5,8 @@ settings are the fields of that optimizer's settings dataclass
 (:class:`~optimizer_node.powell.PowellSettings`,
 :class:`~optimizer_node.grid.GridSettings`, :class:`~optimizer_node.genetic.GeneticSettings`,
 :class:`~optimizer_node.kriging.KrigingSettings`, :class:`~optimizer_node.cmaes.CmaesSettings`,
-:class:`~optimizer_node.bayes.BayesSettings`), all optional. ``optimizer.settings()``
+:class:`~optimizer_node.bayes.BayesSettings`, :class:`~optimizer_node.dfo.BobyqaSettings`,
+:class:`~optimizer_node.dfo.NewuoaSettings`), all optional. ``optimizer.settings()``
 returns them complete, so ``make_optimizer(opt.name, **opt.settings())`` rebuilds an
 identical fresh optimizer: that pair is what the run store keeps.
 """
@@ -18,6 +19,7 @@ from typing import Any
 from optimizer_node.ask_tell import AskTellOptimizer
 from optimizer_node.bayes import BayesOptimizer, BayesSettings
 from optimizer_node.cmaes import CmaesOptimizer, CmaesSettings
+from optimizer_node.dfo import BobyqaOptimizer, BobyqaSettings, NewuoaOptimizer, NewuoaSettings
 from optimizer_node.genetic import GeneticOptimizer, GeneticSettings
 from optimizer_node.grid import GridOptimizer, GridSettings
 from optimizer_node.kriging import KrigingOptimizer, KrigingSettings
@@ -30,6 +32,8 @@ _REGISTRY: dict[str, tuple[type[Any], Any]] = {
     "kriging": (KrigingSettings, KrigingOptimizer),
     "cmaes": (CmaesSettings, CmaesOptimizer),
     "bayes": (BayesSettings, BayesOptimizer),
+    "bobyqa": (BobyqaSettings, BobyqaOptimizer),
+    "newuoa": (NewuoaSettings, NewuoaOptimizer),
 }
 
 OPTIMIZER_NAMES: tuple[str, ...] = tuple(_REGISTRY)

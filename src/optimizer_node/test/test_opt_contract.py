@@ -23,6 +23,7 @@ import pytest
 from optimizer_node.ask_tell import Result, Status, replay
 from optimizer_node.bayes import BayesSettings
 from optimizer_node.cmaes import CmaesSettings
+from optimizer_node.dfo import BobyqaSettings, NewuoaSettings
 from optimizer_node.genetic import GeneticSettings
 from optimizer_node.grid import GridSettings
 from optimizer_node.kriging import KrigingSettings
@@ -103,6 +104,16 @@ CASES: dict[str, Case] = {
         ("last_step",), (9,), {"x0": ODD_OTHER_X0},
         {"xi": 0.1, "starts": 8, "seed": 3, "max_evaluations": 25},
         seed_diverges=range(7, 12),
+    ),
+    # 7 interpolation points (x0 +/- rhobeg per axis), then trust-region steps: 13 evaluations to rhoend.
+    "bobyqa": Case(
+        BobyqaSettings, {**ODD_BOX, "max_evaluations": 40}, Status.CONVERGED, (1, 7, 8, 12, None), (), (5, 9),
+        {"x0": ODD_OTHER_X0}, {"rhobeg": 0.25, "rhoend": 0.02, "npt": 8, "max_evaluations": 30},
+    ),
+    # The same through the fold of R^3 onto the box: 19 evaluations to rhoend.
+    "newuoa": Case(
+        NewuoaSettings, {**ODD_BOX, "max_evaluations": 40}, Status.CONVERGED, (1, 7, 8, 18, None), (), (5, 12),
+        {"x0": ODD_OTHER_X0}, {"rhobeg": 0.25, "rhoend": 0.02, "npt": 8, "max_evaluations": 30},
     ),
 }
 
