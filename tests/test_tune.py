@@ -26,6 +26,8 @@ def test_the_tuning_frequency_is_none_the_studies_judge():
 def test_candidates_are_parsed_typed_and_checked_by_the_optimizer_itself():
     assert candidate_list("powell", "xtol=0.1,ftol=0.05;initial_step=0.5") == [
         {"xtol": 0.1, "ftol": 0.05}, {"initial_step": 0.5}]
+    assert candidate_list("powell", "adaptive_step=true;adaptive_step=False") == [
+        {"adaptive_step": True}, {"adaptive_step": False}]
     assert candidate_list("kriging", "transform=rank,starts=8") == [{"transform": "rank", "starts": 8}]
     assert candidate_list("powell", None) == [dict(c) for c in CANDIDATES["powell"]]
     with pytest.raises(ValueError, match=r"--candidates xtol=2.0: xtol must be .*\[0.0, 0.5\]"):

@@ -68,6 +68,13 @@ class PowellSettings:
       0.15 (9 deg of A) is about twice ``xtol``, so a line search started next to
       its optimum brackets it at once, and the golden-ratio expansion (0.15, 0.39,
       0.78) reaches a bound from the box centre in three evaluations.
+    - ``adaptive_step``: after a direction's first line search, its next one starts
+      with the step that direction last moved (at least ``xtol``, at most
+      ``initial_step``), and the iteration's new direction with the length of the
+      iteration's move, as the unnormalized directions of Numerical Recipes' ``powell``
+      carry their scale into ``linmin``'s bracket: the wide first bracket explores
+      the line once, the later ones confirm a point near their optimum in two or
+      three evaluations. False: every line search starts with ``initial_step``.
     - ``max_evaluations``: hard budget; 40 is the issue's limit (the seed used 9 to
       32 evaluations per run).
     """
@@ -78,6 +85,7 @@ class PowellSettings:
     xtol: float = 0.07
     ftol: float = 0.02
     initial_step: float = 0.15
+    adaptive_step: bool = False
     max_evaluations: int = 40
 
     def __post_init__(self) -> None:
@@ -90,6 +98,8 @@ class PowellSettings:
         if step <= self.xtol:
             raise ValueError(f"initial_step must be in (xtol = {self.xtol}, 1], got {step}")
         object.__setattr__(self, "initial_step", step)
+        if not isinstance(self.adaptive_step, bool):
+            raise ValueError(f"adaptive_step must be true or false, got {self.adaptive_step!r}")
         validate.integer("max_evaluations", self.max_evaluations, 1)
 
     def to_dict(self) -> dict[str, Any]:
@@ -109,7 +119,7 @@ class PowellOptimizer(AskTellOptimizer):
         self._iterations = [0]  # advanced by the search generator as it starts each iteration
         self._search = _powell(
             self._box.to_unit(self._settings.x0), self._settings.xtol, self._settings.ftol,
-            self._settings.initial_step, self._iterations,
+            self._settings.initial_step, self._iterations, self._settings.adaptive_step,
         )
         self._cache: dict[bytes, float] = {}
         self._pending_u: np.ndarray | None = None
@@ -149,10 +159,19 @@ class PowellOptimizer(AskTellOptimizer):
         return self._box.from_unit(u)
 
 
-def _powell(u0: np.ndarray, xtol: float, ftol: float, step: float, iterations: list[int]) -> _Search:
-    """Powell's method minimizing over ``[0, 1]^d``; yields points, receives values; counts ``iterations[0]``."""
+def _powell(u0: np.ndarray, xtol: float, ftol: float, step: float, iterations: list[int],
+            adaptive: bool = False) -> _Search:
+    """Powell's method minimizing over ``[0, 1]^d``; yields points, receives values; counts ``iterations[0]``.
+
+    ``adaptive``: each direction's line search after its first starts with the step it last moved, clamped to
+    ``[xtol, step]`` (``PowellSettings.adaptive_step``)."""
     dimension = u0.size
     directions = list(np.eye(dimension))
+    steps = [step] * dimension
+
+    def scaled(length: float) -> float:
+        return min(max(length, xtol), step) if adaptive else step
+
     u = u0.copy()
     fu = yield u.copy()
     while True:
@@ -160,8 +179,9 @@ def _powell(u0: np.ndarray, xtol: float, ftol: float, step: float, iterations: l
         u_start, f_start = u.copy(), fu
         largest_drop, largest_index = 0.0, 0
         for i, direction in enumerate(directions):
-            f_before = fu
-            u, fu = yield from _line_search(u, fu, direction, xtol, step)
+            f_before, u_before = fu, u
+            u, fu = yield from _line_search(u, fu, direction, xtol, steps[i])
+            steps[i] = scaled(float(np.linalg.norm(u - u_before)))
             if f_before - fu > largest_drop:
                 largest_drop, largest_index = f_before - fu, i
         if 2.0 * (f_start - fu) <= ftol * (abs(f_start) + abs(fu)) + _TINY:
@@ -176,9 +196,12 @@ def _powell(u0: np.ndarray, xtol: float, ftol: float, step: float, iterations: l
             t = 2.0 * (f_start - 2.0 * fu + f_extrapolated) * (f_start - fu - largest_drop) ** 2
             if t - largest_drop * (f_start - f_extrapolated) ** 2 < 0.0:
                 new_direction = move / np.linalg.norm(move)
-                u, fu = yield from _line_search(u, fu, new_direction, xtol, step)
+                u_before = u
+                u, fu = yield from _line_search(u, fu, new_direction, xtol, scaled(float(np.linalg.norm(move))))
                 directions[largest_index] = directions[-1]
+                steps[largest_index] = steps[-1]
                 directions[-1] = new_direction
+                steps[-1] = scaled(float(np.linalg.norm(u - u_before)))
 
 
 def _alpha_range(u: np.ndarray, direction: np.ndarray) -> tuple[float, float]:

@@ -88,6 +88,7 @@ def test_no_point_is_asked_twice():
         ({"ftol": -0.1}, "ftol"),
         ({"ftol": "loose"}, "ftol"),
         ({"initial_step": 0.05}, "initial_step"),
+        ({"adaptive_step": "yes"}, "adaptive_step"),
         ({"max_evaluations": 0}, "max_evaluations"),
         ({"max_evaluations": 2.5}, "max_evaluations"),
         ({"x0": (2.0, 0.75, 0.5)}, "x0"),
@@ -112,3 +113,36 @@ def test_default_box_is_centred_on_the_seed_start_and_holds_the_seed_grid():
     assert centre == pytest.approx(SEED_START)
     for point in GridOptimizer().points:
         assert all(lo <= c <= hi for c, lo, hi in zip(point, DEFAULT_LOWER, DEFAULT_UPPER, strict=True))
+
+
+def slide_like_speed(x) -> float:
+    """sim_down_0.4's line along A at Phi = 0.75, alpha_1 = 0.5 (measured: 41.3 m/s at 0 deg, 12.9 at 6 deg,
+    0.0..0.1 m/s from 12 to 48 deg), with a small local bump at 32 deg and a little Phi and alpha_1 dependence."""
+    a = math.degrees(x[0])
+    slide = 41.3 * math.exp(-((a / 5.56) ** 2))
+    bump = 0.12 * math.exp(-0.5 * ((a - 32.0) / 6.0) ** 2)
+    return slide + bump + 0.01 * x[2] - 0.01 * (x[1] - 0.75) ** 2
+
+
+def test_a_bracket_over_the_whole_line_leaves_the_local_bump_a_short_step_stops_on():
+    narrow = run(PowellOptimizer(PowellSettings(xtol=0.07, initial_step=0.15)), slide_like_speed)
+    wide = run(PowellOptimizer(PowellSettings(xtol=0.1, initial_step=0.5)), slide_like_speed)
+    assert 25.0 < math.degrees(narrow.best_x[0]) < 40.0  # the seed's start point's own line search
+    assert math.degrees(wide.best_x[0]) <= 1e-9  # the straight body, on the bound
+    assert wide.best_value > 40.0
+
+
+def test_an_adaptive_step_finds_the_optimum_as_well_in_fewer_evaluations():
+    centre = np.array([0.7, 0.3, 0.6])
+    results = {adaptive: run(PowellOptimizer(box_settings(xtol=0.1, initial_step=0.5, adaptive_step=adaptive)),
+                             quadratic(centre)) for adaptive in (False, True)}
+    for result in results.values():
+        found_u = (np.array(result.best_x) - LOWER) / SPAN
+        assert np.max(np.abs(found_u - centre)) <= 0.1
+        assert result.best_value == pytest.approx(1.0, abs=1e-2)
+    assert results[True].evaluations < results[False].evaluations
+    # The first line search brackets the whole line from the centre (both bounds of the first axis) ...
+    first = [e.x for e in results[True].history[1:3]]
+    assert {x[0] for x in first} == {LOWER[0], UPPER[0]}
+    # ... and a line search of the second iteration starts with the step its direction last moved.
+    assert PowellOptimizer(box_settings(adaptive_step=True)).settings()["adaptive_step"] is True

@@ -58,13 +58,12 @@ KEEP_FRACTION = 0.95
 
 CANDIDATES: dict[str, tuple[dict[str, Any], ...]] = {
     "powell": (
-        {"xtol": 0.07, "ftol": 0.02, "initial_step": 0.15},
-        {"xtol": 0.1, "ftol": 0.05, "initial_step": 0.3},
-        {"xtol": 0.1, "ftol": 0.02, "initial_step": 0.5},
-        {"xtol": 0.1, "ftol": 0.05, "initial_step": 0.5},
-        {"xtol": 0.15, "ftol": 0.05, "initial_step": 0.5},
-        {"xtol": 0.15, "ftol": 0.1, "initial_step": 0.5},
-        {"xtol": 0.2, "ftol": 0.05, "initial_step": 0.5},
+        {"xtol": 0.07, "ftol": 0.02, "initial_step": 0.15, "adaptive_step": False},
+        {"xtol": 0.1, "ftol": 0.05, "initial_step": 0.5, "adaptive_step": True},
+        {"xtol": 0.15, "ftol": 0.05, "initial_step": 0.5, "adaptive_step": True},
+        {"xtol": 0.15, "ftol": 0.1, "initial_step": 0.5, "adaptive_step": True},
+        {"xtol": 0.2, "ftol": 0.05, "initial_step": 0.5, "adaptive_step": True},
+        {"xtol": 0.25, "ftol": 0.05, "initial_step": 0.5, "adaptive_step": True},
     ),
     "kriging": ({"transform": "signed"}, {"transform": "clip"}, {"transform": "rank"}),
     "bayes": ({"transform": "signed"}, {"transform": "clip"}, {"transform": "rank"}),
@@ -101,6 +100,8 @@ def candidate_list(optimizer: str, text: str | None) -> list[dict[str, Any]]:
 
 
 def _value(text: str) -> Any:
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
     try:
         return int(text)
     except ValueError:
