@@ -76,3 +76,15 @@ def test_the_chosen_candidate_keeps_95_percent_everywhere_with_the_fewest_evalua
     assert rows["xtol=0.15"]["qualifies"] and rows["xtol=0.15"]["worst_median_fraction"] >= KEEP_FRACTION
     assert summary["chosen"] == {"xtol": 0.15}
     assert rows["xtol=0.1"]["conditions"][_label("flat", "online")]["reached_95"] == 1
+    assert rows["xtol=0.1"]["median_evals_to_95"] == 1
+
+
+def test_budget_bound_candidates_are_told_apart_by_how_soon_they_reach_95_percent():
+    n = len(TUNING_CONDITIONS)
+    results = _results({"xtol=0.1": [1.0] * n, "xtol=0.15": [1.0] * n}, {"xtol=0.1": 40, "xtol=0.15": 40})
+    for r in results:  # the same final best, reached later by xtol=0.1
+        if r["kind"] == "run" and r["settings"] == [["xtol", 0.1]]:
+            r["rows"] = [{"voided": False, "speed_mps": 0.5}] * 5 + [{"voided": False, "speed_mps": 1.0}]
+    summary = score("powell", [{"xtol": 0.1}, {"xtol": 0.15}], results)
+    assert [r["median_evals_to_95"] for r in summary["candidates"]] == [6, 1]
+    assert summary["chosen"] == {"xtol": 0.15}

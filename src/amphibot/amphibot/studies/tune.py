@@ -14,7 +14,8 @@ runs ``--runs`` times per tuning condition, run k from :func:`optimizer_node.spa
 studies run. Per candidate: the median evaluations of its runs, and per condition the median
 run's best as a fraction of the grid maximum. The chosen candidate keeps the median run at
 >= 95 % of the grid maximum in every tuning condition (:data:`KEEP_FRACTION`) with the fewest
-median evaluations (ties: the higher worst fraction). Written to ``<out>/tune.md`` and
+median evaluations (ties: the fewer median evaluations until the best so far reached 95 %, which tells
+budget-bound optimizers apart, then the higher worst fraction). Written to ``<out>/tune.md`` and
 ``tune.json``; the folder resumes like the other studies'.
 """
 
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import time
@@ -64,6 +66,10 @@ CANDIDATES: dict[str, tuple[dict[str, Any], ...]] = {
         {"xtol": 0.15, "ftol": 0.1, "initial_step": 0.5, "adaptive_step": True},
         {"xtol": 0.2, "ftol": 0.05, "initial_step": 0.5, "adaptive_step": True},
         {"xtol": 0.25, "ftol": 0.05, "initial_step": 0.5, "adaptive_step": True},
+        {"xtol": 0.12, "ftol": 0.1, "initial_step": 0.5, "adaptive_step": True},
+        {"xtol": 0.15, "ftol": 0.2, "initial_step": 0.5, "adaptive_step": True},
+        {"xtol": 0.18, "ftol": 0.1, "initial_step": 0.5, "adaptive_step": True},
+        {"xtol": 0.18, "ftol": 0.2, "initial_step": 0.5, "adaptive_step": True},
     ),
     "kriging": ({"transform": "signed"}, {"transform": "clip"}, {"transform": "rank"}),
     "bayes": ({"transform": "signed"}, {"transform": "clip"}, {"transform": "rank"}),
@@ -155,6 +161,7 @@ def score(optimizer: str, candidates: list[dict[str, Any]], results: list[dict])
             bests = [r["best"]["speed_mps"] if r["best"] else -float("inf") for r in runs]
             reached = [evals_to_reach(best_so_far(r["rows"]), KEEP_FRACTION * top) for r in runs]
             per_condition[label] = {
+                "evals_to_95": [math.inf if n is None else n for n in reached],
                 "grid_max_mps": top,
                 "median_fraction": statistics.median(bests) / top,
                 "median_evaluations": statistics.median(r["evaluations"] for r in runs),
@@ -162,21 +169,31 @@ def score(optimizer: str, candidates: list[dict[str, Any]], results: list[dict])
             }
         evaluations = [r["evaluations"] for r in mine]
         fractions = [c["median_fraction"] for c in per_condition.values()]
+        to_95 = [n for c in per_condition.values() for n in c.pop("evals_to_95")]
+        median_to_95 = statistics.median(to_95) if to_95 else math.inf
         rows.append({"settings": candidate, "text": _text(candidate), "runs": len(mine),
                      "median_evaluations": statistics.median(evaluations) if evaluations else None,
+                     "median_evals_to_95": None if math.isinf(median_to_95) else median_to_95,
                      "worst_median_fraction": min(fractions) if fractions else None,
                      "qualifies": bool(fractions) and min(fractions) >= KEEP_FRACTION,
                      "conditions": per_condition})
     qualified = [r for r in rows if r["qualifies"]]
-    chosen = min(qualified, key=lambda r: (r["median_evaluations"], -r["worst_median_fraction"]), default=None)
+    # Evaluations used decide for an optimizer that stops itself (Powell); a budget-bound one (every run uses the
+    # budget) is told apart by how soon it reached 95 %.
+    chosen = min(qualified, key=lambda r: (r["median_evaluations"], _never_last(r["median_evals_to_95"]),
+                                           -r["worst_median_fraction"]), default=None)
     return {"optimizer": optimizer, "frequency_hz": TUNING_FREQUENCY_HZ, "keep_fraction": KEEP_FRACTION,
             "candidates": rows, "chosen": None if chosen is None else chosen["settings"]}
+
+
+def _never_last(n: float | None) -> float:
+    return math.inf if n is None else n
 
 
 def markdown(summary: dict[str, Any]) -> str:
     """The tuning table: one row per candidate, one column per tuning condition."""
     labels = [_label(w, p) for w, p, _ in TUNING_CONDITIONS]
-    head = ["candidate", "median evaluations", *[f"{lab[5:]}: best/grid, evals" for lab in labels], "qualifies"]
+    head = ["candidate", "median evaluations", "median evaluations to 95 %", *[f"{lab[5:]}: best/grid, evals" for lab in labels], "qualifies"]
     lines = [f"# Tuning {summary['optimizer']} at {summary['frequency_hz']:g} Hz", "",
              f"Each candidate's runs on the tuning conditions (never judged: the studies run at 0.4 and 1.0 Hz); "
              f"qualifies = the median run reaches {summary['keep_fraction']:.0%} of the grid maximum everywhere. "
@@ -188,7 +205,9 @@ def markdown(summary: dict[str, Any]) -> str:
             c = row["conditions"].get(lab)
             cells.append("–" if c is None else f"{c['median_fraction']:.3f}, {c['median_evaluations']:g}")
         med = row["median_evaluations"]
-        lines.append(f"| {row['text']} | {'–' if med is None else format(med, 'g')} | " + " | ".join(cells)
+        to_95 = row["median_evals_to_95"]
+        lines.append(f"| {row['text']} | {'–' if med is None else format(med, 'g')} | "
+                     f"{'not reached' if to_95 is None else format(to_95, 'g')} | " + " | ".join(cells)
                      + f" | {'yes' if row['qualifies'] else 'no'} |")
     return "\n".join(lines) + "\n"
 
