@@ -58,16 +58,20 @@ class PowellSettings:
     (A [rad], Phi [cycles], alpha_1 [1] for gaits; any dimension works).
 
     - ``xtol``: a line search stops when its minimizer is bracketed to within
-      +/- ``xtol`` [fraction of each parameter's range]; 0.07 is 4.2 deg of A, 0.105
-      of Phi and 0.07 of alpha_1: the seed's optima are peaked, but a measured speed
-      scatters by a few percent, which a finer line search cannot resolve.
+      +/- ``xtol`` [fraction of each parameter's range]; 0.18 is 10.8 deg of A, 0.27
+      of Phi and 0.18 of alpha_1: Brent's parabolic steps land well inside that, and
+      a measured speed scatters by a few percent, which a finer line search cannot
+      resolve (the seed: "our relatively large tolerance parameters").
     - ``ftol``: Powell stops after an iteration whose relative improvement
-      ``2 (f0 - f1) / (|f0| + |f1|)`` is at most ``ftol``; 0.02 (2 % of the speed)
-      is the size of that scatter.
+      ``2 (f0 - f1) / (|f0| + |f1|)`` is at most ``ftol``; 0.2 stops after the
+      second iteration unless it still gained a fifth, as the seed's runs stopped
+      ("always two iterations", one in water).
     - ``initial_step``: first trial step of each line search [fraction of the range];
-      0.15 (9 deg of A) is about twice ``xtol``, so a line search started next to
-      its optimum brackets it at once, and the golden-ratio expansion (0.15, 0.39,
-      0.78) reaches a bound from the box centre in three evaluations.
+      0.5 brackets the whole line from the box centre (the start point), as Numerical
+      Recipes' ``linmin`` brackets from (0, 1) along a direction of the problem's
+      scale: so the first line along A sees the straight body at A = 0 that slides
+      down the slope (sim_down_0.4: 41.3 m/s at 0 deg, 12.9 m/s at 6 deg, 0.0 to 0.1
+      m/s from 12 to 48 deg), which a 0.15 step from 30 deg never reaches.
     - ``adaptive_step``: after a direction's first line search, its next one starts
       with the step that direction last moved (at least ``xtol``, at most
       ``initial_step``), and the iteration's new direction with the length of the
@@ -75,17 +79,22 @@ class PowellSettings:
       carry their scale into ``linmin``'s bracket: the wide first bracket explores
       the line once, the later ones confirm a point near their optimum in two or
       three evaluations. False: every line search starts with ``initial_step``.
+
     - ``max_evaluations``: hard budget; 40 is the issue's limit (the seed used 9 to
       32 evaluations per run).
+
+    The defaults are ``amphibot tune``'s choice on the 0.7 Hz conditions that no study judges
+    (before: xtol 0.07, ftol 0.02, initial_step 0.15, no adaptive step; median 31 evaluations
+    per run there, now 18, every tuning condition's median run still >= 95 % of its grid).
     """
 
     lower: tuple[float, ...] = DEFAULT_LOWER
     upper: tuple[float, ...] = DEFAULT_UPPER
     x0: tuple[float, ...] = SEED_START
-    xtol: float = 0.07
-    ftol: float = 0.02
-    initial_step: float = 0.15
-    adaptive_step: bool = False
+    xtol: float = 0.18
+    ftol: float = 0.2
+    initial_step: float = 0.5
+    adaptive_step: bool = True
     max_evaluations: int = 40
 
     def __post_init__(self) -> None:

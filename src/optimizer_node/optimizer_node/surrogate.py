@@ -52,13 +52,22 @@ _SQP_OPTIONS = {"ftol": 1e-10, "maxiter": 100}
 """SLSQP stopping rule; the maximized functions are of order 1 (standardized values)."""
 
 
-TRANSFORMS: tuple[str, ...] = ("signed", "clip", "rank")
+TRANSFORMS: tuple[str, ...] = ("signed", "clip", "rank", "symlog")
 """The objective transforms the surrogate can be fitted to (``SurrogateSettings.transform``)."""
+
+
+SYMLOG_SCALE = 0.01
+"""Where ``symlog`` turns from linear to logarithmic [units of the told value; m/s for a speed]: 1 cm/s, ten times
+the error of a measured speed (0.7 mm/s over 20 s), a hundredth of the slides down a slope (tens of m/s)."""
 
 
 def transformed(values: np.ndarray, transform: str) -> np.ndarray:
     """The told ``values`` as the model sees them: ``signed`` as they are, ``clip`` ``max(v, 0)``, ``rank`` their
-    ranks (ties averaged) scaled to [0, 1] (all 0 for a single value)."""
+    ranks (ties averaged) scaled to [0, 1] (all 0 for a single value), ``symlog``
+    ``sign(v) log(1 + |v| / SYMLOG_SCALE)`` (order and sign kept, a slide of 40 m/s no longer dwarfs the
+    0.1 m/s that tell the climbing gaits apart)."""
+    if transform == "symlog":
+        return np.sign(values) * np.log1p(np.abs(values) / SYMLOG_SCALE)
     if transform == "clip":
         return np.maximum(values, 0.0)
     if transform == "rank":
@@ -141,7 +150,8 @@ class SurrogateSettings:
       ``signed``, the told values as they are; ``clip``, a value below 0 counted as 0,
       as seed 002 scores a failed walk (a gait that slides back down a slope is no
       walk, and its depth says nothing about where the walks are); ``rank``, the
-      values' ranks scaled to [0, 1] (only their order counts).
+      values' ranks scaled to [0, 1] (only their order counts); ``symlog``, sign and
+      order kept, the magnitude logarithmic beyond 1 cm/s (``SYMLOG_SCALE``).
     - ``max_evaluations``: hard budget; 40 is the issue's limit.
     """
 

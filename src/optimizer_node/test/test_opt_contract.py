@@ -65,9 +65,9 @@ class Case:
 
 
 CASES: dict[str, Case] = {
-    # 30 evaluations to convergence (milliseconds): the replay resumes a run that converges.
+    # 25 evaluations to convergence (milliseconds): the replay resumes a run that converges.
     "powell": Case(
-        PowellSettings, {**ODD_BOX, "max_evaluations": 40}, Status.CONVERGED, (1, 15, 29, None), ("iterations",),
+        PowellSettings, {**ODD_BOX, "max_evaluations": 40}, Status.CONVERGED, (1, 12, 24, None), ("iterations",),
         (5,), {"x0": ODD_OTHER_X0}, {"xtol": 0.1, "max_evaluations": 30},
     ),
     # 3 x 4 points: the budget is the grid's size, and the grid completes.

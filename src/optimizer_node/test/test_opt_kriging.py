@@ -175,9 +175,11 @@ def test_the_objective_transforms_clip_slides_to_zero_or_keep_only_the_order():
     assert transformed(values, "clip").tolist() == [0.0, 0.2, 0.0, 0.1, 0.2]
     assert transformed(values, "rank").tolist() == [0.0, 0.875, 0.25, 0.5, 0.875]  # ties share their mean rank
     assert transformed(np.array([4.0]), "rank").tolist() == [0.0]
+    symlog = transformed(np.array([-40.0, -0.01, 0.0, 0.01, 0.1]), "symlog")
+    assert symlog.tolist() == pytest.approx([-math.log(4001.0), -math.log(2.0), 0.0, math.log(2.0), math.log(11.0)])
 
 
-@pytest.mark.parametrize("transform", ["clip", "rank"])
+@pytest.mark.parametrize("transform", ["clip", "rank", "symlog"])
 def test_a_transformed_objective_still_finds_the_quadratic_maximum(transform):
     # The quadratic's values shifted so that most of the box is negative (a slope's slides):
     # clipped, the model sees only the positive cap; ranked, only the order.

@@ -24,14 +24,19 @@ def box_settings(**overrides) -> PowellSettings:
     return PowellSettings(lower=tuple(LOWER), upper=tuple(UPPER), x0=tuple(LOWER + 0.5 * SPAN), **overrides)
 
 
-def test_quadratic_with_interior_optimum_is_found_within_tolerance_in_at_most_40_evaluations():
+FINE = {"xtol": 0.07, "ftol": 0.02}
+"""Tight tolerances, for the algorithm's accuracy (the defaults are tuned to a measured speed's scatter)."""
+
+
+@pytest.mark.parametrize("settings", [FINE, {}], ids=["fine", "defaults"])
+def test_quadratic_with_interior_optimum_is_found_within_tolerance_in_at_most_40_evaluations(settings):
     centre = np.array([0.7, 0.3, 0.6])
-    result = run(PowellOptimizer(box_settings()), quadratic(centre))
+    result = run(PowellOptimizer(box_settings(**settings)), quadratic(centre))
     assert result.status is Status.CONVERGED
     assert result.evaluations <= 40
     found_u = (np.array(result.best_x) - LOWER) / SPAN
-    assert np.max(np.abs(found_u - centre)) <= PowellSettings().xtol
-    assert result.best_value == pytest.approx(1.0, abs=2e-3)
+    assert np.max(np.abs(found_u - centre)) <= PowellSettings(**settings).xtol
+    assert result.best_value == pytest.approx(1.0, abs=2e-3 if settings else 1e-2)
 
 
 def test_quadratic_with_optimum_outside_the_box_converges_onto_the_bound():
@@ -134,7 +139,8 @@ def test_a_bracket_over_the_whole_line_leaves_the_local_bump_a_short_step_stops_
 
 def test_an_adaptive_step_finds_the_optimum_as_well_in_fewer_evaluations():
     centre = np.array([0.7, 0.3, 0.6])
-    results = {adaptive: run(PowellOptimizer(box_settings(xtol=0.1, initial_step=0.5, adaptive_step=adaptive)),
+    results = {adaptive: run(PowellOptimizer(box_settings(xtol=0.1, ftol=0.02, initial_step=0.5,
+                                                          adaptive_step=adaptive)),
                              quadratic(centre)) for adaptive in (False, True)}
     for result in results.values():
         found_u = (np.array(result.best_x) - LOWER) / SPAN

@@ -71,8 +71,10 @@ CANDIDATES: dict[str, tuple[dict[str, Any], ...]] = {
         {"xtol": 0.18, "ftol": 0.1, "initial_step": 0.5, "adaptive_step": True},
         {"xtol": 0.18, "ftol": 0.2, "initial_step": 0.5, "adaptive_step": True},
     ),
-    "kriging": ({"transform": "signed"}, {"transform": "clip"}, {"transform": "rank"}),
-    "bayes": ({"transform": "signed"}, {"transform": "clip"}, {"transform": "rank"}),
+    "kriging": ({"transform": "signed"}, {"transform": "clip"}, {"transform": "rank"}, {"transform": "symlog"},
+                {"transform": "signed", "design_step": 0.2}, {"transform": "clip", "design_step": 0.2}),
+    "bayes": ({"transform": "signed"}, {"transform": "clip"}, {"transform": "rank"}, {"transform": "symlog"},
+              {"transform": "signed", "design_step": 0.2}, {"transform": "clip", "design_step": 0.2}),
 }
 """The candidates tried by default, per optimizer (the first of each: the settings before tuning)."""
 
