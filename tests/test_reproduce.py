@@ -10,6 +10,7 @@ import pytest
 
 from amphibot.studies.conditions import CONDITIONS, MEDIA, get_conditions, seed_results
 from lab_core.robot import BODY_LENGTH_M
+from optimizer_node.space import SEED_START
 
 SMALL = ["--runs", "2", "--budget", "3", "--grid-amplitudes", "10,40", "--grid-phase-lags", "0.75"]
 
@@ -78,7 +79,8 @@ def test_small_reproduce_writes_the_report_beside_the_seed(small_study):
         assert len(c["runs"]) == 2
         for r in c["runs"]:
             assert r["status"] in ("BUDGET_EXHAUSTED", "CONVERGED") and 1 <= r["evaluations"] <= 3
-        # The runs differ only by their noise seed, and that changes the measurements.
+        # Run 0 starts at the seed's point, run 1 at one drawn around it (and with its own noise seed).
+        assert c["runs"][0]["start"] == list(SEED_START) and c["runs"][1]["start"] != c["runs"][0]["start"]
         assert c["runs"][0]["best"]["speed_mps"] != c["runs"][1]["best"]["speed_mps"]
     down = summary["conditions"][0]
     # Down a -15 deg slope the body slides: the simulation protocol scores it (never voids) ...

@@ -41,7 +41,7 @@ from amphibot.studies.reproduce import (
     add_study_arguments,
     add_worker_arguments,
     grid_units,
-    open_workers_and_study,
+    measure_study,
 )
 from amphibot.studies.study_folder import read_units
 from lab_core.robots import DEFAULT_ROBOT, ROBOT_NAMES
@@ -156,9 +156,6 @@ ROBOT_COMPARISONS: dict[str, str] = {"amphibot": "amphibot.studies.compare:compa
 
 def compare_amphibot(args: argparse.Namespace) -> int:
     """The optimizers side by side against the seed 000 grid in one world, several seeds each."""
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
     if args.rebuild:
         return _rebuild(Path(args.rebuild), args.json)
     optimizers = _optimizer_list(args.optimizers)
@@ -181,17 +178,8 @@ def compare_amphibot(args: argparse.Namespace) -> int:
     if args.preset != "sim":  # (a comparison folder from before presets has no such setting)
         settings["--preset"] = args.preset
     t0 = time.monotonic()
-    console = Console(stderr=True)
-    with open_workers_and_study(out, "compare", settings, units, jobs, args.scheduler, args.scheduler_timeout,
-                                console) as (workers, study, todo):
-        stores.mkdir(exist_ok=True)
-        with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      console=console) as bar:
-            task = bar.add_task(f"compare on {label} ({protocol})", total=len(units), completed=study.resumed)
-            for result in workers.run(todo):
-                study.record(result)
-                bar.advance(task)
-        results = study.results(units)
+    results = measure_study(out, "compare", settings, units, jobs, args.scheduler, args.scheduler_timeout,
+                            f"compare on {label} ({protocol})")
     meta = {"world": args.world, "frequency_hz": args.frequency, "preset": args.preset, "protocol": protocol, "seeds": args.seeds,
             "budget": args.budget, "noise_std_m": args.noise, "start_spread": args.start_spread, "wall_s": time.monotonic() - t0,
             "grid_cells": sum(u.kind == "grid" for u in units)}

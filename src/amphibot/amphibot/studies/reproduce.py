@@ -321,6 +321,26 @@ def open_workers_and_study(out: Path, command: str, settings: dict, units: list[
         yield workers, study, todo
 
 
+def measure_study(out: Path, command: str, settings: dict, units: list[Unit], jobs: int, scheduler: str | None,
+                  scheduler_timeout_s: float, description: str) -> list[dict]:
+    """Every unit of a study folder (``open_workers_and_study``: resumed where it stopped) with a progress bar on
+    stderr; returns the results of ``units`` in their order (``amphibot compare`` and ``tune``)."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    console = Console(stderr=True)
+    with open_workers_and_study(out, command, settings, units, jobs, scheduler, scheduler_timeout_s,
+                                console) as (workers, study, todo):
+        (out / "stores").mkdir(exist_ok=True)
+        with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                      console=console) as bar:
+            task = bar.add_task(description, total=len(units), completed=study.resumed)
+            for result in workers.run(todo):
+                study.record(result)
+                bar.advance(task)
+        return study.results(units)
+
+
 def scheduler_address(text: str) -> str:
     """An argparse type: ``tcp://HOST:PORT`` or ``local``."""
     if text != "local" and not text.startswith("tcp://"):

@@ -51,7 +51,8 @@ def summarize_condition(cond: Condition, grid: list[dict], runs: list[dict]) -> 
         "protocol": cond.protocol, "description": cond.description,
         "grid_best": None if grid_best is None else {k: grid_best[k] for k in ("amplitude_deg", "phase_lag", "amplitude_gain", "speed_mps", "speed_blps")},
         "grid_cells": len(grid), "grid_voided": sum(g["voided"] for g in grid),
-        "runs": [{k: r[k] for k in ("run", "seed", "status", "best", "evaluations", "voided", "iterations", "sim_s", "store")}
+        "runs": [{**{k: r[k] for k in ("run", "seed", "status", "best", "evaluations", "voided", "iterations", "sim_s",
+                                       "store")}, "start": r.get("start")}  # (no start before --start-spread)
                  for r in runs],
         "best": None if best_run is None else best_run["best"],
         "median_best_speed_mps": median_best,

@@ -38,7 +38,7 @@ from amphibot.studies.reproduce import (
     Unit,
     add_worker_arguments,
     grid_units,
-    open_workers_and_study,
+    measure_study,
 )
 from optimizer_node.optimizers import make_optimizer
 from optimizer_node.space import START_SPREAD
@@ -234,29 +234,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run_tune(args: argparse.Namespace) -> int:
     """Run every candidate on the tuning conditions and write the table (see the module docstring)."""
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
     candidates = candidate_list(args.optimizer, args.candidates)
     out = Path(args.out or time.strftime(f"runs/tune-%Y%m%d-%H%M%S-{args.optimizer}"))
-    stores = out / "stores"
-    units = plan(args.optimizer, candidates, args.runs, args.budget, args.noise, args.start_spread, stores)
+    units = plan(args.optimizer, candidates, args.runs, args.budget, args.noise, args.start_spread, out / "stores")
     settings = {"--optimizer": args.optimizer, "--candidates": [_text(c) for c in candidates], "--runs": args.runs,
                 "--budget": args.budget, "--noise": args.noise, "--start-spread": args.start_spread}
     jobs = args.jobs or os.cpu_count() or 1
     t0 = time.monotonic()
-    console = Console(stderr=True)
-    with open_workers_and_study(out, "tune", settings, units, jobs, args.scheduler, args.scheduler_timeout,
-                                console) as (workers, study, todo):
-        stores.mkdir(exist_ok=True)
-        with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      console=console) as bar:
-            task = bar.add_task(f"tune {args.optimizer}: {len(candidates)} candidates", total=len(units),
-                                completed=study.resumed)
-            for result in workers.run(todo):
-                study.record(result)
-                bar.advance(task)
-        results = study.results(units)
+    results = measure_study(out, "tune", settings, units, jobs, args.scheduler, args.scheduler_timeout,
+                            f"tune {args.optimizer}: {len(candidates)} candidates")
     summary = {**score(args.optimizer, candidates, results), "runs": args.runs, "budget": args.budget,
                "wall_s": time.monotonic() - t0, "out": str(out.resolve())}
     (out / "tune.json").write_text(json.dumps(summary, indent=1) + "\n")
