@@ -71,9 +71,16 @@ class BayesSettings(SurrogateSettings):
       of the told values [1]; 0.01 is the customary small margin (Lizotte 2008):
       enough to stop EI from piling points on the current best where the noise
       hides any gain, small enough to keep exploiting.
+    - ``transform``: ``symlog`` (see :class:`~optimizer_node.surrogate.SurrogateSettings`):
+      ``amphibot tune``'s choice on the 0.7 Hz conditions no study judges. Fitted to the
+      signed speeds, EGO's median run reached 0.891 of the grid up the slope, where slides
+      of -40 m/s dwarf the 0.1 m/s that tell the climbing gaits apart; symlog 1.025, rank
+      1.061 (but 12 evaluations to 95 % against symlog's 10), clip 0.398 (every slide is 0:
+      the model is flat where the design lies).
     """
 
     xi: float = 0.01
+    transform: str = "symlog"
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -55,6 +55,10 @@ class KrigingSettings(SurrogateSettings):
       of an evaluated point (unit cube, [fraction of a side]) the MSE is
       maximized instead (the seed's exploration step); 0.02 is a fifth of the design
       step: closer than that, a second measurement mostly re-measures the noise.
+    - ``transform``: ``signed``, the seed's model of the told values as they are:
+      ``amphibot tune`` on the 0.7 Hz conditions kept it (the only candidate whose median run
+      reached 95 % of the grid everywhere; up the slope signed 0.982, symlog 0.934, clip
+      0.877, rank 0.858).
     """
 
     epsilon: float = 0.02
