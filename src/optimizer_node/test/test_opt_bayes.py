@@ -22,7 +22,10 @@ quadratic, normalized, face_optimum = SCALED.quadratic, SCALED.normalized, SCALE
 
 
 def box_settings(**overrides) -> BayesSettings:
-    return BayesSettings(lower=tuple(LOWER), upper=tuple(UPPER), x0=tuple(LOWER + 0.5 * SPAN), **overrides)
+    """EGO on the test box, fitted to the told values as they are (the quadratics have no slides for symlog to
+    compress; the default transform has its own test below)."""
+    return BayesSettings(lower=tuple(LOWER), upper=tuple(UPPER), x0=tuple(LOWER + 0.5 * SPAN),
+                         **{"transform": "signed", **overrides})
 
 
 def test_expected_improvement_is_the_mean_excess_of_the_predictive_normal():
@@ -63,7 +66,8 @@ def test_without_uncertainty_expected_improvement_is_the_plain_improvement():
 
 
 def test_design_and_model_are_those_of_the_kriging_optimizer():
-    bayes = BayesOptimizer()
+    assert BayesSettings().transform == "symlog" and KrigingSettings().transform == "signed"  # (amphibot tune's)
+    bayes = BayesOptimizer(BayesSettings(transform="signed"))  # fitted to the same values, the same model
     kriging = KrigingOptimizer()
     assert tuple(bayes.ask()) == SEED_START
     assert all(np.array_equal(b, k) for b, k in zip(bayes.design, kriging.design, strict=True))
@@ -143,3 +147,9 @@ def test_settings_are_not_those_of_kriging():
 def test_invalid_settings_are_rejected_naming_the_field(settings, field):
     with pytest.raises(ValueError, match=field):
         BayesSettings(**settings)
+
+
+def test_the_default_symlog_transform_still_finds_the_quadratic_maximum():
+    result = run(BayesOptimizer(box_settings(transform="symlog")), quadratic(INTERIOR))
+    assert np.max(np.abs(normalized(result.best_x) - INTERIOR)) <= 0.05
+    assert first_within(result, 1.0) <= result.evaluations // 2
