@@ -144,7 +144,7 @@ def test_the_media_commands_render_the_preset_they_are_given():
 
 def test_the_workers_map_in_order_on_the_pool_and_on_a_dask_cluster():
     """`calibrate --scheduler local|ADDR` scores a candidate's gaits through the same Workers as reproduce."""
-    from amphibot.studies.reproduce import Workers
+    from amphibot.studies.workers import Workers
 
     items = [9.0, 1.0, 4.0, 16.0, 0.25]
     for scheduler in (None, "local"):

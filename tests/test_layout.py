@@ -327,7 +327,7 @@ def test_package_xml_declares_what_the_modules_import(package: str) -> None:
 # (Not "oscillators": amphibot.studies.oscillators is the study, cpg_node.oscillators the models the MCU runs.)
 STUDY_MODULES = (
     "calibrate", "compare", "conditions", "findings", "fitting", "fixed_point_error", "reproduce", "reproduce_report",
-    "study_folder", "sweep", "switching", "tune",
+    "study_folder", "sweep", "switching", "tune", "workers",
 )
 STUDIES = SRC / "amphibot" / "amphibot" / "studies"
 

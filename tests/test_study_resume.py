@@ -21,8 +21,9 @@ from pathlib import Path
 import psutil
 import pytest
 
-from amphibot.studies.reproduce import add_grid_arguments, environment_error
+from amphibot.studies.reproduce import add_grid_arguments
 from amphibot.studies.study_folder import open_study, read_units
+from amphibot.studies.workers import environment_error
 
 CLI = [sys.executable, "-m", "amphibot.cli"]
 # One slope condition: 4 Powell runs and 6 grid cells, about 0.3 s each.

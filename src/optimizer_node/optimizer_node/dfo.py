@@ -69,6 +69,7 @@ from __future__ import annotations
 import importlib
 import math
 import threading
+from abc import abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -259,13 +260,13 @@ class _PdfoOptimizer(AskTellOptimizer):
         asked.append(new)
         return self._box.from_unit(self._to_unit(new))
 
+    @abstractmethod
     def _solve(self, objective: Callable[[np.ndarray], float]) -> int:
         """Run the solver from the start with ``objective``; its exit status."""
-        raise NotImplementedError
 
+    @abstractmethod
     def _to_unit(self, point: np.ndarray) -> np.ndarray:
         """A point of the solver's space in the unit cube."""
-        raise NotImplementedError
 
 
 class BobyqaOptimizer(_PdfoOptimizer):

@@ -45,9 +45,9 @@ from pathlib import Path
 
 from amphibot import argtypes
 from amphibot.studies.conditions import CONDITIONS
-from amphibot.studies.reproduce import Workers, add_worker_arguments
 from amphibot.studies.study_folder import open_study
 from amphibot.studies.sweep import GRID_AMPLITUDES_DEG, GRID_GAIN, GRID_PHASE_LAGS, evaluate_cell
+from amphibot.studies.workers import Workers, add_worker_arguments
 from sim_bridge.presets import load_preset, preset_document
 from sim_bridge.robot import RobotSpec
 

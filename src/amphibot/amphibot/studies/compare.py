@@ -39,11 +39,10 @@ from amphibot.studies.reproduce import (
     Unit,
     add_grid_arguments,
     add_study_arguments,
-    add_worker_arguments,
     grid_units,
-    measure_study,
 )
 from amphibot.studies.study_folder import read_units
+from amphibot.studies.workers import add_worker_arguments, measure_study
 from lab_core.robots import DEFAULT_ROBOT, ROBOT_NAMES
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES

@@ -328,7 +328,7 @@ def compare_hr18(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from amphibot.studies.compare import _optimizer_list
-    from amphibot.studies.reproduce import Workers
+    from amphibot.studies.workers import Workers
 
     optimizers = [n for n in _optimizer_list(args.optimizers) if n != "grid"]
     budget = args.budget or DEFAULT_BUDGET

@@ -436,8 +436,8 @@ def run_nao_oscillators(args) -> int:
 
     from amphibot.studies.nao_oscillators_report import figures, report_lines
     from amphibot.studies.nao_walk import WALK_SECONDS, _walk
-    from amphibot.studies.reproduce import Workers
     from amphibot.studies.study_folder import open_study
+    from amphibot.studies.workers import Workers
     from nao.gait import TrajectoryGait, load_gait, sinusoid_gait
 
     gait = load_gait(args.gait) if getattr(args, "gait", None) else sinusoid_gait()

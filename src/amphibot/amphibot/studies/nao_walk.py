@@ -66,8 +66,8 @@ from pathlib import Path
 
 import numpy as np
 
-from amphibot.studies.reproduce import SCHEDULER_TIMEOUT_S, Workers
 from amphibot.studies.study_folder import open_study
+from amphibot.studies.workers import SCHEDULER_TIMEOUT_S, Workers
 
 DEFAULT_POPULATION = 24
 DEFAULT_GENERATIONS = 10

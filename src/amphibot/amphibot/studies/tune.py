@@ -36,10 +36,9 @@ from amphibot.studies.reproduce import (
     DEFAULT_BUDGET,
     DEFAULT_NOISE_STD_M,
     Unit,
-    add_worker_arguments,
     grid_units,
-    measure_study,
 )
+from amphibot.studies.workers import add_worker_arguments, measure_study
 from optimizer_node.optimizers import make_optimizer
 from optimizer_node.space import START_SPREAD
 
