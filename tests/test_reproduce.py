@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 
 import pytest
 
 from amphibot.studies.conditions import CONDITIONS, MEDIA, get_conditions, seed_results
+from amphibot.studies.study_folder import read_units
 from lab_core.robot import BODY_LENGTH_M
+from optimizer_node.library import GaitLibrary, LibraryGait
 from optimizer_node.space import SEED_START
 
 SMALL = ["--runs", "2", "--budget", "3", "--grid-amplitudes", "10,40", "--grid-phase-lags", "0.75"]
@@ -146,3 +149,33 @@ def test_compare_scores_each_optimizer_against_the_grid_of_the_same_command(tmp_
     bad = subprocess.run([sys.executable, "-m", "amphibot.cli", "compare", "--optimizers", "simplex"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "unknown optimizer 'simplex'" in bad.stderr
+
+
+def test_compare_warm_starts_from_the_library_without_the_condition_under_test(tmp_path):
+    library = tmp_path / "gaits.sqlite"
+    with GaitLibrary(library, mode="c") as lib:
+        for f, a_deg, speed in ((0.4, 12.0, 30.0), (1.0, 55.0, 99.0)):  # the 1 Hz gait is the condition under test
+            lib.add(LibraryGait(environment="slope_down", frequency_hz=f, amplitude_rad=math.radians(a_deg),
+                                phase_lag_cycles=0.6, amplitude_gain=0.8, speed_mps=speed, world="slope_down",
+                                protocol="simulation"))
+    out = tmp_path / "warm"
+    proc = subprocess.run([sys.executable, "-m", "amphibot.cli", "compare", "--world", "slope_down", "--optimizers",
+                           "powell", "--seeds", "2", "--budget", "1", "--grid-amplitudes", "20",
+                           "--grid-phase-lags", "0.5", "--warm-start", str(library), "--out", str(out), "--json"],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    summary = json.loads(proc.stdout)
+    center = [math.radians(12.0), 0.6, 0.8]
+    assert summary["start"]["point"] == pytest.approx(center) and "0.4 Hz" in summary["start"]["from"]
+    runs = {r["run"]: r for r in read_units(out / "units.jsonl")[0] if r["kind"] == "run"}
+    assert runs[0]["start"] == pytest.approx(center)  # run 0 at the warm start, run 1 drawn around it
+    assert runs[1]["start"] != pytest.approx(center)
+    assert all(abs(a - c) <= 0.1 * span + 1e-12 for a, c, span in zip(runs[1]["start"], center,
+                                                                        (math.radians(60), 1.5, 1.0), strict=True))
+    first = runs[0]["rows"][0]
+    assert (first["amplitude_rad"], first["phase_lag"], first["amplitude_gain"]) == pytest.approx(center)
+    assert "warm start A = 12.0 deg" in (out / "compare.md").read_text()
+    water = subprocess.run([sys.executable, "-m", "amphibot.cli", "compare", "--world", "water", "--warm-start",
+                            str(library), "--out", str(tmp_path / "never")], capture_output=True, text=True)
+    assert water.returncode == 2 and "no library gait of world 'water' under protocol 'swim'" in water.stderr
+    assert not (tmp_path / "never").exists()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 import pytest
 
 from amphibot.studies.conditions import FREQUENCIES_HZ
@@ -10,17 +12,27 @@ from amphibot.studies.tune import (
     CANDIDATES,
     KEEP_FRACTION,
     TUNING_CONDITIONS,
-    TUNING_FREQUENCY_HZ,
+    TUNING_FREQUENCIES_HZ,
     _label,
     candidate_list,
     plan,
     score,
+    tuning_frequencies,
 )
 
+F = TUNING_FREQUENCIES_HZ[0]
 
-def test_the_tuning_frequency_is_none_the_studies_judge():
-    assert TUNING_FREQUENCY_HZ not in FREQUENCIES_HZ
-    assert min(FREQUENCIES_HZ) < TUNING_FREQUENCY_HZ < max(FREQUENCIES_HZ)
+
+def test_the_tuning_frequencies_are_none_the_studies_judge():
+    for f in TUNING_FREQUENCIES_HZ:
+        assert f not in FREQUENCIES_HZ
+        assert min(FREQUENCIES_HZ) < f < max(FREQUENCIES_HZ)
+    assert tuning_frequencies("0.55,0.85,0.55") == (0.55, 0.85)
+    with pytest.raises(argparse.ArgumentTypeError, match=r"--frequencies '0.55,1.0': 1 Hz is judged by the studies"):
+        tuning_frequencies("0.55,1.0")
+    with pytest.raises(argparse.ArgumentTypeError, match=r"--frequencies '1.2': expected comma-separated numbers "
+                                                         r"0.4..1 Hz"):
+        tuning_frequencies("1.2")
 
 
 def test_candidates_are_parsed_typed_and_checked_by_the_optimizer_itself():
@@ -45,20 +57,23 @@ def test_every_candidate_runs_on_every_tuning_condition_with_its_settings_in_the
     units = plan("powell", candidates, 2, 10, 0.01, 0.1, tmp_path)
     runs = [u for u in units if u.kind == "run"]
     assert len(runs) == len(TUNING_CONDITIONS) * 2 * 2
-    assert {u.frequency_hz for u in units} == {TUNING_FREQUENCY_HZ}
+    assert {u.frequency_hz for u in units} == set(TUNING_FREQUENCIES_HZ)
     assert len({u.key for u in units}) == len(units)  # the settings tell the candidates' runs apart
     assert {u.preset for u in runs if u.protocol == "simulation"} == {"sim"}
     assert {u.preset for u in runs if u.protocol != "simulation"} == {"real"}
     assert Unit("l", "flat", 0.7, "simulation", "run", settings=(("xtol", 0.1),)).key == "l/powell/xtol=0.1/run0"
+    two = plan("powell", candidates, 2, 10, 0.01, 0.1, tmp_path, (0.55, 0.85))
+    assert {u.frequency_hz for u in two} == {0.55, 0.85}
+    assert len({u.key for u in two}) == len(two) == 2 * len(units)  # the label names the frequency
 
 
 def _results(fractions: dict[str, list[float]], evaluations: dict[str, int]) -> list[dict]:
     """Grid maxima of 1 m/s and, per candidate text, one run per tuning condition with best = that fraction."""
-    out = [{"kind": "grid", "condition": _label(w, p), "speed_mps": 1.0} for w, p, _ in TUNING_CONDITIONS]
+    out = [{"kind": "grid", "condition": _label(w, p, F), "speed_mps": 1.0} for w, p, _ in TUNING_CONDITIONS]
     for text, per_condition in fractions.items():
         name, value = text.split("=")
         for (w, p, _), fraction in zip(TUNING_CONDITIONS, per_condition, strict=True):
-            out.append({"kind": "run", "condition": _label(w, p), "settings": [[name, float(value)]],
+            out.append({"kind": "run", "condition": _label(w, p, F), "settings": [[name, float(value)]],
                         "best": {"speed_mps": fraction}, "evaluations": evaluations[text],
                         "rows": [{"voided": False, "speed_mps": fraction}]})
     return out
@@ -75,7 +90,7 @@ def test_the_chosen_candidate_keeps_95_percent_everywhere_with_the_fewest_evalua
     assert rows["xtol=0.2"]["worst_median_fraction"] == 0.5
     assert rows["xtol=0.15"]["qualifies"] and rows["xtol=0.15"]["worst_median_fraction"] >= KEEP_FRACTION
     assert summary["chosen"] == {"xtol": 0.15}
-    assert rows["xtol=0.1"]["conditions"][_label("flat", "online")]["reached_95"] == 1
+    assert rows["xtol=0.1"]["conditions"][_label("flat", "online", F)]["reached_95"] == 1
     assert rows["xtol=0.1"]["median_evals_to_95"] == 1
 
 

@@ -32,13 +32,13 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from lab_core.gait import AMPLITUDE_SIDE_MAX_RAD, FREQUENCY_MAX_HZ, GaitParams
-from optimizer_node.library import LibraryGait
+from optimizer_node.library import FREQUENCY_DIGITS, LibraryGait
 
 STOP_SPEED_MPS = 1e-3
 """A wanted speed at or below this [m/s] stops the robot (A = 0)."""
@@ -128,6 +128,51 @@ class InterfaceFunctions:
         a, phi, gain = self.shape(frequency)
         u = float(np.clip(turn, -self.max_turn(a), self.max_turn(a)))
         return GaitParams(frequency, a * (1.0 + u) / 2.0, a * (1.0 - u) / 2.0, phi, gain)
+
+
+@dataclass(frozen=True)
+class WarmStart:
+    """Where a search starts from the gait library: ``point`` (A rad, Φ cycles, α_1) inside the search box, from
+    ``gaits`` (the library gaits it was interpolated over); ``clipped`` when the interpolated shape lay outside the box."""
+
+    point: tuple[float, float, float]
+    gaits: tuple[LibraryGait, ...]
+    clipped: bool
+
+    def describe(self) -> str:
+        """One line: the point and the gaits it comes from."""
+        a, phi, gain = self.point
+        sources = ", ".join(f"{g.frequency_hz:g} Hz ({g.preset or g.run_id or g.optimizer}: {g.speed_mps:.3f} m/s)"
+                            for g in self.gaits)
+        return (f"A = {math.degrees(a):.1f} deg, Phi = {phi:.2f}, alpha_1 = {gain:.2f}"
+                f"{' (clipped into the search box)' if self.clipped else ''}, from the library's gaits at {sources}")
+
+
+def warm_start(gaits: list[LibraryGait], world: str, protocol: str, frequency_hz: float,
+               lower: tuple[float, ...], upper: tuple[float, ...]) -> WarmStart:
+    """The start of a search at ``frequency_hz`` in ``world`` under ``protocol``: the interface functions' shape
+    (:meth:`InterfaceFunctions.shape`) over the library's gaits of that world and protocol at the *other*
+    frequencies (the fastest per frequency), clipped into ``[lower, upper]``. A gait at ``frequency_hz`` itself is
+    the condition under test and is never used.
+
+    Raises:
+        ValueError: no such gait (names the world, protocol and frequency, and what the gaits hold).
+    """
+    key = round(float(frequency_hz), FREQUENCY_DIGITS)
+    fastest: dict[float, LibraryGait] = {}
+    for g in gaits:
+        if g.world == world and g.protocol == protocol and g.frequency_hz != key:
+            if g.frequency_hz not in fastest or g.speed_mps > fastest[g.frequency_hz].speed_mps:
+                fastest[g.frequency_hz] = g
+    if not fastest:
+        held = sorted({f"{g.world}/{g.protocol} {g.frequency_hz:g} Hz" for g in gaits}) or ["nothing"]
+        raise ValueError(f"no library gait of world {world!r} under protocol {protocol!r} at a frequency other than "
+                         f"{frequency_hz:g} Hz (the condition under test) to start from; the library holds "
+                         f"{', '.join(held)}")
+    rows = [fastest[f] for f in sorted(fastest)]
+    shape = np.array(InterfaceFunctions([replace(g, environment="warm start") for g in rows]).shape(frequency_hz))
+    inside = np.clip(shape, np.asarray(lower, dtype=float), np.asarray(upper, dtype=float))
+    return WarmStart(tuple(float(v) for v in inside), tuple(rows), bool(np.any(inside != shape)))
 
 
 @dataclass(frozen=True)

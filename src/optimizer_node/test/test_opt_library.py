@@ -17,6 +17,7 @@ from optimizer_node.interface import (
     Ramp,
     SpeedEstimator,
     command_from_twist,
+    warm_start,
 )
 from optimizer_node.library import SCHEMA_VERSION, GaitLibrary, LibraryGait
 from optimizer_node.operator_core import OperatorCore, OperatorSettings
@@ -92,6 +93,31 @@ def test_interface_passes_through_the_library_and_stays_within_it():
     assert f.shape(0.05) == pytest.approx(f.shape(0.2)) and f.shape(2.0) == pytest.approx(f.shape(1.4))
     speeds = [f.predicted_speed(v) for v in np.linspace(0.01, 1.4, 100)]
     assert np.all(np.diff(speeds) >= 0) and f.max_speed_mps == pytest.approx(0.56)
+
+
+BOX = ((0.0, 0.0, 0.0), (math.radians(60.0), 1.5, 1.0))
+
+
+def test_a_warm_start_interpolates_the_other_frequencies_and_never_uses_the_one_under_test():
+    protocol = {"protocol": "simulation"}
+    gaits = [_gait(f=0.2, a_deg=40, phi=0.30, gain=0.5, speed=0.10, **protocol),
+             _gait(f=0.2, a_deg=20, phi=0.90, gain=0.9, speed=0.05, **protocol),  # slower at 0.2 Hz: not used
+             _gait(f=0.8, a_deg=30, phi=0.70, gain=1.0, speed=0.40, **protocol),
+             _gait(f=0.5, a_deg=55, phi=1.40, gain=0.2, speed=9.00, **protocol),  # the frequency under test
+             _gait(f=0.8, a_deg=50, phi=0.10, gain=0.1, speed=9.00, protocol="online"),  # another protocol
+             _gait(env="water", f=0.8, a_deg=50, phi=0.10, gain=0.1, speed=9.0, **protocol)]  # another world
+    start = warm_start(gaits, "flat", "simulation", 0.5, *BOX)
+    assert [g.frequency_hz for g in start.gaits] == [0.2, 0.8] and [g.speed_mps for g in start.gaits] == [0.10, 0.40]
+    expected = InterfaceFunctions([gaits[0], gaits[2]]).shape(0.5)
+    assert start.point == pytest.approx(expected) and not start.clipped
+    assert math.radians(30) < start.point[0] < math.radians(40)
+    assert "from the library's gaits at 0.2 Hz" in start.describe()
+    # beyond the library's frequencies the nearest end's gait, clipped into the search box
+    wide = warm_start([_gait(f=0.4, a_deg=70, phi=1.8, gain=1.2, speed=0.1, **protocol)], "flat", "simulation", 1.0, *BOX)
+    assert wide.point == pytest.approx(BOX[1]) and wide.clipped and "clipped" in wide.describe()
+    with pytest.raises(ValueError, match=r"no library gait of world 'flat' under protocol 'simulation' at a frequency "
+                                         r"other than 0.5 Hz .* the library holds flat/simulation 0.5 Hz"):
+        warm_start([gaits[3]], "flat", "simulation", 0.5, *BOX)
 
 
 @pytest.mark.parametrize("wanted", [0.05, 0.13, 0.2, 0.35, 0.5, 0.56])

@@ -2,7 +2,9 @@
 
 Each optimizer runs ``--seeds`` times through the in-process runner (run k: tracker-noise
 seed and optimizer seed ``k``; run 0 from the seed's start point, run k > 0 from a point
-drawn within ``--start-spread`` of it, the same point for every optimizer), in parallel
+drawn within ``--start-spread`` of it, the same point for every optimizer; with ``--warm-start``
+the centre is the gait library's gait for the world interpolated from its other frequencies,
+never one measured at ``--frequency``), in parallel
 with the seed's grid on the same protocol (the landscape, noise-free), so every run is
 scored against the grid maximum measured in the same command. The protocol is the one
 the world has in the reproduction of the seed's study: ``simulation`` on flat ground
@@ -44,9 +46,11 @@ from amphibot.studies.reproduce import (
 from amphibot.studies.study_folder import read_units
 from amphibot.studies.workers import add_worker_arguments, measure_study
 from lab_core.robots import DEFAULT_ROBOT, ROBOT_NAMES
+from optimizer_node.interface import WarmStart, warm_start
+from optimizer_node.library import GaitLibrary
 from optimizer_node.optimizers import OPTIMIZER_NAMES
 from optimizer_node.protocols import PROTOCOL_NAMES
-from optimizer_node.space import START_SPREAD
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, START_SPREAD
 
 DEFAULT_OPTIMIZERS = tuple(n for n in OPTIMIZER_NAMES if n != "grid")
 """Every optimizer but the grid itself."""
@@ -73,6 +77,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_grid_arguments(p)
     p.add_argument("--out", default="", help="output folder (default: runs/compare-<time>-<world>); a comparison "
                    "stopped there resumes when run again with the same settings")
+    p.add_argument("--warm-start", default=None, metavar="LIBRARY",
+                   help="start every run from the gait library (a library .sqlite, a reproduce report folder or a run "
+                        "folder): its gaits of this world and protocol at the other frequencies, interpolated to "
+                        "--frequency; never a gait at --frequency itself (default: the seed's start point)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--robot", choices=ROBOT_NAMES, default=DEFAULT_ROBOT,
                    help="amphibot (default: the gait optimizers against the seed's grid) or hr18 (seed 002's ramp "
@@ -89,6 +97,23 @@ def _optimizer_list(text: str) -> list[str]:
     if not names:
         raise ValueError("--optimizers: name at least one optimizer")
     return names
+
+
+def library_start(path: Path, world: str, protocol: str, frequency_hz: float) -> WarmStart:
+    """``--warm-start``: the start point from the gait library at ``path`` (a library file, a reproduce report or a run
+    folder), from its gaits of ``world`` and ``protocol`` at other frequencies than ``frequency_hz``
+    (:func:`optimizer_node.interface.warm_start`); ``ValueError`` naming the flag otherwise."""
+    from amphibot.library import gaits_from_path
+
+    try:
+        if path.is_dir():
+            gaits = gaits_from_path(path, None, "")
+        else:
+            with GaitLibrary(path, mode="r") as library:
+                gaits = library.entries()
+        return warm_start(gaits, world, protocol, frequency_hz, DEFAULT_LOWER, DEFAULT_UPPER)
+    except ValueError as exc:
+        raise ValueError(f"--warm-start {path}: {exc}") from None
 
 
 def best_so_far(rows: list[dict]) -> list[float]:
@@ -144,7 +169,8 @@ def run_compare(args: argparse.Namespace) -> int:
     refuse_amphibot_flags(args.robot, {"--world": args.world != "flat", "--protocol": bool(args.protocol),
                                        "--rebuild": bool(args.rebuild), "--scheduler": bool(args.scheduler),
                                        "--preset": args.preset != "sim",
-                                       "--start-spread": args.start_spread != START_SPREAD}, "comparison")
+                                       "--start-spread": args.start_spread != START_SPREAD,
+                                       "--warm-start": bool(args.warm_start)}, "comparison")
     return run_robots_own(ROBOT_COMPARISONS, args)
 
 
@@ -162,12 +188,16 @@ def compare_amphibot(args: argparse.Namespace) -> int:
     protocol = args.protocol or WORLD_PROTOCOLS[args.world]
     jobs = args.jobs or os.cpu_count() or 1
     label = f"{args.world}_{args.frequency:g}"
+    warm = None if args.warm_start is None else library_start(Path(args.warm_start), args.world, protocol,
+                                                              args.frequency)
+    center = SEED_START if warm is None else warm.point
     out = Path(args.out or time.strftime(f"runs/compare-%Y%m%d-%H%M%S-{label}"))
     stores = out / "stores"
     units = grid_units(label, args.world, args.frequency, protocol, args.grid_amplitudes, args.grid_phase_lags,
                        preset=args.preset) + [
         Unit(label, args.world, args.frequency, protocol, "run", optimizer=o, run=k, noise_std_m=args.noise, seed=k,
-             budget=args.budget, store_dir=str(stores), preset=args.preset, start_spread=args.start_spread)
+             budget=args.budget, store_dir=str(stores), preset=args.preset, start_spread=args.start_spread,
+             start_center=center)
         for o in optimizers for k in range(args.seeds)]
     units.sort(key=lambda u: -u.cost)
     settings = {"--world": args.world, "--frequency": args.frequency, "--optimizers": ",".join(optimizers),
@@ -176,12 +206,15 @@ def compare_amphibot(args: argparse.Namespace) -> int:
                 "--grid-amplitudes": list(args.grid_amplitudes), "--grid-phase-lags": list(args.grid_phase_lags)}
     if args.preset != "sim":  # (a comparison folder from before presets has no such setting)
         settings["--preset"] = args.preset
+    if warm is not None:  # (nor one from before warm starts)
+        settings["--warm-start"] = {"library": str(Path(args.warm_start).resolve()), "start": list(center)}
     t0 = time.monotonic()
     results = measure_study(out, "compare", settings, units, jobs, args.scheduler, args.scheduler_timeout,
                             f"compare on {label} ({protocol})")
     meta = {"world": args.world, "frequency_hz": args.frequency, "preset": args.preset, "protocol": protocol, "seeds": args.seeds,
             "budget": args.budget, "noise_std_m": args.noise, "start_spread": args.start_spread, "wall_s": time.monotonic() - t0,
-            "grid_cells": sum(u.kind == "grid" for u in units)}
+            "grid_cells": sum(u.kind == "grid" for u in units),
+            "start": {"point": list(center), "from": "seed" if warm is None else warm.describe()}}
     return _finish(out, optimizers, results, meta, args.json)
 
 
@@ -195,7 +228,7 @@ def _rebuild(folder: Path, as_json: bool) -> int:
         raise ValueError(f"--rebuild {folder}: units.jsonl and compare.json must both be there")
     results, _ = read_units(log)
     keys = ("world", "frequency_hz", "preset", "protocol", "seeds", "budget", "noise_std_m", "start_spread", "wall_s",
-            "grid_cells")
+            "grid_cells", "start")
     meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in keys}
     optimizers = list(dict.fromkeys(r["optimizer"] for r in results if r["kind"] == "run"))
     return _finish(folder, optimizers, results, meta, as_json)
@@ -229,6 +262,9 @@ def _markdown_table(summary: dict) -> str:
             + (f" ({summary['grid_cells']} cells) " if "grid_cells" in summary else " ")
             + ("none" if g is None else f"{g['speed_mps']:.3f} m/s at A = {g['amplitude_deg']:.0f} deg, "
                f"Phi = {g['phase_lag']:.2f}"))
+    start = summary.get("start")
+    if start is not None and start["from"] != "seed":
+        head += f"; every run starts at the warm start {start['from']} (run k > 0 drawn around it)"
     lines = [head, "", "| optimizer | evaluations to 95 % (median) | quartiles | runs reaching 95 % | "
              "final best / grid max (median) | evaluations used (median) |", "|---|---|---|---|---|---|"]
     for o in summary["optimizers"]:

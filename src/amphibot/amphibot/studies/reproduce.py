@@ -52,7 +52,7 @@ from amphibot.studies.sweep import GRID_AMPLITUDES_DEG, GRID_PHASE_LAGS
 from amphibot.studies.workers import add_worker_arguments, open_workers_and_study
 from lab_core.robots import DEFAULT_ROBOT, ROBOT_NAMES
 from optimizer_node.campaign import MAX_BUDGET
-from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, START_SPREAD
+from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, START_SPREAD
 from sim_bridge.presets import load_preset
 from sim_bridge.robot import RobotSpec
 
@@ -92,6 +92,9 @@ class Unit:
     (``optimizer_node.space.start_point`` with ``seed``)."""
     settings: tuple[tuple[str, Any], ...] = ()
     """Optimizer settings over its defaults, as (name, value) pairs (e.g. ``amphibot tune``'s candidates)."""
+    start_center: tuple[float, ...] = SEED_START
+    """The point run 0 starts at and the others are drawn around (A rad, Phi, alpha_1): the seed's, or a warm start
+    from the gait library (``amphibot compare --warm-start``)."""
 
     @property
     def key(self) -> str:
@@ -99,7 +102,8 @@ class Unit:
         if self.kind == "grid":
             return f"{self.label}/grid/{self.amplitude_deg!r}/{self.phase_lag!r}"
         tuned = "".join(f"/{name}={value!r}" for name, value in self.settings)
-        return f"{self.label}/{self.optimizer}{tuned}/run{self.run}"
+        warm = "" if self.start_center == SEED_START else "/from=" + ",".join(f"{c!r}" for c in self.start_center)
+        return f"{self.label}/{self.optimizer}{tuned}{warm}/run{self.run}"
 
     @property
     def cost(self) -> float:
@@ -143,7 +147,7 @@ def _run(unit: Unit) -> dict:
     run_id = f"{unit.label}-{unit.optimizer}{tuned}-run{unit.run}"
     # The optimizer's own randomness (where it has any) is seeded like the tracker's noise.
     extra = (("seed", unit.seed),) if unit.optimizer in SEEDED_OPTIMIZERS else ()
-    start = start_point(unit.run, unit.seed, unit.start_spread)
+    start = start_point(unit.run, unit.seed, unit.start_spread, unit.start_center)
     request = Request(world=unit.world, frequency_hz=unit.frequency_hz, optimizer=unit.optimizer,
                       protocol=unit.protocol, budget=unit.budget, run_id=run_id, start=start,
                       extra_settings=extra + unit.settings)

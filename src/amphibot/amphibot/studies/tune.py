@@ -3,7 +3,8 @@
 The reproduction (``amphibot reproduce``) and the comparison (``amphibot compare``) judge
 the optimizers at the seed's two frequencies, 0.4 and 1.0 Hz. Settings tuned on those
 conditions would be fitted to the exam. This command tunes on the same five experiments at
-**0.7 Hz** (:data:`TUNING_FREQUENCY_HZ`, between the two and never judged): simulated crawl on
+frequencies the studies never judge (``--frequencies``, default :data:`TUNING_FREQUENCIES_HZ`,
+between the two; 0.4 and 1.0 Hz are refused): simulated crawl on
 flat ground and up and down the 15 deg slopes (``simulation`` protocol, ``sim`` preset), the
 real-robot crawl (``online``) and swim (``swim``) on the ``real`` preset, each with the
 seed's grid as its landscape (noise-free, never read by an optimizer: only by the score).
@@ -30,8 +31,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from amphibot.argtypes import bounded
+from amphibot.argtypes import bounded, numbers
 from amphibot.studies.compare import best_so_far, evals_to_reach
+from amphibot.studies.conditions import FREQUENCIES_HZ
 from amphibot.studies.reproduce import (
     DEFAULT_BUDGET,
     DEFAULT_NOISE_STD_M,
@@ -42,8 +44,8 @@ from amphibot.studies.workers import add_worker_arguments, measure_study
 from optimizer_node.optimizers import make_optimizer
 from optimizer_node.space import START_SPREAD
 
-TUNING_FREQUENCY_HZ = 0.7
-"""The CPG frequency the tuning runs at [Hz]: between the seed's 0.4 and 1.0 Hz, which judge the optimizers."""
+TUNING_FREQUENCIES_HZ: tuple[float, ...] = (0.7,)
+"""The CPG frequencies the tuning runs at [Hz]: between the seed's 0.4 and 1.0 Hz, which judge the optimizers."""
 
 TUNING_CONDITIONS: tuple[tuple[str, str, str], ...] = (
     ("flat", "simulation", "sim"),
@@ -123,25 +125,44 @@ def _text(candidate: dict[str, Any]) -> str:
     return ",".join(f"{k}={v}" for k, v in candidate.items()) or "(defaults)"
 
 
-def _label(world: str, protocol: str) -> str:
-    return f"tune_{world}_{protocol}"
+def _label(world: str, protocol: str, frequency_hz: float) -> str:
+    return f"tune_{world}_{protocol}_{frequency_hz:g}Hz"
+
+
+def labels(frequencies_hz: tuple[float, ...]) -> list[str]:
+    """Every tuning condition's label at every tuning frequency, in table order."""
+    return [_label(w, p, f) for f in frequencies_hz for w, p, _ in TUNING_CONDITIONS]
+
+
+def tuning_frequencies(text: str) -> tuple[float, ...]:
+    """``--frequencies``: comma-separated CPG frequencies [Hz] strictly between the judged 0.4 and 1.0 Hz."""
+    lo, hi = min(FREQUENCIES_HZ), max(FREQUENCIES_HZ)
+    values = numbers("--frequencies", lo, hi, " Hz")(text)
+    judged = [f for f in values if any(abs(f - j) < 1e-9 for j in FREQUENCIES_HZ)]
+    if judged:
+        raise argparse.ArgumentTypeError(f"--frequencies {text!r}: {', '.join(f'{f:g}' for f in judged)} Hz is "
+                                         f"judged by the studies; tune strictly between {lo:g} and {hi:g} Hz")
+    return tuple(dict.fromkeys(values))
 
 
 def plan(optimizer: str, candidates: list[dict[str, Any]], runs: int, budget: int, noise_std_m: float,
-         start_spread: float, store_dir: Path) -> list[Unit]:
-    """The grids of the tuning conditions and every candidate's runs, longest first."""
+         start_spread: float, store_dir: Path,
+         frequencies_hz: tuple[float, ...] = TUNING_FREQUENCIES_HZ) -> list[Unit]:
+    """The grids of the tuning conditions at every tuning frequency and every candidate's runs, longest first."""
     units: list[Unit] = []
-    for world, protocol, preset in TUNING_CONDITIONS:
-        label = _label(world, protocol)
-        units += grid_units(label, world, TUNING_FREQUENCY_HZ, protocol, preset=preset)
-        units += [Unit(label, world, TUNING_FREQUENCY_HZ, protocol, "run", optimizer=optimizer, run=k,
-                       noise_std_m=noise_std_m, seed=k, budget=budget, store_dir=str(store_dir), preset=preset,
-                       start_spread=start_spread, settings=tuple(c.items()))
-                  for c in candidates for k in range(runs)]
+    for frequency_hz in frequencies_hz:
+        for world, protocol, preset in TUNING_CONDITIONS:
+            label = _label(world, protocol, frequency_hz)
+            units += grid_units(label, world, frequency_hz, protocol, preset=preset)
+            units += [Unit(label, world, frequency_hz, protocol, "run", optimizer=optimizer, run=k,
+                           noise_std_m=noise_std_m, seed=k, budget=budget, store_dir=str(store_dir), preset=preset,
+                           start_spread=start_spread, settings=tuple(c.items()))
+                      for c in candidates for k in range(runs)]
     return sorted(units, key=lambda u: -u.cost)
 
 
-def score(optimizer: str, candidates: list[dict[str, Any]], results: list[dict]) -> dict[str, Any]:
+def score(optimizer: str, candidates: list[dict[str, Any]], results: list[dict],
+          frequencies_hz: tuple[float, ...] = TUNING_FREQUENCIES_HZ) -> dict[str, Any]:
     """Per candidate and tuning condition: median evaluations, median run's best / grid maximum, evaluations to 95 %
     (median); the chosen candidate (see the module docstring)."""
     grid_max: dict[str, float] = {}
@@ -153,8 +174,7 @@ def score(optimizer: str, candidates: list[dict[str, Any]], results: list[dict])
         settings = [[k, v] for k, v in candidate.items()]
         mine = [r for r in results if r["kind"] == "run" and r.get("settings", []) == settings]
         per_condition = {}
-        for world, protocol, _ in TUNING_CONDITIONS:
-            label = _label(world, protocol)
+        for label in labels(frequencies_hz):
             runs = [r for r in mine if r["condition"] == label]
             top = grid_max.get(label)
             if not runs or top is None or top <= 0:
@@ -183,7 +203,7 @@ def score(optimizer: str, candidates: list[dict[str, Any]], results: list[dict])
     # budget) is told apart by how soon it reached 95 %.
     chosen = min(qualified, key=lambda r: (r["median_evaluations"], _never_last(r["median_evals_to_95"]),
                                            -r["worst_median_fraction"]), default=None)
-    return {"optimizer": optimizer, "frequency_hz": TUNING_FREQUENCY_HZ, "keep_fraction": KEEP_FRACTION,
+    return {"optimizer": optimizer, "frequencies_hz": list(frequencies_hz), "keep_fraction": KEEP_FRACTION,
             "candidates": rows, "chosen": None if chosen is None else chosen["settings"]}
 
 
@@ -193,16 +213,18 @@ def _never_last(n: float | None) -> float:
 
 def markdown(summary: dict[str, Any]) -> str:
     """The tuning table: one row per candidate, one column per tuning condition."""
-    labels = [_label(w, p) for w, p, _ in TUNING_CONDITIONS]
-    head = ["candidate", "median evaluations", "median evaluations to 95 %", *[f"{lab[5:]}: best/grid, evals" for lab in labels], "qualifies"]
-    lines = [f"# Tuning {summary['optimizer']} at {summary['frequency_hz']:g} Hz", "",
+    columns = labels(tuple(summary["frequencies_hz"]))
+    head = ["candidate", "median evaluations", "median evaluations to 95 %",
+            *[f"{lab[5:]}: best/grid, evals" for lab in columns], "qualifies"]
+    at = " and ".join(f"{f:g}" for f in summary["frequencies_hz"])
+    lines = [f"# Tuning {summary['optimizer']} at {at} Hz", "",
              f"Each candidate's runs on the tuning conditions (never judged: the studies run at 0.4 and 1.0 Hz); "
              f"qualifies = the median run reaches {summary['keep_fraction']:.0%} of the grid maximum everywhere. "
              f"Chosen: **{_text(summary['chosen']) if summary['chosen'] is not None else 'none qualifies'}**.", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in summary["candidates"]:
         cells = []
-        for lab in labels:
+        for lab in columns:
             c = row["conditions"].get(lab)
             cells.append("–" if c is None else f"{c['median_fraction']:.3f}, {c['median_evaluations']:g}")
         med = row["median_evaluations"]
@@ -218,6 +240,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--optimizer", default="powell", help="the optimizer to tune (default powell)")
     p.add_argument("--candidates", default=None, metavar="NAME=V,...;...",
                    help="the settings to try, ';' between candidates (default: the optimizer's own list)")
+    p.add_argument("--frequencies", type=tuning_frequencies, default=TUNING_FREQUENCIES_HZ, metavar="HZ,...",
+                   help="CPG frequencies to tune at [Hz], strictly between the judged 0.4 and 1.0 (default "
+                        + ",".join(f"{f:g}" for f in TUNING_FREQUENCIES_HZ) + ")")
     p.add_argument("--runs", type=bounded("--runs", 1, 100, integer=True), default=5,
                    help="runs per candidate and tuning condition, 1..100")
     p.add_argument("--budget", type=bounded("--budget", 1, 100, integer=True), default=DEFAULT_BUDGET,
@@ -235,14 +260,16 @@ def run_tune(args: argparse.Namespace) -> int:
     """Run every candidate on the tuning conditions and write the table (see the module docstring)."""
     candidates = candidate_list(args.optimizer, args.candidates)
     out = Path(args.out or time.strftime(f"runs/tune-%Y%m%d-%H%M%S-{args.optimizer}"))
-    units = plan(args.optimizer, candidates, args.runs, args.budget, args.noise, args.start_spread, out / "stores")
-    settings = {"--optimizer": args.optimizer, "--candidates": [_text(c) for c in candidates], "--runs": args.runs,
+    units = plan(args.optimizer, candidates, args.runs, args.budget, args.noise, args.start_spread, out / "stores",
+                 args.frequencies)
+    settings = {"--optimizer": args.optimizer, "--candidates": [_text(c) for c in candidates],
+                "--frequencies": list(args.frequencies), "--runs": args.runs,
                 "--budget": args.budget, "--noise": args.noise, "--start-spread": args.start_spread}
     jobs = args.jobs or os.cpu_count() or 1
     t0 = time.monotonic()
     results = measure_study(out, "tune", settings, units, jobs, args.scheduler, args.scheduler_timeout,
                             f"tune {args.optimizer}: {len(candidates)} candidates")
-    summary = {**score(args.optimizer, candidates, results), "runs": args.runs, "budget": args.budget,
+    summary = {**score(args.optimizer, candidates, results, args.frequencies), "runs": args.runs, "budget": args.budget,
                "wall_s": time.monotonic() - t0, "out": str(out.resolve())}
     (out / "tune.json").write_text(json.dumps(summary, indent=1) + "\n")
     (out / "tune.md").write_text(markdown(summary))
