@@ -175,6 +175,14 @@ def test_compare_warm_starts_from_the_library_without_the_condition_under_test(t
     first = runs[0]["rows"][0]
     assert (first["amplitude_rad"], first["phase_lag"], first["amplitude_gain"]) == pytest.approx(center)
     assert "warm start A = 12.0 deg" in (out / "compare.md").read_text()
+    # the physics floor: every unit's sim time in 1 ms steps, at bare MuJoCo's cost measured in the same command
+    results = read_units(out / "units.jsonl")[0]
+    assert summary["physics_steps"] == sum(round(r["sim_s"] / 0.001) for r in results) >= 3 * 30_000
+    assert 1.0 < summary["bare_step_us"]["slope_down/sim"] < 1000.0
+    assert summary["physics_floor_s"] == pytest.approx(summary["physics_steps"] * summary["bare_step_us"]["slope_down/sim"]
+                                                       * 1e-6 / summary["physics_cores"])
+    assert summary["wall_vs_physics_floor"] == pytest.approx(summary["wall_s"] / summary["physics_floor_s"])
+    assert summary["wall_vs_physics_floor"] > 1.0
     water = subprocess.run([sys.executable, "-m", "amphibot.cli", "compare", "--world", "water", "--warm-start",
                             str(library), "--out", str(tmp_path / "never")], capture_output=True, text=True)
     assert water.returncode == 2 and "no library gait of world 'water' under protocol 'swim'" in water.stderr

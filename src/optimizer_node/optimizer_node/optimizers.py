@@ -50,6 +50,10 @@ SEEDED_OPTIMIZERS: tuple[str, ...] = _with_setting("seed")
 STARTED_OPTIMIZERS: tuple[str, ...] = _with_setting("x0")
 """Optimizers that start from a point ``x0`` (the seed's centre point by default)."""
 
+ITERATING_OPTIMIZERS: tuple[str, ...] = tuple(n for n, (_, cls) in _REGISTRY.items()
+                                              if isinstance(getattr(cls, "iterations", None), property))
+"""Optimizers that count their iterations (``optimizer.iterations``; the seed reports Powell's)."""
+
 
 def make_optimizer(name: str, **settings: Any) -> AskTellOptimizer:
     """A fresh optimizer ``name`` with ``settings``.

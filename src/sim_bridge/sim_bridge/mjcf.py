@@ -22,6 +22,8 @@ from sim_bridge.robot import (
     wheel_actuator_names,
 )
 
+PHYSICS_DT_S = 0.001
+"""MuJoCo's time step [s] by default: ten physics steps per 10 ms control tick."""
 LED_GEOM = "led"
 FLOOR_GEOM = "floor"
 CAMERA_ASPECT = 4.0 / 3.0
@@ -293,7 +295,7 @@ def _world_geoms_xml(world: World, visuals: bool = True) -> str:
     return "\n".join(out)
 
 
-def build_mjcf(spec: RobotSpec, world: World, physics_dt_s: float = 0.001, visuals: bool = True) -> str:
+def build_mjcf(spec: RobotSpec, world: World, physics_dt_s: float = PHYSICS_DT_S, visuals: bool = True) -> str:
     """MJCF text of AmphiBot II in ``world``.
 
     Contents: the robot (module docstring), straight, its head at the world's

@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 from lab_core.robot import JOINT_NAMES, LED_SITE, N_ELEMENTS, N_JOINTS, START_KEY
 from lab_core.worlds import World, get_world
 from sim_bridge.friction import WheelFriction
-from sim_bridge.mjcf import build_mjcf, has_viscous_wheels, root_joint_values, wheel_regularization_m_s
+from sim_bridge.mjcf import PHYSICS_DT_S, build_mjcf, has_viscous_wheels, root_joint_values, wheel_regularization_m_s
 from sim_bridge.robot import BODY_NAMES, ROOT_JOINT_NAMES, RobotSpec, viscous_actuator_names
 
 # MuJoCo switches a body whose geoms all have geom_fluid[0] == 0 from the
@@ -99,7 +99,7 @@ class Simulation:
         self,
         world: str | World,
         spec: RobotSpec | None = None,
-        physics_dt_s: float = 0.001,
+        physics_dt_s: float = PHYSICS_DT_S,
         control_period_s: float = 0.01,
         visuals: bool = True,
     ) -> None:
@@ -429,7 +429,7 @@ def bare_mujoco_steps_per_s(
     world: str | World,
     sim_seconds: float = 2.0,
     spec: RobotSpec | None = None,
-    physics_dt_s: float = 0.001,
+    physics_dt_s: float = PHYSICS_DT_S,
     control_period_s: float = 0.01,
     visuals: bool = True,
 ) -> float:
@@ -457,7 +457,7 @@ def simulation_steps_per_s(
     world: str | World,
     sim_seconds: float = 2.0,
     spec: RobotSpec | None = None,
-    physics_dt_s: float = 0.001,
+    physics_dt_s: float = PHYSICS_DT_S,
     control_period_s: float = 0.01,
     visuals: bool = True,
 ) -> float:

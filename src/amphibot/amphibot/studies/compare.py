@@ -36,6 +36,7 @@ import time
 from pathlib import Path
 
 from amphibot.argtypes import add_preset_argument, bounded, frequency, refuse_amphibot_flags, run_robots_own
+from amphibot.studies.floor import FLOOR_KEYS, physics_floor
 from amphibot.studies.reproduce import (
     DEFAULT_BUDGET,
     Unit,
@@ -209,10 +210,13 @@ def compare_amphibot(args: argparse.Namespace) -> int:
     if warm is not None:  # (nor one from before warm starts)
         settings["--warm-start"] = {"library": str(Path(args.warm_start).resolve()), "start": list(center)}
     t0 = time.monotonic()
+    measured: set[str] = set()
     results = measure_study(out, "compare", settings, units, jobs, args.scheduler, args.scheduler_timeout,
-                            f"compare on {label} ({protocol})")
+                            f"compare on {label} ({protocol})", measured)
+    wall_s = time.monotonic() - t0
     meta = {"world": args.world, "frequency_hz": args.frequency, "preset": args.preset, "protocol": protocol, "seeds": args.seeds,
-            "budget": args.budget, "noise_std_m": args.noise, "start_spread": args.start_spread, "wall_s": time.monotonic() - t0,
+            "budget": args.budget, "noise_std_m": args.noise, "start_spread": args.start_spread, "wall_s": wall_s,
+            **physics_floor(units, results, jobs, wall_s, measured),
             "grid_cells": sum(u.kind == "grid" for u in units),
             "start": {"point": list(center), "from": "seed" if warm is None else warm.describe()}}
     return _finish(out, optimizers, results, meta, args.json)
@@ -228,7 +232,7 @@ def _rebuild(folder: Path, as_json: bool) -> int:
         raise ValueError(f"--rebuild {folder}: units.jsonl and compare.json must both be there")
     results, _ = read_units(log)
     keys = ("world", "frequency_hz", "preset", "protocol", "seeds", "budget", "noise_std_m", "start_spread", "wall_s",
-            "grid_cells", "start")
+            "grid_cells", "start", *FLOOR_KEYS)
     meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in keys}
     optimizers = list(dict.fromkeys(r["optimizer"] for r in results if r["kind"] == "run"))
     return _finish(folder, optimizers, results, meta, as_json)
@@ -246,7 +250,10 @@ def _finish(out: Path, optimizers: list[str], results: list[dict], meta: dict, a
         print(json.dumps(summary, allow_nan=False))
     else:
         print(_markdown_table(summary))
-        print(f"\n{len(results)} units in {summary['wall_s']:.0f} s wall; folder {out}")
+        floor = summary.get("physics_floor_s")
+        print(f"\n{len(results)} units in {summary['wall_s']:.0f} s wall"
+              + (f" ({summary['wall_vs_physics_floor']:.2f} x the physics floor of {floor:.0f} s on "
+                 f"{summary['physics_cores']} cores)" if floor else "") + f"; folder {out}")
     return 0
 
 

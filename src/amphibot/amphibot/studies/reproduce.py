@@ -47,6 +47,7 @@ from typing import Any
 
 from amphibot.argtypes import bounded, numbers, preset_name, refuse_amphibot_flags, run_robots_own, seed
 from amphibot.studies.conditions import CONDITIONS, get_conditions
+from amphibot.studies.floor import FLOOR_KEYS, physics_floor
 from amphibot.studies.study_folder import read_units
 from amphibot.studies.sweep import GRID_AMPLITUDES_DEG, GRID_PHASE_LAGS
 from amphibot.studies.workers import add_worker_arguments, open_workers_and_study
@@ -139,7 +140,7 @@ def _run(unit: Unit) -> dict:
     from amphibot.report import rows_from_store, summary
     from optimizer_node.campaign import Request
     from optimizer_node.driver import resume_optimizer
-    from optimizer_node.optimizers import SEEDED_OPTIMIZERS, STARTED_OPTIMIZERS
+    from optimizer_node.optimizers import ITERATING_OPTIMIZERS, SEEDED_OPTIMIZERS, STARTED_OPTIMIZERS
     from optimizer_node.space import start_point
     from optimizer_node.store import RunStore
 
@@ -154,6 +155,9 @@ def _run(unit: Unit) -> dict:
     store_path = Path(unit.store_dir) / f"{run_id}.sqlite"
     for stale in store_path.parent.glob(store_path.name + "*"):
         stale.unlink()  # a run cut short by a kill starts again: same seeds, same numbers
+    # Only Powell counts iterations (the seed reports them); the in-process run's optimizer is read as it ended,
+    # the graph's is replayed from its store (a replay refits a surrogate: never for an optimizer without them).
+    iterations: int | None = None
     if unit.mode == "lockstep":
         from amphibot.optimize import optimize_graph
 
@@ -163,12 +167,14 @@ def _run(unit: Unit) -> dict:
         from amphibot.inprocess import optimize_inprocess
 
         with RunStore(store_path) as store:
-            optimize_inprocess(store, request, noise_std_m=unit.noise_std_m, seed=unit.seed,
-                               spec=preset_spec(unit.preset))
+            outcome = optimize_inprocess(store, request, noise_std_m=unit.noise_std_m, seed=unit.seed,
+                                         spec=preset_spec(unit.preset))
+        iterations = getattr(outcome.driver.optimizer, "iterations", None)
     with RunStore(store_path) as store:
         info = store.run(run_id)
         rows = rows_from_store(store, run_id)
-        iterations = getattr(resume_optimizer(store, run_id), "iterations", None)
+        if unit.mode == "lockstep" and unit.optimizer in ITERATING_OPTIMIZERS:
+            iterations = resume_optimizer(store, run_id).iterations  # type: ignore[attr-defined]
     out = summary(rows, status=info.status.name, message=info.message)
     return {"condition": unit.label, "kind": "run", "preset": unit.preset, "optimizer": unit.optimizer, "run": unit.run,
             "seed": unit.seed,
@@ -322,6 +328,7 @@ def run_seed000(args: argparse.Namespace) -> int:
         store_dir.mkdir(exist_ok=True)
         pooled = [u for u in todo if u.kind == "grid" or args.mode == "inprocess"]
         graphed = [replace(u, mode="lockstep") for u in todo if u not in pooled]
+        measured = {u.key for u in todo}
         with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
                       TextColumn("{task.fields[last]}"), TimeElapsedColumn(), console=console) as bar:
             task = bar.add_task(f"reproduce: {len(conditions)} conditions", total=len(units),
@@ -333,7 +340,8 @@ def run_seed000(args: argparse.Namespace) -> int:
     wall_s = time.monotonic() - t0
     summary = write_report(out, conditions, results, {
         "wall_s": wall_s, "jobs": jobs, "scheduler": args.scheduler or "process pool", "mode": args.mode,
-        "runs": args.runs, "budget": args.budget, "noise_std_m": args.noise, "seed": args.seed})
+        "runs": args.runs, "budget": args.budget, "noise_std_m": args.noise, "seed": args.seed,
+        **physics_floor(units, results, jobs, wall_s, measured)})
     return _finish(summary, args.readme, args.json, len(results), out, study.resumed)
 
 
@@ -352,6 +360,7 @@ def _rebuild(folder: Path, conditions: list, readme: str | None, as_json: bool) 
     meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in meta_keys} if previous.is_file() else {}
     if set(meta) != set(meta_keys):
         raise ValueError(f"--rebuild {folder}: summary.json is missing or lacks {sorted(set(meta_keys) - set(meta))}")
+    meta.update({k: v for k, v in json.loads(previous.read_text()).items() if k in FLOOR_KEYS})  # (newer studies)
     present = {r["condition"] for r in results}
     summary = write_report(folder, [c for c in conditions if c.name in present], results, meta)
     return _finish(summary, readme, as_json, len(results), folder)
@@ -370,7 +379,10 @@ def _finish(summary: dict, readme: str | None, as_json: bool, units: int, out: P
         for c in summary["conditions"]:
             print(_condition_line(c))
         earlier = f" ({resumed} of them from an earlier command's units.jsonl)" if resumed else ""
-        print(f"{units} units{earlier} in {wall_s:.0f} s wall; report {out / 'report.md'}")
+        floor = summary.get("physics_floor_s")
+        versus = (f" ({summary['wall_vs_physics_floor']:.2f} x the physics floor of {floor:.0f} s on "
+                  f"{summary['physics_cores']} cores)") if floor else ""
+        print(f"{units} units{earlier} in {wall_s:.0f} s wall{versus}; report {out / 'report.md'}")
     return 0 if all(r["status"] != "FAILED" for c in summary["conditions"] for r in c["runs"]) else 1
 
 

@@ -46,7 +46,7 @@ def evaluate_cell(world: str, frequency_hz: float, protocol: str | None, amplitu
     speed = valid[0].speed_mps if valid else None
     return {"amplitude_deg": amplitude_deg, "phase_lag": phase_lag, "amplitude_gain": gain,
             "speed_mps": speed, "speed_blps": None if speed is None else speed / BODY_LENGTH_M,
-            "voided": len(rows) - len(valid)}
+            "voided": len(rows) - len(valid), "sim_s": outcome.sim_s}
 
 
 def run_sweep(args: argparse.Namespace) -> int:

@@ -142,9 +142,10 @@ def open_workers_and_study(out: Path, command: str, settings: dict, units: list[
 
 
 def measure_study(out: Path, command: str, settings: dict, units: list[Unit], jobs: int, scheduler: str | None,
-                  scheduler_timeout_s: float, description: str) -> list[dict]:
+                  scheduler_timeout_s: float, description: str, measured: set[str] | None = None) -> list[dict]:
     """Every unit of a study folder (``open_workers_and_study``: resumed where it stopped) with a progress bar on
-    stderr; returns the results of ``units`` in their order (``amphibot compare`` and ``tune``)."""
+    stderr; returns the results of ``units`` in their order (``amphibot compare`` and ``tune``). ``measured``, when
+    given, receives the keys of the units this call measured (not those resumed from the folder)."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -152,6 +153,8 @@ def measure_study(out: Path, command: str, settings: dict, units: list[Unit], jo
     with open_workers_and_study(out, command, settings, units, jobs, scheduler, scheduler_timeout_s,
                                 console) as (workers, study, todo):
         (out / "stores").mkdir(exist_ok=True)
+        if measured is not None:
+            measured.update(u.key for u in todo)
         with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                       console=console) as bar:
             task = bar.add_task(description, total=len(units), completed=study.resumed)
