@@ -22,6 +22,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from amphibot.evaluation_cache import EvaluationCache, Segment, evaluation_key
 from cpg_node.mcu import HeadMcu
 from cpg_node.oscillators import OscillatorConfig
 from lab_core.gait import OPERATOR_GAIT, GaitParams
@@ -30,7 +31,15 @@ from lab_core.lockstep import TRACKER, Batch, CpgGate, Participant, SetpointBuff
 from lab_core.robot import NS_PER_S, TICK_NS, TRACKER_RATE_HZ
 from lab_core.worlds import get_world
 from optimizer_node.campaign import Request, gait_of, in_arena, open_driver, point_of
-from optimizer_node.driver import EvaluationDriver, Finished, Progress, Report, Reposition, SendGait
+from optimizer_node.driver import (
+    EvaluationDriver,
+    Finished,
+    Progress,
+    Report,
+    Reposition,
+    SendGait,
+    frame_pattern_ticks,
+)
 from optimizer_node.store import RunStore
 from sim_bridge.robot import RobotSpec
 from sim_bridge.sim import Simulation
@@ -52,6 +61,12 @@ class InProcessLab:
         # Nobody renders this sim: the model without visual-only geoms (same dynamics, cheaper steps).
         self.sim = Simulation(w, spec or RobotSpec(), physics_dt_s=physics_dt_s, visuals=False)
         self.mcu = HeadMcu(gait, integrator, oscillator)  # type: ignore[arg-type]
+        self.world_name, self.spec, self.physics_dt_s = world, spec or RobotSpec(), physics_dt_s
+        self.integrator, self.oscillator = integrator, oscillator
+        self._record: Segment | None = None  # the evaluation whose frames go to the cache
+        self._replay: Segment | None = None  # the evaluation replayed from it (no physics)
+        self._replayed = 0
+        self._last_frame_tick = -1
         bounds = None if follow else w.arena
         self.tracker = HeadTracker(frame_rate_hz, noise_std_m, seed, bounds)
         # In one process the reaction (step 3) is done before step 4 starts: the tracker is the
@@ -119,13 +134,50 @@ class InProcessLab:
             self.gate.sent(batch)
             self.buffer.receive(batch, k)
             row = self.buffer.pop(k)
-        self.sim.step(row)  # step 5
+        if self._replay is None:
+            self.sim.step(row)  # step 5
+        else:
+            self.sim.skip_tick()  # step 5 of a replayed evaluation: the cache holds what the physics would give
         return obs
+
+    def begin_evaluation(self, key: str, cache: EvaluationCache) -> None:
+        """A full-reset evaluation starts at this tick: replay it from ``cache`` if it holds ``key``, else record it."""
+        frames = cache.get(key)
+        if frames is None:
+            self._record, self._replay = Segment(key, self.sim.tick), None
+        else:
+            self._record, self._replay, self._replayed = None, Segment(key, self.sim.tick, frames.tolist()), 0
+
+    def end_evaluation(self, cache: EvaluationCache) -> None:
+        """The evaluation begun last is over: the next one is placed at this tick; a recorded one goes to ``cache``."""
+        if self._record is not None:
+            cache.put(self._record.key, self._record.frames)
+        self._record = self._replay = None
+
+    def finish_evaluation(self, cache: EvaluationCache, pattern_ticks: int) -> None:
+        """The run ended at the outcome of the evaluation begun last. A recorded one runs on, nobody watching, to the
+        frame where the driver would have placed the next (the first tick at or after the outcome's frame that
+        is a multiple of ``pattern_ticks``), so that its entry holds what any later place of it replays."""
+        if self._record is not None:
+            target = -(-self._last_frame_tick // pattern_ticks) * pattern_ticks
+            while self._last_frame_tick < target:
+                self.step(None)
+        self.end_evaluation(cache)
 
     def _frame(self, k: int) -> Observation | None:
         """Step 2: the tracker's frame of tick ``k`` if one is due, acknowledged with the next frame tick."""
-        x, y, _ = self.sim.led_position()
-        obs = self.tracker.sample(k * TICK_NS / NS_PER_S, float(x), float(y))
+        t_s = k * TICK_NS / NS_PER_S
+        if not self.tracker.due(t_s):
+            return None
+        self._last_frame_tick = k
+        if self._replay is not None:
+            x, y = self._replay.position(self._replayed, k)
+            self._replayed += 1
+        else:
+            x, y, _ = self.sim.led_position()
+            if self._record is not None:
+                self._record.frames.append((float(k - self._record.start_tick), float(x), float(y)))
+        obs = self.tracker.observe(t_s, float(x), float(y))
         if obs is not None:
             clock = self.tracker.clock
             ack = self._tracker_side.handled(k, clock.first_tick_of_frame(clock.last_index + 1, TICK_NS))
@@ -150,7 +202,7 @@ class InProcessOutcome:
 def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float = 0.0, seed: int = 0,
                        on_progress: Callable[[Progress], None] | None = None,
                        max_sim_s: float = 3600.0, link: RadioLink | None = None,
-                       spec: RobotSpec | None = None) -> InProcessOutcome:
+                       spec: RobotSpec | None = None, cache: EvaluationCache | None = None) -> InProcessOutcome:
     """One whole optimization run in process: the optimizer node's logic on the lab loop.
 
     Starts at tick 0 like a lockstep graph whose optimizer holds the sim while idle. The
@@ -158,10 +210,14 @@ def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float 
     the driver at the next frame, before its observation, as they do in the graph. ``link``: the radio
     between the optimizer and the MCU (none: a perfect one), decided as in the lockstep graph.
     ``spec``: the robot's physical parameters (a preset's; None: the ``sim`` preset's, the defaults).
+    ``cache``: replay full-reset evaluations computed before (:mod:`amphibot.evaluation_cache`; the same numbers).
     """
     driver = open_driver(store, request)
     lab = InProcessLab(request.world, noise_std_m=noise_std_m, seed=seed, follow=not driver.protocol.voids, spec=spec,
                        link=link)
+    if cache is not None and not (driver.protocol.full_reset and link is None
+                                  and get_world(request.world).friction_change is None):
+        cache = None  # the evaluation depends on more than its gait (see amphibot.evaluation_cache)
     reports: list[tuple[int, object, bool]] = []
     lab.mcu.on_apply = lambda tick_ns, gait, restart: reports.append((tick_ns, gait, restart))
 
@@ -170,10 +226,15 @@ def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float 
         while queue:
             command = queue.pop(0)
             if isinstance(command, Reposition):
+                if cache is not None:
+                    lab.end_evaluation(cache)
                 queue = driver.on_repositioned(lab.reposition()) + queue
             elif isinstance(command, SendGait):
                 tick = None if command.apply_at_s is None else round(command.apply_at_s * NS_PER_S) // TICK_NS
-                lab.send_gait_by_radio(gait_of(command.x, request.frequency_hz), tick, command.restart)
+                gait = gait_of(command.x, request.frequency_hz)
+                if cache is not None and command.restart and tick == lab.tick:
+                    lab.begin_evaluation(_key(lab, driver, gait), cache)
+                lab.send_gait_by_radio(gait, tick, command.restart)
             elif isinstance(command, Report):
                 if on_progress is not None:
                     on_progress(command.progress)
@@ -205,4 +266,15 @@ def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float 
         if lab.tick > max_ticks:
             raise RuntimeError(f"optimization did not finish within {max_sim_s} s of sim time")
         lab.step(react)
-    return InProcessOutcome(driver, finished, lab.time_s)
+    sim_s = lab.time_s
+    if cache is not None:
+        lab.finish_evaluation(cache, frame_pattern_ticks(lab.tracker.clock.rate_hz))
+    return InProcessOutcome(driver, finished, sim_s)
+
+
+def _key(lab: InProcessLab, driver: EvaluationDriver, gait: GaitParams) -> str:
+    """The evaluation cache's key of the full-reset evaluation of ``gait`` starting at the lab's tick."""
+    return evaluation_key(world=lab.world_name, spec=lab.spec, physics_dt_s=lab.physics_dt_s,
+                          protocol=driver.protocol.name, protocol_settings=driver.protocol.settings(), gait=gait,
+                          integrator=lab.integrator, oscillator=repr(lab.oscillator),
+                          frame_rate_hz=lab.tracker.clock.rate_hz, start_tick=lab.tick)

@@ -43,6 +43,8 @@ from amphibot.studies.reproduce import (
     add_grid_arguments,
     add_study_arguments,
     grid_units,
+    replayed_evaluations,
+    with_cache,
 )
 from amphibot.studies.study_folder import read_units
 from amphibot.studies.workers import add_worker_arguments, measure_study
@@ -200,7 +202,7 @@ def compare_amphibot(args: argparse.Namespace) -> int:
              budget=args.budget, store_dir=str(stores), preset=args.preset, start_spread=args.start_spread,
              start_center=center)
         for o in optimizers for k in range(args.seeds)]
-    units.sort(key=lambda u: -u.cost)
+    units = with_cache(sorted(units, key=lambda u: -u.cost), args)
     settings = {"--world": args.world, "--frequency": args.frequency, "--optimizers": ",".join(optimizers),
                 "--seeds": args.seeds, "--budget": args.budget, "--noise": args.noise,
                 "--start-spread": args.start_spread, "--protocol": protocol,
@@ -217,6 +219,8 @@ def compare_amphibot(args: argparse.Namespace) -> int:
     meta = {"world": args.world, "frequency_hz": args.frequency, "preset": args.preset, "protocol": protocol, "seeds": args.seeds,
             "budget": args.budget, "noise_std_m": args.noise, "start_spread": args.start_spread, "wall_s": wall_s,
             **physics_floor(units, results, jobs, wall_s, measured),
+            "cache": None if args.no_cache else str(Path(args.cache).resolve()),
+            "replayed_evaluations": replayed_evaluations(results, measured),
             "grid_cells": sum(u.kind == "grid" for u in units),
             "start": {"point": list(center), "from": "seed" if warm is None else warm.describe()}}
     return _finish(out, optimizers, results, meta, args.json)
@@ -232,7 +236,7 @@ def _rebuild(folder: Path, as_json: bool) -> int:
         raise ValueError(f"--rebuild {folder}: units.jsonl and compare.json must both be there")
     results, _ = read_units(log)
     keys = ("world", "frequency_hz", "preset", "protocol", "seeds", "budget", "noise_std_m", "start_spread", "wall_s",
-            "grid_cells", "start", *FLOOR_KEYS)
+            "grid_cells", "start", *FLOOR_KEYS, "cache", "replayed_evaluations")
     meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in keys}
     optimizers = list(dict.fromkeys(r["optimizer"] for r in results if r["kind"] == "run"))
     return _finish(folder, optimizers, results, meta, as_json)

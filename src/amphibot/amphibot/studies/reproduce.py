@@ -43,7 +43,7 @@ import time
 from dataclasses import asdict, dataclass, replace
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from amphibot.argtypes import bounded, numbers, preset_name, refuse_amphibot_flags, run_robots_own, seed
 from amphibot.studies.conditions import CONDITIONS, get_conditions
@@ -56,6 +56,9 @@ from optimizer_node.campaign import MAX_BUDGET
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, START_SPREAD
 from sim_bridge.presets import load_preset
 from sim_bridge.robot import RobotSpec
+
+if TYPE_CHECKING:
+    from amphibot.evaluation_cache import EvaluationCache
 
 DEFAULT_NOISE_STD_M = 0.01
 """Default tracker noise per axis [m] (see the module docstring)."""
@@ -93,6 +96,9 @@ class Unit:
     (``optimizer_node.space.start_point`` with ``seed``)."""
     settings: tuple[tuple[str, Any], ...] = ()
     """Optimizer settings over its defaults, as (name, value) pairs (e.g. ``amphibot tune``'s candidates)."""
+    cache_dir: str | None = None
+    """The evaluation cache's directory (``amphibot.evaluation_cache``), None: none. Not in :attr:`key`: the cache
+    changes no number."""
     start_center: tuple[float, ...] = SEED_START
     """The point run 0 starts at and the others are drawn around (A rad, Phi, alpha_1): the seed's, or a warm start
     from the gait library (``amphibot compare --warm-start``)."""
@@ -125,9 +131,19 @@ def run_unit(unit: Unit) -> dict:
 def _grid_cell(unit: Unit) -> dict:
     from amphibot.studies.sweep import evaluate_cell
 
+    cache = unit_cache(unit)
+    before = 0 if cache is None else cache.stats.hits
     cell = evaluate_cell(unit.world, unit.frequency_hz, unit.protocol, unit.amplitude_deg, unit.phase_lag,
-                         spec=preset_spec(unit.preset))
-    return {"condition": unit.label, "kind": "grid", "preset": unit.preset, **cell}
+                         spec=preset_spec(unit.preset), cache=cache)
+    return {"condition": unit.label, "kind": "grid", "preset": unit.preset, **cell,
+            "replayed": 0 if cache is None else cache.stats.hits - before}
+
+
+def unit_cache(unit: Unit) -> EvaluationCache | None:
+    """This process's evaluation cache of ``unit.cache_dir`` (None: no cache)."""
+    from amphibot.evaluation_cache import shared_cache
+
+    return None if unit.cache_dir is None else shared_cache(unit.cache_dir)
 
 
 @cache
@@ -158,6 +174,7 @@ def _run(unit: Unit) -> dict:
     # Only Powell counts iterations (the seed reports them); the in-process run's optimizer is read as it ended,
     # the graph's is replayed from its store (a replay refits a surrogate: never for an optimizer without them).
     iterations: int | None = None
+    replayed = 0
     if unit.mode == "lockstep":
         from amphibot.optimize import optimize_graph
 
@@ -166,10 +183,13 @@ def _run(unit: Unit) -> dict:
     else:
         from amphibot.inprocess import optimize_inprocess
 
+        cache = unit_cache(unit)
+        before = 0 if cache is None else cache.stats.hits
         with RunStore(store_path) as store:
             outcome = optimize_inprocess(store, request, noise_std_m=unit.noise_std_m, seed=unit.seed,
-                                         spec=preset_spec(unit.preset))
+                                         spec=preset_spec(unit.preset), cache=cache)
         iterations = getattr(outcome.driver.optimizer, "iterations", None)
+        replayed = 0 if cache is None else cache.stats.hits - before
     with RunStore(store_path) as store:
         info = store.run(run_id)
         rows = rows_from_store(store, run_id)
@@ -182,7 +202,7 @@ def _run(unit: Unit) -> dict:
             "best": out["best"], "evaluations": out["evaluations"], "voided": out["voided"],
             "iterations": iterations, "sim_s": out["sim_s"], "store": str(store_path.resolve()),
             "start": list(start) if unit.optimizer in STARTED_OPTIMIZERS else None,
-            "settings": [[name, value] for name, value in unit.settings],
+            "settings": [[name, value] for name, value in unit.settings], "replayed": replayed,
             "rows": [asdict(r) for r in rows]}
 
 
@@ -210,8 +230,35 @@ def plan(conditions: list, runs: int, noise_std_m: float, seed: int, budget: int
     return sorted(units, key=lambda u: -u.cost)
 
 
+def add_cache_arguments(p: argparse.ArgumentParser) -> None:
+    """--cache DIR and --no-cache (``amphibot reproduce``, ``compare``, ``tune``)."""
+    from amphibot.evaluation_cache import DEFAULT_CACHE_DIR
+
+    p.add_argument("--cache", default=DEFAULT_CACHE_DIR, metavar="DIR",
+                   help="the evaluation cache: full-reset (simulation protocol) evaluations computed once, replayed "
+                        f"with the same numbers bit for bit, shared between commands (default {DEFAULT_CACHE_DIR})")
+    p.add_argument("--no-cache", action="store_true", help="compute every evaluation (no cache read or written)")
+
+
+def with_cache(units: list[Unit], args: argparse.Namespace) -> list[Unit]:
+    """``units`` with the evaluation cache of ``--cache`` / ``--no-cache`` (its directory checked first)."""
+    from amphibot.evaluation_cache import claim_directory
+
+    if args.no_cache:
+        return units
+    claim_directory(Path(args.cache))
+    directory = str(Path(args.cache).resolve())
+    return [replace(u, cache_dir=directory) for u in units]
+
+
+def replayed_evaluations(results: list[dict], measured: set[str]) -> int:
+    """Evaluations of the units this command measured that the cache replayed."""
+    return sum(r.get("replayed", 0) for r in results if r.get("unit") in measured)
+
+
 def add_study_arguments(p: argparse.ArgumentParser) -> None:
-    """--budget and --noise (``amphibot reproduce`` and ``compare``)."""
+    """--budget, --noise, --start-spread and the cache (``amphibot reproduce`` and ``compare``)."""
+    add_cache_arguments(p)
     p.add_argument("--budget", type=bounded("--budget", 1, MAX_BUDGET, integer=True), default=None,
                    help=f"max valid evaluations per run (1..{MAX_BUDGET}; default {DEFAULT_BUDGET}; "
                         "reproduce --robot hr18: experiments in all, default 50)")
@@ -315,6 +362,7 @@ def run_seed000(args: argparse.Namespace) -> int:
     store_dir = out / "stores"
     units = plan(conditions, args.runs, args.noise, args.seed, args.budget, store_dir,
                  args.grid_amplitudes, args.grid_phase_lags, args.preset, args.start_spread)
+    units = with_cache(units, args)
     # What decides the study's units and numbers, by flag (study.json: a resume must match it).
     settings = {"--conditions": ",".join(c.name for c in conditions), "--runs": args.runs, "--budget": args.budget,
                 "--noise": args.noise, "--start-spread": args.start_spread, "--seed": args.seed, "--mode": args.mode,
@@ -341,7 +389,9 @@ def run_seed000(args: argparse.Namespace) -> int:
     summary = write_report(out, conditions, results, {
         "wall_s": wall_s, "jobs": jobs, "scheduler": args.scheduler or "process pool", "mode": args.mode,
         "runs": args.runs, "budget": args.budget, "noise_std_m": args.noise, "seed": args.seed,
-        **physics_floor(units, results, jobs, wall_s, measured)})
+        **physics_floor(units, results, jobs, wall_s, measured),
+        "cache": None if args.no_cache else str(Path(args.cache).resolve()),
+        "replayed_evaluations": replayed_evaluations(results, measured)})
     return _finish(summary, args.readme, args.json, len(results), out, study.resumed)
 
 
@@ -360,7 +410,8 @@ def _rebuild(folder: Path, conditions: list, readme: str | None, as_json: bool) 
     meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in meta_keys} if previous.is_file() else {}
     if set(meta) != set(meta_keys):
         raise ValueError(f"--rebuild {folder}: summary.json is missing or lacks {sorted(set(meta_keys) - set(meta))}")
-    meta.update({k: v for k, v in json.loads(previous.read_text()).items() if k in FLOOR_KEYS})  # (newer studies)
+    newer = (*FLOOR_KEYS, "cache", "replayed_evaluations")  # (studies from before the floor and the cache lack them)
+    meta.update({k: v for k, v in json.loads(previous.read_text()).items() if k in newer})
     present = {r["condition"] for r in results}
     summary = write_report(folder, [c for c in conditions if c.name in present], results, meta)
     return _finish(summary, readme, as_json, len(results), folder)

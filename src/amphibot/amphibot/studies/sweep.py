@@ -16,6 +16,7 @@ import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from amphibot.report import rows_from_store
 from lab_core.robot import BODY_LENGTH_M
@@ -23,15 +24,19 @@ from optimizer_node.grid import SEED_AMPLITUDE_GAIN, SEED_AMPLITUDES_RAD, SEED_P
 from sim_bridge.presets import load_preset
 from sim_bridge.robot import RobotSpec
 
+if TYPE_CHECKING:
+    from amphibot.evaluation_cache import EvaluationCache
+
 GRID_AMPLITUDES_DEG = tuple(round(math.degrees(a), 9) for a in SEED_AMPLITUDES_RAD)
 GRID_PHASE_LAGS = SEED_PHASE_LAGS
 GRID_GAIN = SEED_AMPLITUDE_GAIN
 
 
 def evaluate_cell(world: str, frequency_hz: float, protocol: str | None, amplitude_deg: float,
-                  phase_lag: float, gain: float = GRID_GAIN, spec: RobotSpec | None = None) -> dict:
+                  phase_lag: float, gain: float = GRID_GAIN, spec: RobotSpec | None = None,
+                  cache: EvaluationCache | None = None) -> dict:
     """Speed of one gait, evaluated in process (one-cell grid through the optimizer driver); ``spec``: the
-    robot's parameters (a preset's; None: the ``sim`` preset's)."""
+    robot's parameters (a preset's; None: the ``sim`` preset's); ``cache``: the evaluation cache."""
     from amphibot.inprocess import optimize_inprocess
     from optimizer_node.campaign import Request
     from optimizer_node.store import RunStore
@@ -40,7 +45,7 @@ def evaluate_cell(world: str, frequency_hz: float, protocol: str | None, amplitu
                       extra_settings=(("amplitudes_rad", (math.radians(amplitude_deg),)),
                                       ("phase_lags", (phase_lag,)), ("amplitude_gain", gain)))
     with tempfile.TemporaryDirectory() as tmp, RunStore(Path(tmp) / "cell.sqlite") as store:
-        outcome = optimize_inprocess(store, request, spec=spec)
+        outcome = optimize_inprocess(store, request, spec=spec, cache=cache)
         rows = rows_from_store(store, outcome.driver.run_id)
     valid = [r for r in rows if not r.voided]
     speed = valid[0].speed_mps if valid else None

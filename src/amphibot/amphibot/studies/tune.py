@@ -38,7 +38,9 @@ from amphibot.studies.reproduce import (
     DEFAULT_BUDGET,
     DEFAULT_NOISE_STD_M,
     Unit,
+    add_cache_arguments,
     grid_units,
+    with_cache,
 )
 from amphibot.studies.workers import add_worker_arguments, measure_study
 from optimizer_node.optimizers import make_optimizer
@@ -251,6 +253,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="tracker noise per axis [m]")
     p.add_argument("--start-spread", type=bounded("--start-spread", 0.0, 0.5, " of each range"), default=START_SPREAD,
                    metavar="FRACTION", help=f"start points of runs k > 0 (default {START_SPREAD:g}, as the studies)")
+    add_cache_arguments(p)
     add_worker_arguments(p)
     p.add_argument("--out", default="", help="output folder (default runs/tune-<time>-<optimizer>); resumes")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
@@ -260,8 +263,8 @@ def run_tune(args: argparse.Namespace) -> int:
     """Run every candidate on the tuning conditions and write the table (see the module docstring)."""
     candidates = candidate_list(args.optimizer, args.candidates)
     out = Path(args.out or time.strftime(f"runs/tune-%Y%m%d-%H%M%S-{args.optimizer}"))
-    units = plan(args.optimizer, candidates, args.runs, args.budget, args.noise, args.start_spread, out / "stores",
-                 args.frequencies)
+    units = with_cache(plan(args.optimizer, candidates, args.runs, args.budget, args.noise, args.start_spread,
+                            out / "stores", args.frequencies), args)
     settings = {"--optimizer": args.optimizer, "--candidates": [_text(c) for c in candidates],
                 "--frequencies": list(args.frequencies), "--runs": args.runs,
                 "--budget": args.budget, "--noise": args.noise, "--start-spread": args.start_spread}
