@@ -30,9 +30,10 @@ def test_the_tuning_frequencies_are_none_the_studies_judge():
     assert tuning_frequencies("0.55,0.85,0.55") == (0.55, 0.85)
     with pytest.raises(argparse.ArgumentTypeError, match=r"--frequencies '0.55,1.0': 1 Hz is judged by the studies"):
         tuning_frequencies("0.55,1.0")
-    with pytest.raises(argparse.ArgumentTypeError, match=r"--frequencies '1.2': expected comma-separated numbers "
-                                                         r"0.4..1 Hz"):
-        tuning_frequencies("1.2")
+    assert tuning_frequencies("1.2") == (1.2,)
+    with pytest.raises(argparse.ArgumentTypeError, match=r"--frequencies '0': expected comma-separated numbers "
+                                                         r"0 < F <= 3 Hz"):
+        tuning_frequencies("0")
 
 
 def test_candidates_are_parsed_typed_and_checked_by_the_optimizer_itself():

@@ -348,7 +348,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "the optimizers side by side against the grid, several seeds each")
 
     _module_command(sub, "tune", "amphibot.studies.tune",
-                    "an optimizer's settings chosen on conditions the studies never judge (0.7 Hz)")
+                    "an optimizer's settings chosen on conditions the studies never judge (other frequencies)")
 
     _module_command(sub, "calibrate", "amphibot.studies.calibrate",
                     "fit the real preset to the seed's real-robot figures (CMA-ES, in stages)")
@@ -357,6 +357,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the ratios as one JSON object")
     p.add_argument("--seconds", type=bounded("--seconds", 0.0, 3600.0, " s", above_lo=True, symbol="S"), default=60.0,
                    help="length of the realtime and fixed-point runs [s]")
+    p.add_argument("--reproduce", action="store_true",
+                   help="also run the whole reproduction without the cache (minutes) and report its wall time against "
+                        "its physics floor (reproduce_vs_floor)")
     p.set_defaults(func=_lazy("amphibot.graph.bench:run_bench"))
 
     _module_command(sub, "oscillators", "amphibot.studies.oscillators",

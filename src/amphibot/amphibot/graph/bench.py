@@ -26,6 +26,9 @@ Prints one JSON object (with --json) with:
   delivery and the subscriber's own scheduling);
 - ``fixed_point_max_error_deg``: the MCU's fixed-point setpoints against the float64
   reference over ``--seconds`` with parameter jumps (goal < 0.5 deg);
+- with ``--reproduce``: ``reproduce_vs_floor``, the wall time of ``amphibot reproduce --no-cache`` run now over
+  its physics floor (its physics steps x bare ``mj_step`` cost / its cores, ``amphibot.studies.floor``), with
+  ``reproduce_wall_s``, ``reproduce_physics_floor_s``, ``reproduce_physics_steps``;
 - ``speeds``: the issue's reference gait (1 Hz, A = 40 deg, Phi = 0.75, alpha_1 = 1)
   on flat ground, the +15 deg slope and in water, m/s and body lengths/s.
 """
@@ -138,6 +141,24 @@ def _graph_probe(mode: str, seconds: float, topic: str, lines: list[tuple[float,
         graph.stop()
 
 
+def reproduce_floor() -> dict:
+    """``amphibot reproduce --no-cache`` in a child process, on this machine now: its wall time, its physics floor
+    (``amphibot.studies.floor``: its physics steps at bare MuJoCo's cost, over its cores) and their ratio."""
+    import subprocess
+    import sys
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="bench-reproduce-") as tmp:
+        proc = subprocess.run([sys.executable, "-m", "amphibot.cli", "reproduce", "--no-cache", "--out",
+                               f"{tmp}/reproduce", "--json"], capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"bench --reproduce: amphibot reproduce failed: {proc.stderr[-2000:]}")
+    summary = json.loads(proc.stdout)
+    return {"reproduce_wall_s": summary["wall_s"], "reproduce_physics_steps": summary["physics_steps"],
+            "reproduce_physics_floor_s": summary["physics_floor_s"], "reproduce_cores": summary["physics_cores"],
+            "reproduce_vs_floor": summary["wall_vs_physics_floor"]}
+
+
 def run_bench(args: argparse.Namespace) -> int:
     from amphibot.graph.dds_probe import round_trip_ms
     from amphibot.studies.fixed_point_error import fixed_point_max_error_deg
@@ -207,6 +228,8 @@ def run_bench(args: argparse.Namespace) -> int:
         "fixed_point_max_error_deg": fixed_point_max_error_deg(seconds),
         "speeds": reference_speeds(),
     }
+    if args.reproduce:
+        out.update(reproduce_floor())
     if args.json:
         print(json.dumps(out))
     else:

@@ -3,8 +3,8 @@
 The reproduction (``amphibot reproduce``) and the comparison (``amphibot compare``) judge
 the optimizers at the seed's two frequencies, 0.4 and 1.0 Hz. Settings tuned on those
 conditions would be fitted to the exam. This command tunes on the same five experiments at
-frequencies the studies never judge (``--frequencies``, default :data:`TUNING_FREQUENCIES_HZ`,
-between the two; 0.4 and 1.0 Hz are refused): simulated crawl on
+frequencies the studies never judge (``--frequencies``, default :data:`TUNING_FREQUENCIES_HZ`;
+0.4 and 1.0 Hz are refused): simulated crawl on
 flat ground and up and down the 15 deg slopes (``simulation`` protocol, ``sim`` preset), the
 real-robot crawl (``online``) and swim (``swim``) on the ``real`` preset, each with the
 seed's grid as its landscape (noise-free, never read by an optimizer: only by the score).
@@ -43,6 +43,7 @@ from amphibot.studies.reproduce import (
     with_cache,
 )
 from amphibot.studies.workers import add_worker_arguments, measure_study
+from lab_core.gait import FREQUENCY_MAX_HZ
 from optimizer_node.optimizers import make_optimizer
 from optimizer_node.space import START_SPREAD
 
@@ -137,13 +138,13 @@ def labels(frequencies_hz: tuple[float, ...]) -> list[str]:
 
 
 def tuning_frequencies(text: str) -> tuple[float, ...]:
-    """``--frequencies``: comma-separated CPG frequencies [Hz] strictly between the judged 0.4 and 1.0 Hz."""
-    lo, hi = min(FREQUENCIES_HZ), max(FREQUENCIES_HZ)
-    values = numbers("--frequencies", lo, hi, " Hz")(text)
+    """``--frequencies``: comma-separated CPG frequencies [Hz], 0 < f <= the CPG's maximum, none the studies judge."""
+    values = numbers("--frequencies", 0.0, FREQUENCY_MAX_HZ, " Hz", above_lo=True, symbol="F")(text)
     judged = [f for f in values if any(abs(f - j) < 1e-9 for j in FREQUENCIES_HZ)]
     if judged:
         raise argparse.ArgumentTypeError(f"--frequencies {text!r}: {', '.join(f'{f:g}' for f in judged)} Hz is "
-                                         f"judged by the studies; tune strictly between {lo:g} and {hi:g} Hz")
+                                         f"judged by the studies ({', '.join(f'{j:g}' for j in FREQUENCIES_HZ)} Hz); "
+                                         "tune at other frequencies")
     return tuple(dict.fromkeys(values))
 
 
@@ -243,7 +244,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--candidates", default=None, metavar="NAME=V,...;...",
                    help="the settings to try, ';' between candidates (default: the optimizer's own list)")
     p.add_argument("--frequencies", type=tuning_frequencies, default=TUNING_FREQUENCIES_HZ, metavar="HZ,...",
-                   help="CPG frequencies to tune at [Hz], strictly between the judged 0.4 and 1.0 (default "
+                   help="CPG frequencies to tune at [Hz], any but the judged 0.4 and 1.0 (default "
                         + ",".join(f"{f:g}" for f in TUNING_FREQUENCIES_HZ) + ")")
     p.add_argument("--runs", type=bounded("--runs", 1, 100, integer=True), default=5,
                    help="runs per candidate and tuning condition, 1..100")
