@@ -15,6 +15,7 @@ from amphibot import evaluation_cache
 from amphibot.evaluation_cache import TAG_NAME, EvaluationCache, parse_entry
 from amphibot.inprocess import optimize_inprocess
 from amphibot.report import rows_from_store
+from amphibot.studies.sweep import evaluate_cell
 from optimizer_node.campaign import Request
 from optimizer_node.store import RunStore
 from sim_bridge.robot import RobotSpec
@@ -22,22 +23,22 @@ from sim_bridge.robot import RobotSpec
 
 def _run(tmp_path: Path, cache: EvaluationCache | None, name: str, spec: RobotSpec | None = None,
          protocol: str = "simulation", budget: int = 4) -> list[dict]:
-    """A short Powell run with tracker noise; every field of every evaluation row."""
+    """A short Powell run with tracker noise; every field of every evaluation row, and the run's sim time."""
     request = Request(world="flat", frequency_hz=1.0, optimizer="powell", protocol=protocol, budget=budget, run_id=name)
     with RunStore(tmp_path / f"{name}.sqlite") as store:
         outcome = optimize_inprocess(store, request, noise_std_m=0.01, seed=7, spec=spec, cache=cache)
-        return [asdict(r) for r in rows_from_store(store, outcome.driver.run_id)]
+        return [asdict(r) for r in rows_from_store(store, outcome.driver.run_id)] + [{"sim_s": outcome.sim_s}]
 
 
 def test_a_replayed_run_equals_a_computed_one_bit_for_bit(tmp_path):
     computed = _run(tmp_path, None, "none")
     cold = EvaluationCache(tmp_path / "cache")
     recorded = _run(tmp_path, cold, "cold")
-    assert cold.stats.hits == 0 and cold.stats.stored == cold.stats.misses == len(computed) == 4
+    assert cold.stats.hits == 0 and cold.stats.stored == cold.stats.misses == len(computed) - 1 == 4
     warm = EvaluationCache(tmp_path / "cache")  # a new process's view: the files only
     replayed = _run(tmp_path, warm, "warm")
     assert warm.stats.hits == 4 and warm.stats.misses == 0
-    assert recorded == computed and replayed == computed  # speeds, positions, times: every bit
+    assert recorded == computed and replayed == computed  # speeds, positions, times, the run's sim time: every bit
     assert len(list((tmp_path / "cache").glob("*.eval"))) == 4
     # the noise is drawn on replay as it is live: another noise seed gives other speeds from the same entries
     request = Request(world="flat", frequency_hz=1.0, optimizer="powell", protocol="simulation", budget=1, run_id="s")
@@ -97,3 +98,16 @@ def test_a_directory_that_is_not_a_cache_is_refused(tmp_path):
     fresh = tmp_path / "fresh"
     EvaluationCache(fresh)
     assert (fresh / TAG_NAME).read_bytes().startswith(b"Signature: 8a477f597d28d172789f06886806bc55")
+
+
+@pytest.mark.parametrize(("world", "protocol"), [("water", "swim"), ("flat", "online"), ("slope_up", "simulation")])
+def test_a_grid_cell_is_kept_whole_under_any_protocol(tmp_path, world, protocol):
+    """A noise-free cell is one evaluation from a fresh lab, so even the protocols that carry state keep it."""
+    computed = evaluate_cell(world, 1.0, protocol, 40.0, 0.75)
+    cold = EvaluationCache(tmp_path / "cache")
+    assert evaluate_cell(world, 1.0, protocol, 40.0, 0.75, cache=cold) == computed
+    warm = EvaluationCache(tmp_path / "cache")
+    assert evaluate_cell(world, 1.0, protocol, 40.0, 0.75, cache=warm) == computed
+    assert warm.stats.hits == 1 and warm.stats.misses == 0
+    assert evaluate_cell(world, 1.0, protocol, 40.0, 0.80, cache=warm)["speed_mps"] != computed["speed_mps"]
+    assert warm.stats.misses >= 1  # another gait: computed

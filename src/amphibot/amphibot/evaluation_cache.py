@@ -22,10 +22,14 @@ delays gaits (its decisions hash the absolute send time), worlds whose friction 
 sim time. A run's last evaluation is recorded too: the lab runs on (physics only, nobody
 watching) to the frame where the next evaluation would have been placed.
 
+A noise-free grid cell is one evaluation from a fresh lab (tick 0, the start pose, the MCU
+at power-on) and nothing after it, so under any protocol its result is a pure function of the
+same inputs: the cache keeps the cell's result itself (:func:`cell_key`, :meth:`EvaluationCache.get_record`).
+
 On disk (``--cache DIR``, default :data:`DEFAULT_CACHE_DIR`), one file per entry,
-``<sha256 of the key>.eval``: :data:`MAGIC`, one line of JSON (the key itself, the frame count,
-the SHA-256 of the payload), then the payload (frames x (relative tick, x m, y m), float64
-little-endian). An entry whose magic, key, length or checksum does not match (a damaged file, a
+``<sha256 of the key>.eval``: :data:`MAGIC`, one line of JSON (the key itself, the payload's
+length and SHA-256), then the payload (frames x (relative tick, x m, y m), float64
+little-endian; or a cell's result as JSON). An entry whose magic, key, length or checksum does not match (a damaged file, a
 hash collision, another program's file) is ignored and computed again, never trusted. Files are
 written to a temporary name and renamed, so parallel workers never see half an entry. The
 directory carries a ``CACHEDIR.TAG`` (backup tools skip it); a non-empty directory without it is
@@ -128,12 +132,13 @@ class CacheStats:
 
 
 class EvaluationCache:
-    """Entries in memory and, with ``directory``, on disk (see the module docstring)."""
+    """Entries in memory and, with ``directory``, on disk (see the module docstring). An entry is one evaluation's
+    frames (:meth:`get`, :meth:`put`) or one noise-free grid cell's result (:meth:`get_record`, :meth:`put_record`)."""
 
     def __init__(self, directory: str | os.PathLike[str] | None) -> None:
         self.directory = None if directory is None else Path(directory)
         self.stats = CacheStats()
-        self._memory: dict[str, np.ndarray] = {}
+        self._memory: dict[str, bytes] = {}
         if self.directory is not None:
             claim_directory(self.directory)
 
@@ -143,26 +148,53 @@ class EvaluationCache:
 
     def get(self, key: str) -> np.ndarray | None:
         """The frames of ``key`` (n x 3), or None: never a damaged or foreign entry."""
-        frames = self._memory.get(key)
-        if frames is None and self.directory is not None:
-            frames = self._read(self.directory / self._name(key), key)
-            if frames is not None:
-                self._remember(key, frames)
-        if frames is None:
-            self.stats.misses += 1
-        else:
-            self.stats.hits += 1
-        return frames
+        payload = self._payload(key)
+        if payload is None or len(payload) % 24:
+            return None
+        return np.frombuffer(payload, dtype="<f8").reshape(-1, 3)
 
     def put(self, key: str, frames: list[tuple[float, float, float]]) -> None:
         """Store one evaluation's frames."""
-        array = np.asarray(frames, dtype="<f8").reshape(-1, 3)
-        self._remember(key, array)
+        self._store(key, np.asarray(frames, dtype="<f8").reshape(-1, 3).tobytes())
+
+    def get_record(self, key: str) -> dict | None:
+        """The stored result of ``key`` (a JSON object), or None."""
+        payload = self._payload(key)
+        if payload is None:
+            return None
+        try:
+            record = json.loads(payload)
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            record = None
+        if not isinstance(record, dict):  # checksummed, so only another program's entry under this name
+            self.stats.hits -= 1
+            self.stats.misses += 1
+            self.stats.rejected += 1
+            return None
+        return record
+
+    def put_record(self, key: str, record: dict) -> None:
+        """Store one result (JSON: floats exactly, as their shortest repr)."""
+        self._store(key, json.dumps(record, allow_nan=False).encode())
+
+    def _payload(self, key: str) -> bytes | None:
+        payload = self._memory.get(key)
+        if payload is None and self.directory is not None:
+            payload = self._read(self.directory / self._name(key), key)
+            if payload is not None:
+                self._remember(key, payload)
+        if payload is None:
+            self.stats.misses += 1
+        else:
+            self.stats.hits += 1
+        return payload
+
+    def _store(self, key: str, payload: bytes) -> None:
+        self._remember(key, payload)
         self.stats.stored += 1
         if self.directory is None:
             return
-        payload = array.tobytes()
-        header = json.dumps({"key": key, "frames": len(array), "sha256": hashlib.sha256(payload).hexdigest()})
+        header = json.dumps({"key": key, "bytes": len(payload), "sha256": hashlib.sha256(payload).hexdigest()})
         fd, tmp = tempfile.mkstemp(dir=self.directory, prefix=".tmp-", suffix=".eval")
         try:
             with os.fdopen(fd, "wb") as fh:
@@ -172,12 +204,12 @@ class EvaluationCache:
             Path(tmp).unlink(missing_ok=True)
             raise
 
-    def _remember(self, key: str, frames: np.ndarray) -> None:
+    def _remember(self, key: str, payload: bytes) -> None:
         if len(self._memory) >= MEMORY_ENTRIES:
             self._memory.pop(next(iter(self._memory)))
-        self._memory[key] = frames
+        self._memory[key] = payload
 
-    def _read(self, path: Path, key: str) -> np.ndarray | None:
+    def _read(self, path: Path, key: str) -> bytes | None:
         try:
             data = path.read_bytes()
         except FileNotFoundError:
@@ -185,14 +217,14 @@ class EvaluationCache:
         except OSError:
             self.stats.rejected += 1
             return None
-        frames = parse_entry(data, key)
-        if frames is None:
+        payload = parse_entry(data, key)
+        if payload is None:
             self.stats.rejected += 1
-        return frames
+        return payload
 
 
-def parse_entry(data: bytes, key: str) -> np.ndarray | None:
-    """The frames of an entry file's bytes if it is whole and of ``key``, else None."""
+def parse_entry(data: bytes, key: str) -> bytes | None:
+    """The payload of an entry file's bytes if it is whole and of ``key``, else None."""
     if not data.startswith(MAGIC):
         return None
     line_end = data.find(b"\n", len(MAGIC))
@@ -203,10 +235,19 @@ def parse_entry(data: bytes, key: str) -> np.ndarray | None:
     except (UnicodeDecodeError, json.JSONDecodeError):
         return None
     payload = data[line_end + 1:]
-    if (not isinstance(header, dict) or header.get("key") != key or not isinstance(header.get("frames"), int)
-            or len(payload) != 24 * header["frames"] or hashlib.sha256(payload).hexdigest() != header.get("sha256")):
+    if (not isinstance(header, dict) or header.get("key") != key or not isinstance(header.get("bytes"), int)
+            or len(payload) != header["bytes"] or hashlib.sha256(payload).hexdigest() != header.get("sha256")):
         return None
-    return np.frombuffer(payload, dtype="<f8").reshape(-1, 3)
+    return payload
+
+
+def cell_key(*, world: str, frequency_hz: float, protocol: str, gait: tuple[float, float, float], spec: Any,
+             physics_dt_s: float) -> str:
+    """The key of a noise-free grid cell: one evaluation from a fresh lab (tick 0, the start pose, the MCU at
+    power-on), a pure function of these and the code, whatever the protocol."""
+    return json.dumps({"kind": "grid cell", "code": code_version(), "world": world, "frequency_hz": repr(frequency_hz),
+                       "protocol": protocol, "gait": [repr(v) for v in gait], "robot": asdict(spec),
+                       "physics_dt_s": repr(physics_dt_s)}, sort_keys=True, default=repr)
 
 
 def claim_directory(directory: Path) -> None:

@@ -137,7 +137,11 @@ class InProcessLab:
         if self._replay is None:
             self.sim.step(row)  # step 5
         else:
-            self.sim.skip_tick()  # step 5 of a replayed evaluation: the cache holds what the physics would give
+            # Step 5 of a replayed evaluation: the cache holds what the physics would give. Nothing but physics
+            # happens until the next frame tick, so the clock runs through the whole batch at once.
+            self.sim.skip_tick()
+            while self.buffer.pop(self.sim.tick) is not None:
+                self.sim.skip_tick()
         return obs
 
     def begin_evaluation(self, key: str, cache: EvaluationCache) -> None:
@@ -265,8 +269,10 @@ def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float 
     while finished is None:
         if lab.tick > max_ticks:
             raise RuntimeError(f"optimization did not finish within {max_sim_s} s of sim time")
+        tick = lab.tick
         lab.step(react)
-    sim_s = lab.time_s
+    # the run ends with the tick whose frame finished it (a replayed evaluation's step runs on to the next frame)
+    sim_s = (tick + 1) * TICK_NS / NS_PER_S
     if cache is not None:
         lab.finish_evaluation(cache, frame_pattern_ticks(lab.tracker.clock.rate_hz))
     return InProcessOutcome(driver, finished, sim_s)

@@ -37,21 +37,33 @@ def evaluate_cell(world: str, frequency_hz: float, protocol: str | None, amplitu
                   cache: EvaluationCache | None = None) -> dict:
     """Speed of one gait, evaluated in process (one-cell grid through the optimizer driver); ``spec``: the
     robot's parameters (a preset's; None: the ``sim`` preset's); ``cache``: the evaluation cache."""
+    from amphibot.evaluation_cache import cell_key
     from amphibot.inprocess import optimize_inprocess
     from optimizer_node.campaign import Request
     from optimizer_node.store import RunStore
+    from sim_bridge.mjcf import PHYSICS_DT_S
 
     request = Request(world=world, frequency_hz=frequency_hz, optimizer="grid", protocol=protocol,
                       extra_settings=(("amplitudes_rad", (math.radians(amplitude_deg),)),
                                       ("phase_lags", (phase_lag,)), ("amplitude_gain", gain)))
+    key = None
+    if cache is not None:  # one noise-free evaluation from a fresh lab: a pure function under any protocol
+        key = cell_key(world=world, frequency_hz=frequency_hz, protocol=request.protocol_name,
+                       gait=(amplitude_deg, phase_lag, gain), spec=spec or RobotSpec(), physics_dt_s=PHYSICS_DT_S)
+        cell = cache.get_record(key)
+        if cell is not None:
+            return cell
     with tempfile.TemporaryDirectory() as tmp, RunStore(Path(tmp) / "cell.sqlite") as store:
         outcome = optimize_inprocess(store, request, spec=spec, cache=cache)
         rows = rows_from_store(store, outcome.driver.run_id)
     valid = [r for r in rows if not r.voided]
     speed = valid[0].speed_mps if valid else None
-    return {"amplitude_deg": amplitude_deg, "phase_lag": phase_lag, "amplitude_gain": gain,
+    cell = {"amplitude_deg": amplitude_deg, "phase_lag": phase_lag, "amplitude_gain": gain,
             "speed_mps": speed, "speed_blps": None if speed is None else speed / BODY_LENGTH_M,
             "voided": len(rows) - len(valid), "sim_s": outcome.sim_s}
+    if cache is not None and key is not None:
+        cache.put_record(key, cell)
+    return cell
 
 
 def run_sweep(args: argparse.Namespace) -> int:
