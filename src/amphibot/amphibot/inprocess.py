@@ -139,9 +139,10 @@ class InProcessLab:
         else:
             # Step 5 of a replayed evaluation: the cache holds what the physics would give. Nothing but physics
             # happens until the next frame tick, so the clock runs through the whole batch at once.
-            self.sim.skip_tick()
-            while self.buffer.pop(self.sim.tick) is not None:
-                self.sim.skip_tick()
+            n = 1
+            while self.buffer.pop(k + n) is not None:
+                n += 1
+            self.sim.skip_ticks(n)
         return obs
 
     def begin_evaluation(self, key: str, cache: EvaluationCache) -> None:

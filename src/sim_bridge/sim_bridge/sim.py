@@ -311,15 +311,18 @@ class Simulation:
         self._stale = True
         self._tick += 1
 
-    def skip_tick(self) -> None:
-        """Advance the clock by one control tick without any physics, as :meth:`step` advances it (``time`` by the
-        same additions of the time step): a full-reset evaluation replayed from the evaluation cache. The state
-        is stale until the next :meth:`reset`, which the next evaluation begins with."""
+    def skip_ticks(self, n: int = 1) -> None:
+        """Advance the clock by ``n`` control ticks without any physics, as :meth:`step` advances it (``time`` by
+        the same additions of the time step, in Python floats: the same IEEE operations as ``mj_step``'s): a
+        full-reset evaluation replayed from the evaluation cache. The state is stale until the next :meth:`reset`,
+        which the next evaluation begins with."""
         d, dt = self._data, self._model.opt.timestep
-        for _ in range(self._n_substeps):
-            d.time += dt
+        t = d.time
+        for _ in range(n * self._n_substeps):
+            t += dt
+        d.time = t
         self._stale = True
-        self._tick += 1
+        self._tick += n
 
     def _update_environment(self) -> None:
         """Per-tick refresh of the wheel law and, with a pool, the per-element immersion.
