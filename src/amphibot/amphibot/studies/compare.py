@@ -36,7 +36,7 @@ import time
 from pathlib import Path
 
 from amphibot.argtypes import add_preset_argument, bounded, frequency, refuse_amphibot_flags, run_robots_own
-from amphibot.studies.floor import FLOOR_KEYS, physics_floor
+from amphibot.studies.floor import FLOOR_KEYS, bare_step_costs, physics_floor
 from amphibot.studies.reproduce import (
     DEFAULT_BUDGET,
     Unit,
@@ -211,6 +211,7 @@ def compare_amphibot(args: argparse.Namespace) -> int:
         settings["--preset"] = args.preset
     if warm is not None:  # (nor one from before warm starts)
         settings["--warm-start"] = {"library": str(Path(args.warm_start).resolve()), "start": list(center)}
+    before = bare_step_costs(units)
     t0 = time.monotonic()
     measured: set[str] = set()
     results = measure_study(out, "compare", settings, units, jobs, args.scheduler, args.scheduler_timeout,
@@ -218,7 +219,7 @@ def compare_amphibot(args: argparse.Namespace) -> int:
     wall_s = time.monotonic() - t0
     meta = {"world": args.world, "frequency_hz": args.frequency, "preset": args.preset, "protocol": protocol, "seeds": args.seeds,
             "budget": args.budget, "noise_std_m": args.noise, "start_spread": args.start_spread, "wall_s": wall_s,
-            **physics_floor(units, results, jobs, wall_s, measured),
+            **physics_floor(units, results, jobs, wall_s, measured, before),
             "cache": None if args.no_cache else str(Path(args.cache).resolve()),
             "replayed_evaluations": replayed_evaluations(results, measured),
             "grid_cells": sum(u.kind == "grid" for u in units),

@@ -3,9 +3,10 @@
 A study's units report the sim time they ran (``sim_s``: a grid cell's whole in-process run, an
 optimization run's first send to its last evaluation's end). At MuJoCo's step of
 :data:`sim_bridge.mjcf.PHYSICS_DT_S` that is a count of physics steps per world and preset. Their
-cost is measured here, on this machine, in the same command: plain ``mj_step`` on the same
-physics-only model (``sim_bridge.sim.bare_mujoco_steps_per_s``, the best of
-:data:`FLOOR_ROUNDS` rounds of :data:`FLOOR_SIM_S` s of sim time: the least disturbed one). The
+cost is measured here, on this machine, in the same command, before and after the study (their
+mean): plain ``mj_step`` on the same physics-only model (``sim_bridge.sim.bare_mujoco_steps_per_s``,
+the best of :data:`FLOOR_ROUNDS` rounds of :data:`FLOOR_SIM_S` s of sim time: the least disturbed
+one). The
 floor is the steps' bare CPU time divided by the cores the study ran on (its workers, at most the
 machine's cores): no study on this machine can be faster without computing fewer steps.
 ``wall_vs_physics_floor`` is the study's wall time over the floor (1 = at the floor). Only the units
@@ -38,10 +39,17 @@ def bare_step_s(world: str, preset: str) -> float:
     return 1.0 / max(bare_mujoco_steps_per_s(world, FLOOR_SIM_S, spec=spec, visuals=False) for _ in range(FLOOR_ROUNDS))
 
 
+def bare_step_costs(units: list[Unit]) -> dict[tuple[str, str], float]:
+    """:func:`bare_step_s` of every (world, preset) of ``units``: measured before a study, to bracket it."""
+    return {key: bare_step_s(*key) for key in sorted({(u.world, u.preset) for u in units})}
+
+
 def physics_floor(units: list[Unit], results: list[dict], workers: int, wall_s: float,
-                  measured: set[str] | None = None) -> dict[str, Any]:
+                  measured: set[str] | None = None,
+                  before: dict[tuple[str, str], float] | None = None) -> dict[str, Any]:
     """The floor of the ``results`` of ``units`` (those in ``measured``, unit keys, when given) on ``workers`` workers,
-    against ``wall_s``; see the module docstring."""
+    against ``wall_s``; see the module docstring. ``before``: :func:`bare_step_costs` measured before the study;
+    the cost used is then the mean of before and now (a VM's speed drifts by tens of percent within minutes)."""
     from sim_bridge.mjcf import PHYSICS_DT_S
 
     by_key = {u.key: u for u in units}
@@ -52,6 +60,8 @@ def physics_floor(units: list[Unit], results: list[dict], workers: int, wall_s: 
             continue
         steps[(unit.world, unit.preset)] += round(r["sim_s"] / PHYSICS_DT_S)
     cost = {key: bare_step_s(*key) for key in sorted(steps)}
+    if before:
+        cost = {key: 0.5 * (c + before.get(key, c)) for key, c in cost.items()}
     cores = max(1, min(workers, os.cpu_count() or 1))
     cpu_s = sum(n * cost[key] for key, n in steps.items())
     floor_s = cpu_s / cores

@@ -47,7 +47,7 @@ from typing import TYPE_CHECKING, Any
 
 from amphibot.argtypes import bounded, numbers, preset_name, refuse_amphibot_flags, run_robots_own, seed
 from amphibot.studies.conditions import CONDITIONS, get_conditions
-from amphibot.studies.floor import FLOOR_KEYS, physics_floor
+from amphibot.studies.floor import FLOOR_KEYS, bare_step_costs, physics_floor
 from amphibot.studies.study_folder import read_units
 from amphibot.studies.sweep import GRID_AMPLITUDES_DEG, GRID_PHASE_LAGS
 from amphibot.studies.workers import add_worker_arguments, open_workers_and_study
@@ -369,6 +369,7 @@ def run_seed000(args: argparse.Namespace) -> int:
                 "--grid-amplitudes": list(args.grid_amplitudes), "--grid-phase-lags": list(args.grid_phase_lags)}
     if args.preset:  # (a study folder from before presets has no such setting)
         settings["--preset"] = args.preset
+    before = bare_step_costs(units)
     t0 = time.monotonic()
     console = Console(stderr=True)
     with open_workers_and_study(out, "reproduce", settings, units, jobs, args.scheduler, args.scheduler_timeout,
@@ -389,7 +390,7 @@ def run_seed000(args: argparse.Namespace) -> int:
     summary = write_report(out, conditions, results, {
         "wall_s": wall_s, "jobs": jobs, "scheduler": args.scheduler or "process pool", "mode": args.mode,
         "runs": args.runs, "budget": args.budget, "noise_std_m": args.noise, "seed": args.seed,
-        **physics_floor(units, results, jobs, wall_s, measured),
+        **physics_floor(units, results, jobs, wall_s, measured, before),
         "cache": None if args.no_cache else str(Path(args.cache).resolve()),
         "replayed_evaluations": replayed_evaluations(results, measured)})
     return _finish(summary, args.readme, args.json, len(results), out, study.resumed)

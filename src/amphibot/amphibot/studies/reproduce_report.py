@@ -199,7 +199,7 @@ def _markdown(out: dict) -> str:
              f"`amphibot reproduce`: {len(out['conditions'])} conditions, {out['runs']} Powell runs each (budget "
              f"{out['budget']} evaluations, tracker noise {out['noise_std_m']} m per axis, seeds {out['seed']}.."
              f"{out['seed'] + out['runs'] - 1}), grid at alpha_1 = 1 without noise; {out['wall_s']:.0f} s wall on "
-             f"{out['jobs']} workers ({out['scheduler']}, {out['mode']}).", "",
+             f"{out['jobs']} workers ({out['scheduler']}, {out['mode']}){_floor_text(out)}.", "",
              "Emulator rows: *best* is the best measured gait of the runs, *median* the median of the runs' best "
              "speeds. Seed rows: the optimum the text gives (see `optimum_is` in `seed_results.yaml`).", ""]
     for c in out["conditions"]:
@@ -276,7 +276,7 @@ def readme_block(out: dict) -> str:
     """The README's measured table of a whole study: per condition, grid maximum, Powell median, seed."""
     lines = [README_BEGIN, "",
              f"`amphibot reproduce` ({len(out['conditions'])} conditions × (grid + {out['runs']} Powell runs), "
-             f"{out['jobs']} workers, {out['scheduler']}): **{out['wall_s']:.0f} s wall**.", "",
+             f"{out['jobs']} workers, {out['scheduler']}): **{out['wall_s']:.0f} s wall**{_floor_text(out)}.", "",
              "| condition | preset | grid max [m/s] | Powell median best [m/s] (/ grid) | median evaluations | "
              "best gait A°, Φ, α₁ | seed: optimum [m/s], grid max [m/s], evaluations | target |",
              "|---|---|---|---|---|---|---|---|"]
@@ -293,6 +293,17 @@ def readme_block(out: dict) -> str:
         lines.append(f"- {f['claim']}: **{f['verdict']}** (the seed's data: {_seed_verdict(f)}) — {f['key']}")
     lines += ["", README_END]
     return "\n".join(lines)
+
+
+def _floor_text(out: dict) -> str:
+    """The wall time against the physics floor and the evaluations the cache replayed (studies since they exist)."""
+    if out.get("physics_floor_s") is None:
+        return ""
+    cache = out.get("cache")
+    replayed = (f"{out.get('replayed_evaluations', 0)} evaluations replayed from the evaluation cache"
+                if cache else "no evaluation cache")
+    return (f", {out['wall_vs_physics_floor']:.2f} × its physics floor ({out['physics_steps'] / 1e6:.1f} M steps "
+            f"at bare MuJoCo's cost on {out['physics_cores']} cores: {out['physics_floor_s']:.0f} s); {replayed}")
 
 
 def split_readme(path: Path) -> tuple[str, str]:
