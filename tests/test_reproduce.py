@@ -161,7 +161,8 @@ def test_compare_warm_starts_from_the_library_without_the_condition_under_test(t
     out = tmp_path / "warm"
     proc = subprocess.run([sys.executable, "-m", "amphibot.cli", "compare", "--world", "slope_down", "--optimizers",
                            "powell", "--seeds", "2", "--budget", "1", "--grid-amplitudes", "20",
-                           "--grid-phase-lags", "0.5", "--warm-start", str(library), "--out", str(out), "--json"],
+                           "--grid-phase-lags", "0.5", "--warm-start", str(library), "--no-cache", "--out", str(out),
+                           "--json"],
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     summary = json.loads(proc.stdout)

@@ -21,6 +21,7 @@ from pathlib import Path
 import psutil
 import pytest
 
+from amphibot.studies.floor import FLOOR_KEYS
 from amphibot.studies.reproduce import add_grid_arguments
 from amphibot.studies.study_folder import open_study, read_units
 from amphibot.studies.workers import environment_error
@@ -174,11 +175,20 @@ def test_the_search_box_edges_are_allowed_grid_cells():
     assert args.grid_amplitudes == (0.0, 60.0) and args.grid_phase_lags == (0.0, 1.5)
 
 
+def _measured(summary: dict) -> dict:
+    """A study's summary without what depends on the machine and on what this command measured itself: wall times,
+    the physics floor, the evaluations the cache replayed."""
+    def drop(value):
+        if isinstance(value, dict):
+            return {k: drop(v) for k, v in value.items() if k not in ("wall_s", "replayed")}
+        return [drop(v) for v in value] if isinstance(value, list) else value
+    return {k: v for k, v in drop(summary).items() if k not in (*FLOOR_KEYS, "replayed_evaluations")}
+
+
 def _comparable(folder: Path) -> dict[str, object]:
     """The report's files with the wall times and the folder's own path taken out."""
     root = str(folder.resolve())
-    summary = json.loads((folder / "summary.json").read_text().replace(root, "<out>"))
-    del summary["wall_s"]
+    summary = _measured(json.loads((folder / "summary.json").read_text().replace(root, "<out>")))
     report = [line for line in (folder / "report.md").read_text().replace(root, "<out>").splitlines()
               if " s wall on " not in line]
     files = {name: (folder / name).read_bytes() for name in ("results.csv", "evaluations.csv", "grid.csv",
@@ -254,9 +264,7 @@ def test_compare_resumes_the_units_it_lacks_and_refuses_other_settings(tmp_path)
     assert f"3 of {len(lines)} units from its units.jsonl, measuring {len(lines) - 3}" in resumed.stderr
 
     def comparable(proc: subprocess.CompletedProcess, folder: Path) -> dict:
-        summary = json.loads(proc.stdout.replace(str(folder.resolve()), "<out>"))
-        del summary["wall_s"], summary["grid_best"]["wall_s"]
-        return summary
+        return _measured(json.loads(proc.stdout.replace(str(folder.resolve()), "<out>")))
 
     assert comparable(resumed, out) == comparable(whole, tmp_path / "whole")
     assert (out / "runs.csv").read_bytes() == (tmp_path / "whole" / "runs.csv").read_bytes()

@@ -54,6 +54,13 @@ from optimizer_node.driver import frame_pattern_ticks
 
 DEFAULT_CACHE_DIR = "runs/evaluation-cache"
 """Where the studies keep the cache unless told otherwise (``--cache DIR``; ``--no-cache``: none)."""
+CACHE_DIR_ENV = "AMPHIBOT_CACHE_DIR"
+"""An environment variable that moves the default (the test suite points it at a temporary directory)."""
+
+
+def default_cache_dir() -> str:
+    """``$AMPHIBOT_CACHE_DIR`` if set, else :data:`DEFAULT_CACHE_DIR`."""
+    return os.environ.get(CACHE_DIR_ENV) or DEFAULT_CACHE_DIR
 MAGIC = b"amphibot evaluation cache 1\n"
 TAG_NAME = "CACHEDIR.TAG"
 TAG = (b"Signature: 8a477f597d28d172789f06886806bc55\n"

@@ -232,11 +232,12 @@ def plan(conditions: list, runs: int, noise_std_m: float, seed: int, budget: int
 
 def add_cache_arguments(p: argparse.ArgumentParser) -> None:
     """--cache DIR and --no-cache (``amphibot reproduce``, ``compare``, ``tune``)."""
-    from amphibot.evaluation_cache import DEFAULT_CACHE_DIR
+    from amphibot.evaluation_cache import CACHE_DIR_ENV, DEFAULT_CACHE_DIR, default_cache_dir
 
-    p.add_argument("--cache", default=DEFAULT_CACHE_DIR, metavar="DIR",
-                   help="the evaluation cache: full-reset (simulation protocol) evaluations computed once, replayed "
-                        f"with the same numbers bit for bit, shared between commands (default {DEFAULT_CACHE_DIR})")
+    p.add_argument("--cache", default=default_cache_dir(), metavar="DIR",
+                   help="the evaluation cache: full-reset (simulation protocol) evaluations and grid cells computed "
+                        "once, replayed with the same numbers bit for bit, shared between commands (default "
+                        f"${CACHE_DIR_ENV} or {DEFAULT_CACHE_DIR})")
     p.add_argument("--no-cache", action="store_true", help="compute every evaluation (no cache read or written)")
 
 
