@@ -56,11 +56,6 @@ DEFAULT_CACHE_DIR = "runs/evaluation-cache"
 """Where the studies keep the cache unless told otherwise (``--cache DIR``; ``--no-cache``: none)."""
 CACHE_DIR_ENV = "AMPHIBOT_CACHE_DIR"
 """An environment variable that moves the default (the test suite points it at a temporary directory)."""
-
-
-def default_cache_dir() -> str:
-    """``$AMPHIBOT_CACHE_DIR`` if set, else :data:`DEFAULT_CACHE_DIR`."""
-    return os.environ.get(CACHE_DIR_ENV) or DEFAULT_CACHE_DIR
 MAGIC = b"amphibot evaluation cache 1\n"
 TAG_NAME = "CACHEDIR.TAG"
 TAG = (b"Signature: 8a477f597d28d172789f06886806bc55\n"
@@ -77,6 +72,11 @@ CODE_FILES: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("amphibot", ("inprocess.py", "evaluation_cache.py")),
 )
 """The source that decides a trajectory: any change to it invalidates every entry."""
+
+
+def default_cache_dir() -> str:
+    """``$AMPHIBOT_CACHE_DIR`` if set, else :data:`DEFAULT_CACHE_DIR`."""
+    return os.environ.get(CACHE_DIR_ENV) or DEFAULT_CACHE_DIR
 
 
 @cache
@@ -97,15 +97,19 @@ def code_version() -> str:
     return digest.hexdigest()
 
 
+def _key(kind: str, world: str, spec: Any, physics_dt_s: float, protocol: str, **rest: Any) -> str:
+    """The canonical text of an entry's key: what every kind shares (the code, the world, the robot, the physics
+    step, the protocol) and ``rest``; floats as their repr, so that no two inputs share a key."""
+    return json.dumps({"kind": kind, "code": code_version(), "world": world, "robot": asdict(spec),
+                       "physics_dt_s": repr(physics_dt_s), "protocol": protocol, **rest}, sort_keys=True, default=repr)
+
+
 def evaluation_key(*, world: str, spec: Any, physics_dt_s: float, protocol: str, protocol_settings: dict,
                    gait: Any, integrator: str, oscillator: str, frame_rate_hz: float, start_tick: int) -> str:
-    """The canonical text of everything that decides a full-reset evaluation's trajectory (module docstring)."""
-    return json.dumps({
-        "code": code_version(), "world": world, "robot": asdict(spec), "physics_dt_s": repr(physics_dt_s),
-        "protocol": protocol, "protocol_settings": protocol_settings, "gait": {k: repr(v) for k, v in asdict(gait).items()},
-        "integrator": integrator, "oscillator": oscillator, "frame_rate_hz": repr(frame_rate_hz),
-        "frame_phase": start_tick % frame_pattern_ticks(frame_rate_hz),
-    }, sort_keys=True, default=repr)
+    """The key of everything that decides a full-reset evaluation's trajectory (module docstring)."""
+    return _key("evaluation", world, spec, physics_dt_s, protocol, protocol_settings=protocol_settings,
+                gait={k: repr(v) for k, v in asdict(gait).items()}, integrator=integrator, oscillator=oscillator,
+                frame_rate_hz=repr(frame_rate_hz), frame_phase=start_tick % frame_pattern_ticks(frame_rate_hz))
 
 
 @dataclass
@@ -156,9 +160,8 @@ class EvaluationCache:
     def get(self, key: str) -> np.ndarray | None:
         """The frames of ``key`` (n x 3), or None: never a damaged or foreign entry."""
         payload = self._payload(key)
-        if payload is None or len(payload) % 24:
-            return None
-        return np.frombuffer(payload, dtype="<f8").reshape(-1, 3)
+        frames = None if payload is None or len(payload) % 24 else np.frombuffer(payload, "<f8").reshape(-1, 3)
+        return self._counted(payload, frames)
 
     def put(self, key: str, frames: list[tuple[float, float, float]]) -> None:
         """Store one evaluation's frames."""
@@ -167,18 +170,11 @@ class EvaluationCache:
     def get_record(self, key: str) -> dict | None:
         """The stored result of ``key`` (a JSON object), or None."""
         payload = self._payload(key)
-        if payload is None:
-            return None
         try:
-            record = json.loads(payload)
+            record = None if payload is None else json.loads(payload)
         except (UnicodeDecodeError, json.JSONDecodeError):
             record = None
-        if not isinstance(record, dict):  # checksummed, so only another program's entry under this name
-            self.stats.hits -= 1
-            self.stats.misses += 1
-            self.stats.rejected += 1
-            return None
-        return record
+        return self._counted(payload, record if isinstance(record, dict) else None)
 
     def put_record(self, key: str, record: dict) -> None:
         """Store one result (JSON: floats exactly, as their shortest repr)."""
@@ -190,11 +186,17 @@ class EvaluationCache:
             payload = self._read(self.directory / self._name(key), key)
             if payload is not None:
                 self._remember(key, payload)
-        if payload is None:
+        return payload
+
+    def _counted(self, payload: bytes | None, value: Any) -> Any:
+        """``value`` decoded from ``payload``, counted a hit, or None, a miss (and a refused entry when a whole
+        payload did not decode: checksummed, so only another program's entry under this name)."""
+        if value is None:
             self.stats.misses += 1
+            self.stats.rejected += payload is not None
         else:
             self.stats.hits += 1
-        return payload
+        return value
 
     def _store(self, key: str, payload: bytes) -> None:
         self._remember(key, payload)
@@ -252,9 +254,8 @@ def cell_key(*, world: str, frequency_hz: float, protocol: str, gait: tuple[floa
              physics_dt_s: float) -> str:
     """The key of a noise-free grid cell: one evaluation from a fresh lab (tick 0, the start pose, the MCU at
     power-on), a pure function of these and the code, whatever the protocol."""
-    return json.dumps({"kind": "grid cell", "code": code_version(), "world": world, "frequency_hz": repr(frequency_hz),
-                       "protocol": protocol, "gait": [repr(v) for v in gait], "robot": asdict(spec),
-                       "physics_dt_s": repr(physics_dt_s)}, sort_keys=True, default=repr)
+    return _key("grid cell", world, spec, physics_dt_s, protocol, frequency_hz=repr(frequency_hz),
+                gait=[repr(v) for v in gait])
 
 
 def claim_directory(directory: Path) -> None:

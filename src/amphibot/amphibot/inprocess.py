@@ -59,14 +59,14 @@ class InProcessLab:
         ``link``: the PC-robot radio (lab_core.link), deciding each copy as the lockstep graph's CPG does."""
         w = get_world(world)
         # Nobody renders this sim: the model without visual-only geoms (same dynamics, cheaper steps).
-        self.sim = Simulation(w, spec or RobotSpec(), physics_dt_s=physics_dt_s, visuals=False)
-        self.mcu = HeadMcu(gait, integrator, oscillator)  # type: ignore[arg-type]
         self.world_name, self.spec, self.physics_dt_s = world, spec or RobotSpec(), physics_dt_s
+        self.sim = Simulation(w, self.spec, physics_dt_s=physics_dt_s, visuals=False)
+        self.mcu = HeadMcu(gait, integrator, oscillator)  # type: ignore[arg-type]
         self.integrator, self.oscillator = integrator, oscillator
         self._record: Segment | None = None  # the evaluation whose frames go to the cache
         self._replay: Segment | None = None  # the evaluation replayed from it (no physics)
         self._replayed = 0
-        self._last_frame_tick = -1
+        self.last_frame_tick = -1  # the tick of the last tracker frame (-1 before the first)
         bounds = None if follow else w.arena
         self.tracker = HeadTracker(frame_rate_hz, noise_std_m, seed, bounds)
         # In one process the reaction (step 3) is done before step 4 starts: the tracker is the
@@ -164,8 +164,8 @@ class InProcessLab:
         frame where the driver would have placed the next (the first tick at or after the outcome's frame that
         is a multiple of ``pattern_ticks``), so that its entry holds what any later place of it replays."""
         if self._record is not None:
-            target = -(-self._last_frame_tick // pattern_ticks) * pattern_ticks
-            while self._last_frame_tick < target:
+            target = -(-self.last_frame_tick // pattern_ticks) * pattern_ticks
+            while self.last_frame_tick < target:
                 self.step(None)
         self.end_evaluation(cache)
 
@@ -174,7 +174,7 @@ class InProcessLab:
         t_s = k * TICK_NS / NS_PER_S
         if not self.tracker.due(t_s):
             return None
-        self._last_frame_tick = k
+        self.last_frame_tick = k
         if self._replay is not None:
             x, y = self._replay.position(self._replayed, k)
             self._replayed += 1
@@ -270,10 +270,9 @@ def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float 
     while finished is None:
         if lab.tick > max_ticks:
             raise RuntimeError(f"optimization did not finish within {max_sim_s} s of sim time")
-        tick = lab.tick
         lab.step(react)
     # the run ends with the tick whose frame finished it (a replayed evaluation's step runs on to the next frame)
-    sim_s = (tick + 1) * TICK_NS / NS_PER_S
+    sim_s = (lab.last_frame_tick + 1) * TICK_NS / NS_PER_S
     if cache is not None:
         lab.finish_evaluation(cache, frame_pattern_ticks(lab.tracker.clock.rate_hz))
     return InProcessOutcome(driver, finished, sim_s)

@@ -36,14 +36,14 @@ import time
 from pathlib import Path
 
 from amphibot.argtypes import add_preset_argument, bounded, frequency, refuse_amphibot_flags, run_robots_own
-from amphibot.studies.floor import FLOOR_KEYS, bare_step_costs, physics_floor
+from amphibot.studies.floor import COST_KEYS, bare_step_costs, floor_words, study_costs
 from amphibot.studies.reproduce import (
     DEFAULT_BUDGET,
     Unit,
     add_grid_arguments,
     add_study_arguments,
+    cache_dir,
     grid_units,
-    replayed_evaluations,
     with_cache,
 )
 from amphibot.studies.study_folder import read_units
@@ -219,9 +219,7 @@ def compare_amphibot(args: argparse.Namespace) -> int:
     wall_s = time.monotonic() - t0
     meta = {"world": args.world, "frequency_hz": args.frequency, "preset": args.preset, "protocol": protocol, "seeds": args.seeds,
             "budget": args.budget, "noise_std_m": args.noise, "start_spread": args.start_spread, "wall_s": wall_s,
-            **physics_floor(units, results, jobs, wall_s, measured, before),
-            "cache": None if args.no_cache else str(Path(args.cache).resolve()),
-            "replayed_evaluations": replayed_evaluations(results, measured),
+            **study_costs(units, results, jobs, wall_s, measured, before, cache_dir(args)),
             "grid_cells": sum(u.kind == "grid" for u in units),
             "start": {"point": list(center), "from": "seed" if warm is None else warm.describe()}}
     return _finish(out, optimizers, results, meta, args.json)
@@ -237,7 +235,7 @@ def _rebuild(folder: Path, as_json: bool) -> int:
         raise ValueError(f"--rebuild {folder}: units.jsonl and compare.json must both be there")
     results, _ = read_units(log)
     keys = ("world", "frequency_hz", "preset", "protocol", "seeds", "budget", "noise_std_m", "start_spread", "wall_s",
-            "grid_cells", "start", *FLOOR_KEYS, "cache", "replayed_evaluations")
+            "grid_cells", "start", *COST_KEYS)
     meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in keys}
     optimizers = list(dict.fromkeys(r["optimizer"] for r in results if r["kind"] == "run"))
     return _finish(folder, optimizers, results, meta, as_json)
@@ -255,10 +253,7 @@ def _finish(out: Path, optimizers: list[str], results: list[dict], meta: dict, a
         print(json.dumps(summary, allow_nan=False))
     else:
         print(_markdown_table(summary))
-        floor = summary.get("physics_floor_s")
-        print(f"\n{len(results)} units in {summary['wall_s']:.0f} s wall"
-              + (f" ({summary['wall_vs_physics_floor']:.2f} x the physics floor of {floor:.0f} s on "
-                 f"{summary['physics_cores']} cores)" if floor else "") + f"; folder {out}")
+        print(f"\n{len(results)} units in {summary['wall_s']:.0f} s wall{floor_words(summary)}; folder {out}")
     return 0
 
 

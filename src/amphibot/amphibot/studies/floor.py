@@ -25,6 +25,8 @@ if TYPE_CHECKING:
 FLOOR_KEYS = ("physics_steps", "physics_cpu_s", "physics_cores", "physics_floor_s", "bare_step_us",
               "wall_vs_physics_floor")
 """What :func:`physics_floor` adds to a study's summary."""
+COST_KEYS = (*FLOOR_KEYS, "cache", "replayed_evaluations")
+"""What :func:`study_costs` adds (a study from before the floor and the cache has none of them)."""
 FLOOR_ROUNDS = 3
 FLOOR_SIM_S = 10.0
 """Bare step cost: best of 3 rounds of 10 s of sim time (10,000 steps) per world and preset."""
@@ -44,6 +46,21 @@ def bare_step_costs(units: list[Unit]) -> dict[tuple[str, str], float]:
     return {key: bare_step_s(*key) for key in sorted({(u.world, u.preset) for u in units})}
 
 
+def study_costs(units: list[Unit], results: list[dict], workers: int, wall_s: float, measured: set[str],
+                before: dict[tuple[str, str], float], cache: str | None) -> dict[str, Any]:
+    """What a study's summary says of its cost (:data:`COST_KEYS`): :func:`physics_floor`, the evaluation cache it
+    used (None: none) and how many of the measured units' evaluations it replayed."""
+    return {**physics_floor(units, results, workers, wall_s, measured, before), "cache": cache,
+            "replayed_evaluations": sum(r.get("replayed", 0) for r in results if r.get("unit") in measured)}
+
+
+def floor_words(summary: dict) -> str:
+    """`` (1.38 x the physics floor of 94 s on 2 cores)`` for a study's console line; empty without a floor."""
+    floor = summary.get("physics_floor_s")
+    return (f" ({summary['wall_vs_physics_floor']:.2f} x the physics floor of {floor:.0f} s on "
+            f"{summary['physics_cores']} cores)") if floor else ""
+
+
 def physics_floor(units: list[Unit], results: list[dict], workers: int, wall_s: float,
                   measured: set[str] | None = None,
                   before: dict[tuple[str, str], float] | None = None) -> dict[str, Any]:
@@ -59,7 +76,7 @@ def physics_floor(units: list[Unit], results: list[dict], workers: int, wall_s: 
         if unit is None or r.get("sim_s") is None or (measured is not None and unit.key not in measured):
             continue
         steps[(unit.world, unit.preset)] += round(r["sim_s"] / PHYSICS_DT_S)
-    cost = {key: bare_step_s(*key) for key in sorted(steps)}
+    cost = {key: bare_step_s(*key) for key in sorted(steps)}  # now, after the study
     if before:
         cost = {key: 0.5 * (c + before.get(key, c)) for key, c in cost.items()}
     cores = max(1, min(workers, os.cpu_count() or 1))

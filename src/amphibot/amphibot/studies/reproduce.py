@@ -47,7 +47,7 @@ from typing import TYPE_CHECKING, Any
 
 from amphibot.argtypes import bounded, numbers, preset_name, refuse_amphibot_flags, run_robots_own, seed
 from amphibot.studies.conditions import CONDITIONS, get_conditions
-from amphibot.studies.floor import FLOOR_KEYS, bare_step_costs, physics_floor
+from amphibot.studies.floor import COST_KEYS, bare_step_costs, floor_words, study_costs
 from amphibot.studies.study_folder import read_units
 from amphibot.studies.sweep import GRID_AMPLITUDES_DEG, GRID_PHASE_LAGS
 from amphibot.studies.workers import add_worker_arguments, open_workers_and_study
@@ -241,20 +241,20 @@ def add_cache_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-cache", action="store_true", help="compute every evaluation (no cache read or written)")
 
 
+def cache_dir(args: argparse.Namespace) -> str | None:
+    """The evaluation cache's directory of ``--cache`` / ``--no-cache`` (None: no cache), absolute."""
+    return None if args.no_cache else str(Path(args.cache).resolve())
+
+
 def with_cache(units: list[Unit], args: argparse.Namespace) -> list[Unit]:
     """``units`` with the evaluation cache of ``--cache`` / ``--no-cache`` (its directory checked first)."""
     from amphibot.evaluation_cache import claim_directory
 
-    if args.no_cache:
+    directory = cache_dir(args)
+    if directory is None:
         return units
-    claim_directory(Path(args.cache))
-    directory = str(Path(args.cache).resolve())
+    claim_directory(Path(directory))
     return [replace(u, cache_dir=directory) for u in units]
-
-
-def replayed_evaluations(results: list[dict], measured: set[str]) -> int:
-    """Evaluations of the units this command measured that the cache replayed."""
-    return sum(r.get("replayed", 0) for r in results if r.get("unit") in measured)
 
 
 def add_study_arguments(p: argparse.ArgumentParser) -> None:
@@ -391,9 +391,7 @@ def run_seed000(args: argparse.Namespace) -> int:
     summary = write_report(out, conditions, results, {
         "wall_s": wall_s, "jobs": jobs, "scheduler": args.scheduler or "process pool", "mode": args.mode,
         "runs": args.runs, "budget": args.budget, "noise_std_m": args.noise, "seed": args.seed,
-        **physics_floor(units, results, jobs, wall_s, measured, before),
-        "cache": None if args.no_cache else str(Path(args.cache).resolve()),
-        "replayed_evaluations": replayed_evaluations(results, measured)})
+        **study_costs(units, results, jobs, wall_s, measured, before, cache_dir(args))})
     return _finish(summary, args.readme, args.json, len(results), out, study.resumed)
 
 
@@ -412,8 +410,7 @@ def _rebuild(folder: Path, conditions: list, readme: str | None, as_json: bool) 
     meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in meta_keys} if previous.is_file() else {}
     if set(meta) != set(meta_keys):
         raise ValueError(f"--rebuild {folder}: summary.json is missing or lacks {sorted(set(meta_keys) - set(meta))}")
-    newer = (*FLOOR_KEYS, "cache", "replayed_evaluations")  # (studies from before the floor and the cache lack them)
-    meta.update({k: v for k, v in json.loads(previous.read_text()).items() if k in newer})
+    meta.update({k: v for k, v in json.loads(previous.read_text()).items() if k in COST_KEYS})
     present = {r["condition"] for r in results}
     summary = write_report(folder, [c for c in conditions if c.name in present], results, meta)
     return _finish(summary, readme, as_json, len(results), folder)
@@ -432,10 +429,7 @@ def _finish(summary: dict, readme: str | None, as_json: bool, units: int, out: P
         for c in summary["conditions"]:
             print(_condition_line(c))
         earlier = f" ({resumed} of them from an earlier command's units.jsonl)" if resumed else ""
-        floor = summary.get("physics_floor_s")
-        versus = (f" ({summary['wall_vs_physics_floor']:.2f} x the physics floor of {floor:.0f} s on "
-                  f"{summary['physics_cores']} cores)") if floor else ""
-        print(f"{units} units{earlier} in {wall_s:.0f} s wall{versus}; report {out / 'report.md'}")
+        print(f"{units} units{earlier} in {wall_s:.0f} s wall{floor_words(summary)}; report {out / 'report.md'}")
     return 0 if all(r["status"] != "FAILED" for c in summary["conditions"] for r in c["runs"]) else 1
 
 
