@@ -67,6 +67,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
 
 import numpy as np
@@ -107,7 +108,7 @@ class Param:
     high: float
 
 
-class HipModel:
+class HipModel(ABC):
     """One of appendix B's four hip networks; subclasses give the block layout and the equations.
 
     A parameter *vector* is the concatenation of the blocks in ``layout`` order; a batch is
@@ -144,9 +145,9 @@ class HipModel:
         one = np.stack([np.cos(theta), -_TWO_PI * np.sin(theta)])
         return np.broadcast_to(one, (batch, 2, self.n_osc)).copy()
 
+    @abstractmethod
     def derivative(self, state: Vector, p: dict[str, Vector], tau: float) -> Vector:
         """d(state)/dτ of a batch (each model its own equations)."""
-        raise NotImplementedError
 
     def prepare(self, p: dict[str, Vector]) -> dict[str, Vector]:
         """The arrays the derivative needs, computed once per run from the unpacked blocks (here: the blocks)."""

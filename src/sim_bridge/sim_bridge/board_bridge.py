@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+from abc import ABC, abstractmethod
 
 import mujoco
 from geometry_msgs.msg import PointStamped, PoseStamped
@@ -40,7 +41,7 @@ BACKLOG_S = 0.1
 """Realtime: a sim this far behind the wall clock (suspended, overloaded) drops the backlog instead of racing."""
 
 
-class BoardBridgeNode(Node):
+class BoardBridgeNode(Node, ABC):
     """MuJoCo body of ``robot`` with its servos; owns sim time. The subclass's docstring lists its topics.
 
     Publishes (stamped with the sim time of tick k = k * ``tick_ns``):
@@ -111,13 +112,13 @@ class BoardBridgeNode(Node):
         """A read-only parameter's value."""
         return self.declare_parameter(name, default, ParameterDescriptor(description=text, read_only=True)).value
 
+    @abstractmethod
     def _build_sim(self):
         """``(sim, its MJCF, a phrase for the ready line)``; the robot's own parameters are declared here."""
-        raise NotImplementedError
 
+    @abstractmethod
     def _fill_imu(self, imu: Imu) -> None:
         """The sample of the present tick into ``imu`` (its stamp is set)."""
-        raise NotImplementedError
 
     def _on_setpoints(self, msg: JointState) -> None:
         if self._lockstep and ns_from_time(msg.header.stamp) != self.sim.tick * self._tick_ns:
