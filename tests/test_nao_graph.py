@@ -144,12 +144,19 @@ def test_the_nao_graph_walks_forward_in_realtime(tmp_path):
             up_z = 1.0 - 2.0 * (q.x * q.x + q.y * q.y)  # the trunk's z axis, its world z component
             trunk.append((_tick(m.header.stamp), m.pose.position.z, math.acos(max(-1.0, min(1.0, up_z)))))
 
-        node.create_subscription(PointStamped, "/sim/led", lambda m: marker.append(
-            (_tick(m.header.stamp), m.point.x - x0)), _depth_qos())
+        arrived: list[float] = []  # each marker's arrival, monotonic [s]
+
+        def on_marker(m: PointStamped) -> None:
+            marker.append((_tick(m.header.stamp), m.point.x - x0))
+            arrived.append(time.monotonic())
+
+        node.create_subscription(PointStamped, "/sim/led", on_marker, _depth_qos())
         node.create_subscription(PoseStamped, "/sim/head_pose", on_pose, _depth_qos())
-        wall0 = time.monotonic()
-        spin_until(node, lambda: bool(marker) and marker[-1][1] > 0.5, 40.0, "a walk of 0.5 m")
-        wall = time.monotonic() - wall0
+        # the pace is timed from the first marker that arrives, not from before discovery (which can take
+        # seconds on a loaded machine), over at least 2 s of wall time
+        spin_until(node, lambda: bool(marker) and marker[-1][1] > 0.5 and arrived[-1] - arrived[0] >= 2.0, 40.0,
+                   "a walk of 0.5 m, watched for 2 s")
+        wall = arrived[-1] - arrived[0]
         fallen = [t for t in trunk if t[1] < FALL_HEIGHT_M or t[2] > FALL_TILT_RAD]
         assert not fallen, f"the robot fell: tick, trunk height, tilt {fallen[0]}"
         sim_s = (marker[-1][0] - marker[0][0]) * TICK_NS / 1e9
