@@ -95,12 +95,16 @@ def test_inprocess_gives_the_same_head_trajectory_as_lockstep(lockstep_runs):
     assert _inprocess_led(TICKS - 1) == lockstep_runs[0]
 
 
-def test_lockstep_optimization_equals_inprocess(tmp_path):
-    """The whole optimizer loop (tracker frames, gaits on the radio, store) matches the in-process runner."""
+@pytest.mark.parametrize("protocol", [[], ["--protocol", "simulation", "--protocol-settings", "settle_s=1,measure_s=2"]],
+                         ids=["online", "simulation"])
+def test_lockstep_optimization_equals_inprocess(tmp_path, protocol):
+    """The whole optimizer loop (tracker frames, gaits on the radio, store) matches the in-process runner. With the
+    simulation protocol the optimizer names a horizon in its acknowledgements (it acts on no frame before its
+    window's end), so the CPG runs frames ahead mid-evaluation: the same evaluations, bit for bit."""
     runs = {}
     for mode in ("inprocess", "lockstep"):
         out = run_cli(["amphibot", "optimize", "--mode", mode, "--budget", "2", "--json", "--out", str(tmp_path),
-                       "--run-id", f"eq-{mode}"], timeout=300)
+                       "--run-id", f"eq-{mode}", *protocol], timeout=300)
         assert out.returncode == 0, out.stderr[-3000:]
         runs[mode] = json.loads(out.stdout)
     a, b = runs["inprocess"], runs["lockstep"]
@@ -153,3 +157,57 @@ def test_killed_optimizer_resumes_the_run_without_loss_or_duplicates(tmp_path):
     assert len(set((i, a) for i, a, _ in rows)) == len(rows), "no duplicated attempt"
     assert summary["evaluations"] == 4
     assert "evaluations in the store" in log2 and "(0 evaluations in the store)" not in log2
+
+
+def test_frames_ahead_give_the_same_frames_and_states_as_the_inprocess_runner(tmp_path):
+    """The tracker the only participant: the CPG releases ticks up to lockstep_frames_ahead (8) frames past the
+    tracker's last acknowledgement and the bridge announces each frame tick as it passes it. The /sim/tick
+    announcements are exactly the tracker's frame ticks, once each, and they and the observations equal the
+    in-process runner's (one round per frame) bit for bit."""
+    from amphibot_msgs.msg import SimTick
+
+    with processes(tmp_path) as procs:
+        procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "mode:=lockstep"])
+        procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "mode:=lockstep",
+                                 "-p", "lockstep_participants:=[tracker_node]", "-p", "hold_until_gait:=false"])
+        procs.start("tracker_node", ["ros2", "run", "tracker_node", "tracker_node", "--ros-args",
+                                     "-p", "lockstep:=true"])
+        rclpy.init()
+        node = rclpy.create_node("frames_recorder")
+        qos = QoSProfile(depth=10_000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+        announced: list[tuple[int, tuple[float, float, float]]] = []
+        observed: list[tuple[int, int, float, float, bool]] = []
+        node.create_subscription(SimTick, "/sim/tick", lambda m: announced.append(
+            (m.tick, (m.led.x, m.led.y, m.led.z))), qos)
+        node.create_subscription(TrackerObservation, "/tracker/observation", lambda m: observed.append(
+            (m.header.stamp.sec, m.header.stamp.nanosec, m.position.x, m.position.y, m.visible)), qos)
+        try:
+            deadline = time.monotonic() + 90.0
+            while min(len(observed), len(announced)) < 150 and time.monotonic() < deadline:
+                rclpy.spin_once(node, timeout_sec=0.05)
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+        for name in ("sim_bridge", "cpg_node", "tracker_node"):
+            assert procs.alive(name), procs.log(name)
+    assert min(len(observed), len(announced)) >= 150, f"{len(observed)} observations, {len(announced)} announcements"
+    lab = InProcessLab("flat")
+    led: dict[int, tuple[float, float, float]] = {}
+    frames: dict[tuple[int, int], tuple[float, float, bool]] = {}
+    last = max(t for t, _ in announced)
+    while lab.tick <= last:
+        led[lab.tick] = lab.sim.led_position()
+        obs = lab.step()
+        if obs is not None:
+            ns = round(obs.stamp_s * 1e9)
+            frames[(ns // 1_000_000_000, ns % 1_000_000_000)] = (obs.x_m, obs.y_m, obs.visible)
+    first = announced[0][0]  # whatever came before DDS matched the recorder is not here
+    while len(announced) > 1 and announced[1][0] == first:  # re-announced until the tracker matched
+        announced.pop(0)
+    ticks = [t for t, _ in announced]
+    frame_ticks = sorted(t for t in ((s * 1_000_000_000 + n) // 10_000_000 for s, n in frames) if t >= first)
+    assert ticks == frame_ticks, "one announcement per frame tick, in order, none missing or repeated"
+    assert all(led[t] == xyz for t, xyz in announced)
+    mine = [(s, n, *frames[(s, n)]) for s, n, *_ in observed]
+    assert repr(observed) == repr(mine), "the tracker's frames are the in-process runner's (repr: NaN where unseen)"
+    assert announced[-1][1][0] > announced[0][1][0] + 0.05, "the robot moved head-first"

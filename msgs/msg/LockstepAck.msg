@@ -12,4 +12,10 @@
 uint64 tick                      # the control tick that was fully processed
 string participant               # node name, e.g. "tracker_node", "optimizer_node"
 uint64 next_tick                 # tracker: its next frame tick, where the bridge waits again; others: 0
+uint64[] ahead_ticks             # tracker: the frame ticks after next_tick, ascending (up to 31): how far the
+                                 # CPG may release ticks (its lockstep_frames_ahead) before this tracker frames
+                                 # them; others: empty
+uint64 horizon_tick 0            # optimizer: it acts on no frame before this tick, whatever it observes (the
+                                 # simulation protocol mid-evaluation), so the CPG need not wait for its
+                                 # acknowledgement of those; 0: it may act on the next frame
 int64 gait_report -1             # optimizer: report_key of the latest /cpg/gait report it handled; -1: none

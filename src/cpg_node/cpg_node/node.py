@@ -29,7 +29,7 @@ from lab_core.gait import (
     GaitParams,
 )
 from lab_core.link import LATENCY_MAX_S, DelayQueue, RadioInbox, RadioLink, apply_time_ns, gait_key
-from lab_core.lockstep import TRACKER, CpgGate
+from lab_core.lockstep import FRAMES_AHEAD, MAX_FRAMES_AHEAD, TRACKER, CpgGate
 from lab_core.robot import JOINT_NAMES, NS_PER_S, RUN_MODES, TICK_NS
 from lab_core.ros import (
     LATCHED,
@@ -126,7 +126,10 @@ class CpgNode(Node):
         mode (realtime|lockstep), integrator (fixed_point|float64), oscillator (phase|van_der_pol|
         rayleigh|duffing|matsuoka: the CPG model, seed 001's with their defaults; they run float64
         Euler whatever the integrator), lockstep_participants (node
-        names that acknowledge every frame tick; the tracker first), and the operator's gait:
+        names that acknowledge every frame tick; the tracker first), lockstep_frames_ahead (8: with the
+        tracker the only participant, ticks up to that many frames past its last acknowledged frame are released,
+        a batch per frame, so the sim steps on while the tracker frames what it passed; 1..32), and the
+        operator's gait:
         frequency_hz, amplitude_deg (A, tail peak angle), turn ((A_L-A_R)/(A_L+A_R)),
         phase_lag_cycles (Φ), amplitude_gain (α_1). Set them at any time
         (`ros2 param set /cpg_node amplitude_deg 40`); they apply at the next tick.
@@ -179,6 +182,12 @@ class CpgNode(Node):
                 raise ValueError(f"{name} = {value!r}, allowed a number {lo:g}..{hi:g}")
             return float(value)
 
+        frames_ahead = d("lockstep_frames_ahead", FRAMES_AHEAD, ParameterDescriptor(
+            description=f"lockstep: release ticks up to this many tracker frames past the last one the tracker "
+            f"acknowledged, where no other participant acts on frames (1: a round of messages per frame), "
+            f"1..{MAX_FRAMES_AHEAD}", read_only=True)).value
+        if isinstance(frames_ahead, bool) or not isinstance(frames_ahead, int) or not 1 <= frames_ahead <= MAX_FRAMES_AHEAD:
+            raise ValueError(f"lockstep_frames_ahead = {frames_ahead!r}, allowed an integer 1..{MAX_FRAMES_AHEAD}")
         max_lead_s = number("max_gait_lead_s", MAX_GAIT_LEAD_S,
                             "reject a /gait stamped more than this far ahead of the MCU's clock [s]", 0.0, 3600.0)
         ms_max = LATENCY_MAX_S * 1e3
@@ -222,7 +231,7 @@ class CpgNode(Node):
         self._missed = 0
         self._reported_missed = 0
         self._wake_error_ns: deque[int] = deque(maxlen=360_000)  # an hour of ticks
-        self._gate = CpgGate(participants)
+        self._gate = CpgGate(participants, frames_ahead=frames_ahead)
         self._lockstep = mode == "lockstep"
         self._max_lead_ns = round(max_lead_s * NS_PER_S)
         self._link = link
@@ -435,13 +444,14 @@ class CpgNode(Node):
 
     def _on_ack(self, msg: LockstepAck) -> None:
         try:
-            self._gate.check_ack(msg.participant, msg.tick, msg.next_tick)
+            self._gate.check_ack(msg.participant, msg.tick, msg.next_tick, msg.ahead_ticks, msg.horizon_tick)
         except ValueError as exc:
             self.get_logger().warning(f"rejected /lockstep/ack: {exc}", throttle_duration_sec=5.0)
             return
         if self._tracker_paces and msg.participant == TRACKER:
             self._on_wait(msg.tick)
-        self._gate.on_ack(msg.participant, msg.tick, msg.next_tick, msg.gait_report)
+        self._gate.on_ack(msg.participant, msg.tick, msg.next_tick, msg.gait_report, msg.ahead_ticks,
+                          msg.horizon_tick)
         self._release()
 
     def _on_stall_timer(self) -> None:

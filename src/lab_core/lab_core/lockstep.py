@@ -63,6 +63,15 @@ REPORT_READERS = frozenset({OPTIMIZER})
 LOOKAHEAD_TICKS = 10
 """Without participants nobody sends gaits: how many ticks the CPG computes per announcement."""
 
+FRAMES_AHEAD = 8
+"""How many frames the CPG may release past the last one the tracker acknowledged, where only the tracker
+must acknowledge them (its observation is a pure function of the frame: nothing it does changes a tick).
+The CPG's ``lockstep_frames_ahead`` parameter; 1 is one round of messages per frame."""
+
+MAX_FRAMES_AHEAD = 32
+"""The most ``frames_ahead`` may be: the tracker names its next frame tick and the ``MAX_FRAMES_AHEAD - 1`` after it
+in each acknowledgement."""
+
 MAX_FRAME_GAP_TICKS = 6000
 """Largest step from a frame tick to the next one an acknowledgement may name (60 s of sim time:
 a tracker at 1/60 Hz); more would have the CPG compute (and the bridge buffer) a run of ticks
@@ -108,19 +117,31 @@ class CpgGate:
     in an acknowledgement (:meth:`may_run_change`).
     """
 
-    def __init__(self, participants: Iterable[str], lookahead_ticks: int = LOOKAHEAD_TICKS) -> None:
+    def __init__(self, participants: Iterable[str], lookahead_ticks: int = LOOKAHEAD_TICKS,
+                 frames_ahead: int = 1) -> None:
+        """``frames_ahead``: with the tracker the only participant that must act on its frames (every other
+        participant acknowledges each frame before the gate passes it), the gate releases ticks up to that many
+        frames past the tracker's last acknowledged frame, one batch per frame (the bridge announces each frame
+        tick as it passes it): fewer rounds of messages, the same ticks, frames and messages. 1: a round per frame."""
         self.participants = frozenset(p for p in participants if p)
         self.report_readers = self.participants & REPORT_READERS
         """Participants that must acknowledge a gait change's report before the MCU computes past it."""
         if lookahead_ticks < 1:
             raise ValueError(f"lookahead_ticks = {lookahead_ticks!r}, allowed >= 1")
+        if not 1 <= frames_ahead <= MAX_FRAMES_AHEAD:
+            raise ValueError(f"frames_ahead = {frames_ahead!r}, allowed 1..{MAX_FRAMES_AHEAD}")
         self.lookahead_ticks = lookahead_ticks
+        self.frames_ahead = frames_ahead
+        self._acting = self.participants - {TRACKER}  # participants that must acknowledge every frame first
+        self._horizon: dict[str, int] = {}  # an acting participant's latest horizon_tick (0: none)
         self.computed_through = -1
         """The last tick released (its setpoints computed and sent)."""
         self.frame_tick = 0
-        """The frame tick whose acknowledgements the gate waits for (participants only)."""
-        self._next_frame_tick: int | None = None
+        """The frame tick the gate has released up to (participants only): it waits for the acknowledgements
+        that let it pass this frame."""
+        self._known: list[int] = []  # frame ticks the tracker acknowledged or named, ascending
         self._acked: dict[str, int] = {}
+        self._last_wait: int | None = None  # the tick of the last on_wait (a second one there repairs)
         self._sent: list[Batch] = []  # what the bridge may still ask again: ticks >= its waiting tick
         self._bridge_tick: int | None = None
         self.pending_report: tuple[int, int] | None = None
@@ -130,10 +151,13 @@ class CpgGate:
         """The last :meth:`on_wait` found the sim somewhere the gate did not expect it (restart, jump)."""
 
     # --- inputs ----------------------------------------------------------------------
-    def check_ack(self, participant: str, tick: int, next_tick: int = 0) -> None:
+    def check_ack(self, participant: str, tick: int, next_tick: int = 0, ahead_ticks: Iterable[int] = (),
+                  horizon_tick: int = 0) -> None:
         """Raise ValueError (naming the field and its bound) for an acknowledgement no participant sends.
 
-        ``next_tick`` is 0 or within ``tick + 1 .. tick + MAX_FRAME_GAP_TICKS``; a participant other
+        ``next_tick`` is 0 or within ``tick + 1 .. tick + MAX_FRAME_GAP_TICKS``; ``ahead_ticks`` at most
+        ``MAX_FRAMES_AHEAD - 1`` ticks, each 1 .. MAX_FRAME_GAP_TICKS after the one before; ``horizon_tick`` 0 or
+        within ``tick + 1 .. tick + MAX_FRAME_GAP_TICKS``; a participant other
         than the tracker acknowledges frames the bridge reached, at most ``MAX_FRAME_GAP_TICKS``
         past the frame the gate waits at (once the gate knows where the bridge is: a restarted
         CPG may hear the optimizer before the tracker).
@@ -141,23 +165,47 @@ class CpgGate:
         if next_tick and not tick < next_tick <= tick + MAX_FRAME_GAP_TICKS:
             raise ValueError(f"next_tick = {next_tick} from {participant!r} at tick {tick}, allowed 0 or "
                              f"{tick + 1}..{tick + MAX_FRAME_GAP_TICKS}")
+        if horizon_tick and not tick < horizon_tick <= tick + MAX_FRAME_GAP_TICKS:
+            raise ValueError(f"horizon_tick = {horizon_tick} from {participant!r} at tick {tick}, allowed 0 or "
+                             f"{tick + 1}..{tick + MAX_FRAME_GAP_TICKS}")
+        ahead = [int(t) for t in ahead_ticks]
+        if len(ahead) >= MAX_FRAMES_AHEAD:
+            raise ValueError(f"ahead_ticks has {len(ahead)} ticks from {participant!r}, allowed at most "
+                             f"{MAX_FRAMES_AHEAD - 1}")
+        before = next_tick
+        for i, t in enumerate(ahead):
+            if not before < t <= before + MAX_FRAME_GAP_TICKS:
+                raise ValueError(f"ahead_ticks[{i}] = {t} from {participant!r}, allowed {before + 1}.."
+                                 f"{before + MAX_FRAME_GAP_TICKS} (after {'next_tick' if i == 0 else f'ahead_ticks[{i - 1}]'})")
+            before = t
         if (participant in self.participants and participant != TRACKER and self._bridge_tick is not None
                 and tick > self.frame_tick + MAX_FRAME_GAP_TICKS):
             raise ValueError(f"tick = {tick} from {participant!r}, allowed at most {self.frame_tick + MAX_FRAME_GAP_TICKS} "
                              f"(the gate waits at frame tick {self.frame_tick})")
 
-    def on_ack(self, participant: str, tick: int, next_tick: int = 0, gait_report: int = -1) -> None:
-        """A participant finished frame ``tick``; the tracker says its next frame is at ``next_tick``.
+    def on_ack(self, participant: str, tick: int, next_tick: int = 0, gait_report: int = -1,
+               ahead_ticks: Iterable[int] = (), horizon_tick: int = 0) -> None:
+        """A participant finished frame ``tick``; the tracker says its next frame is at ``next_tick`` and the
+        ones after it at ``ahead_ticks`` (ascending; as many as it knows the gate may use).
 
         ``gait_report``: a report reader's latest handled gait report (its :func:`report_key`; -1 none).
+        ``horizon_tick``: the participant acts on no frame before that tick (0: it may act on the next one), so
+        the gate passes those frames without its acknowledgement; its latest acknowledgement's word counts.
         """
         if participant not in self.participants:
             return
+        self._horizon[participant] = int(horizon_tick)
         if participant in self.report_readers and gait_report >= 0:
             self._reports_handled[participant] = gait_report
+        if participant == TRACKER and next_tick > tick >= self._acked.get(TRACKER, -1):
+            # the frames from its latest word on (a restarted tracker may frame at other ticks)
+            later = [tick, next_tick]
+            for t in ahead_ticks:
+                if int(t) <= later[-1]:
+                    break
+                later.append(int(t))
+            self._known = [f for f in self._known if f < tick] + later
         self._acked[participant] = max(self._acked.get(participant, -1), tick)
-        if tick == self.frame_tick and next_tick > tick:
-            self._next_frame_tick = next_tick
 
     def on_wait(self, tick: int) -> tuple[Batch, ...]:
         """The bridge waits at ``tick``: what was already sent for ``tick`` onwards, to send again.
@@ -167,15 +215,19 @@ class CpgGate:
         is neither (the sim restarted or jumped) resets the gate to resume there,
         and sets :attr:`restarted`.
         """
+        repeat, self._last_wait = tick == self._last_wait, tick
         self._bridge_tick = tick
         self._sent = [b for b in self._sent if b.ticks.stop > tick]
         covered = bool(self._sent) and self._sent[0].first_tick <= tick
         self.restarted = tick != self.computed_through + 1 and not covered
         if self.restarted:
             self.computed_through, self._sent = tick - 1, []
-            self.frame_tick, self._next_frame_tick, self._acked = tick, None, {}
+            self.frame_tick, self._known, self._acked, self._horizon = tick, [], {}, {}
             self.pending_report = None
-        if not covered:
+        # Covered, at the first tick of a batch, the first time: the bridge passes a frame tick it has the next
+        # batch for (frames ahead), or that batch is on its way. Announced there again (its resend timer), or
+        # inside a batch: it was lost.
+        if not covered or (not repeat and self._sent[0].first_tick == tick):
             return ()
         return tuple(Batch(max(b.first_tick, tick), b.rows[max(0, tick - b.first_tick):]) for b in self._sent)
 
@@ -189,9 +241,16 @@ class CpgGate:
             if self._bridge_tick is None or self._bridge_tick < first:
                 return range(first, first)
             return range(first, self._bridge_tick + self.lookahead_ticks)
-        while self._frame_acknowledged() and self._next_frame_tick is not None:
-            self.frame_tick, self._next_frame_tick = self._next_frame_tick, None
-        return range(first, max(first, self.frame_tick))
+        while not self._blocking(self.frame_tick):
+            later = next((f for f in self._known if f > self.frame_tick), None)
+            if later is None:
+                break
+            self.frame_tick = later
+        floor = min(first, self._acked.get(TRACKER, first))
+        self._known = [f for f in self._known if f >= floor]
+        # one batch per frame: the bridge announces the end of each batch (a frame tick) as it passes it
+        stop = next((f for f in self._known if f > first), self.frame_tick)
+        return range(first, max(first, min(stop, self.frame_tick)))
 
     def may_run_change(self, tick: int, key: int) -> bool:
         """The MCU would start running another gait at ``tick`` (its report's :func:`report_key`: ``key``).
@@ -216,10 +275,19 @@ class CpgGate:
         """Participants that have not acknowledged the frame the gate waits at, or its pending report (for logs)."""
         if self.pending_report is not None:
             return sorted(p for p in self.report_readers if self._reports_handled.get(p) != self.pending_report[1])
-        return sorted(p for p in self.participants if self._acked.get(p, -1) < self.frame_tick)
+        return self._blocking(self.frame_tick)
 
-    def _frame_acknowledged(self) -> bool:
-        return all(self._acked.get(p, -1) >= self.frame_tick for p in self.participants)
+    def _blocking(self, frame: int) -> list[str]:
+        """The participants whose acknowledgement the gate needs before it releases ticks past ``frame``: each
+        acting participant's of that frame, unless it said it acts on no frame before a later tick; the
+        tracker's of that frame, or with ``frames_ahead`` > 1, of one at
+        most ``frames_ahead`` - 1 frames before it."""
+        out = [p for p in self._acting if self._acked.get(p, -1) < frame and frame >= self._horizon.get(p, 0)]
+        tracked = self._acked.get(TRACKER, -1)
+        if TRACKER in self.participants and tracked < frame and (
+                tracked < 0 or sum(1 for f in self._known if tracked < f <= frame) >= self.frames_ahead):
+            out.append(TRACKER)
+        return sorted(out)
 
 
 @dataclass(frozen=True)
@@ -307,6 +375,7 @@ class SetpointBuffer:
 
     def __init__(self) -> None:
         self._rows: dict[int, np.ndarray] = {}
+        self._ends: set[int] = set()  # the tick after each batch's last row: frame ticks, with participants
 
     def receive(self, batch: Batch, current_tick: int) -> None:
         """Keep the rows of ``batch`` for ticks the sim has not passed (repeats overwrite with equal rows).
@@ -322,6 +391,8 @@ class SetpointBuffer:
                              f"(the sim is at tick {current_tick})")
         for stale in [t for t in self._rows if t < current_tick]:
             del self._rows[stale]
+        self._ends = {t for t in self._ends if t >= current_tick}
+        self._ends.add(batch.ticks.stop)
         first = max(batch.first_tick, current_tick)
         self._rows.update(zip(range(first, batch.ticks.stop), batch.rows[first - batch.first_tick:], strict=True))
 
@@ -331,3 +402,7 @@ class SetpointBuffer:
 
     def has(self, tick: int) -> bool:
         return tick in self._rows
+
+    def passes_end(self, tick: int) -> bool:
+        """``tick`` ends a batch and the next batch is here: the bridge passes a frame tick it announces."""
+        return tick in self._ends and tick in self._rows

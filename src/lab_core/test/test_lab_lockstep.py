@@ -130,3 +130,94 @@ def test_gate_and_buffer_drive_a_lab_through_the_five_steps_in_order():
         tick += 1
     assert [t for event, t in log if event == "wait"] == [0, 7, 14, 21, 28]
     assert log[:3] == [("wait", 0), ("frame", 0), ("compute", 0)]
+
+
+# --- frames ahead (CpgGate frames_ahead: the tracker the only participant that must act) ---------------------
+FRAME_TICKS = [0, 7, 14, 20, 27, 34, 40, 47, 54, 60, 67, 74, 80]  # a 15 Hz tracker's first frame ticks
+
+
+def tracker_ack(gate: CpgGate, i: int) -> None:
+    """The tracker acknowledges frame ``i`` of FRAME_TICKS, naming the frames after it as the tracker node does."""
+    gate.on_ack(TRACKER, FRAME_TICKS[i], next_tick=FRAME_TICKS[i + 1], ahead_ticks=FRAME_TICKS[i + 2:])
+
+
+def release_all(gate: CpgGate) -> list[range]:
+    out = []
+    while (batch := release(gate)) is not None:
+        out.append(batch.ticks)
+    return out
+
+
+def test_frames_ahead_releases_one_batch_per_frame_up_to_that_many_frames_past_the_tracker():
+    gate = CpgGate([TRACKER], frames_ahead=3)
+    gate.on_wait(0)
+    assert release_all(gate) == [], "frame 0 is not acknowledged: nothing"
+    tracker_ack(gate, 0)
+    # three frames past frame 0, a batch each: the bridge announces each frame tick as it passes it
+    assert release_all(gate) == [range(0, 7), range(7, 14), range(14, 20)]
+    assert gate.waiting_for() == [TRACKER]
+    gate.on_wait(7)  # the tracker's acknowledgement of frame 7: the bridge passed it
+    tracker_ack(gate, 1)
+    assert release_all(gate) == [range(20, 27)]
+    # the tracker catches up by two frames at once: two more frames
+    tracker_ack(gate, 3)
+    assert release_all(gate) == [range(27, 34), range(34, 40)]
+
+
+def test_one_frame_ahead_is_a_round_per_frame_as_without_the_option():
+    one, default = CpgGate([TRACKER], frames_ahead=1), CpgGate([TRACKER])
+    for gate in (one, default):
+        gate.on_wait(0)
+        tracker_ack(gate, 0)
+    assert release_all(one) == release_all(default) == [range(0, 7)]
+
+
+def test_frames_ahead_waits_for_an_acting_participant_at_every_frame():
+    gate = CpgGate([TRACKER, OPTIMIZER], frames_ahead=8)
+    gate.on_wait(0)
+    tracker_ack(gate, 0)
+    assert release_all(gate) == [], "the optimizer may act on frame 0"
+    gate.on_ack(OPTIMIZER, 0)
+    assert release_all(gate) == [range(0, 7)], "and on frame 7: the gate stops there"
+    gate.on_ack(OPTIMIZER, 7)  # before the tracker's acknowledgement of 7 arrives: the tracker named 7's successor
+    assert release_all(gate) == [range(7, 14)]
+
+
+def test_a_passed_frame_tick_is_not_a_repair_but_a_second_announcement_there_is():
+    gate = CpgGate([TRACKER], frames_ahead=4)
+    gate.on_wait(0)
+    tracker_ack(gate, 0)
+    release_all(gate)
+    assert gate.on_wait(7) == () and not gate.restarted, "the bridge passed 7 with the next batch in hand"
+    again = gate.on_wait(7)  # re-announced (its resend timer): the batches from 7 were lost
+    assert [b.ticks for b in again] == [range(7, 14), range(14, 20), range(20, 27)]
+
+
+def test_the_tracker_may_not_name_frames_out_of_order_or_too_many():
+    gate = CpgGate([TRACKER], frames_ahead=8)
+    with pytest.raises(ValueError, match=r"ahead_ticks\[1\] = 9 .* allowed 15\.\."):
+        gate.check_ack(TRACKER, 0, 7, [14, 9])
+    with pytest.raises(ValueError, match="ahead_ticks has 32 ticks .* at most 31"):
+        gate.check_ack(TRACKER, 0, 7, range(8, 40))
+    with pytest.raises(ValueError, match=r"frames_ahead = 0, allowed 1\.\.32"):
+        CpgGate([TRACKER], frames_ahead=0)
+
+
+def test_an_acting_participant_s_horizon_lets_the_gate_pass_the_frames_before_it():
+    gate = CpgGate([TRACKER, OPTIMIZER], frames_ahead=8)
+    gate.on_wait(0)
+    tracker_ack(gate, 0)
+    gate.on_ack(OPTIMIZER, 0, horizon_tick=27)  # it acts on no frame before tick 27
+    assert release_all(gate) == [range(0, 7), range(7, 14), range(14, 20), range(20, 27)]
+    assert gate.waiting_for() == [OPTIMIZER], "frame 27 may make it act: it must acknowledge it"
+    gate.on_ack(OPTIMIZER, 7, horizon_tick=27)  # the frames in between, acknowledged late, change nothing
+    assert release_all(gate) == []
+    gate.on_ack(OPTIMIZER, 27)  # it acted at 27 (horizon 0): every frame again
+    assert release_all(gate) == [range(27, 34)]
+
+
+def test_a_horizon_behind_the_acknowledged_frame_or_too_far_is_refused():
+    gate = CpgGate([TRACKER, OPTIMIZER])
+    gate.check_ack(OPTIMIZER, 7, horizon_tick=0)
+    with pytest.raises(ValueError, match=r"horizon_tick = 7 from 'optimizer_node' at tick 7, allowed 0 or 8\.\.6007"):
+        gate.check_ack(OPTIMIZER, 7, horizon_tick=7)

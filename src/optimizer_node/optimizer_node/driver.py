@@ -292,6 +292,12 @@ class EvaluationDriver:
         """True once :class:`Finished` was emitted."""
         return self._state is _State.FINISHED
 
+    def quiet_until_s(self) -> float | None:
+        """Sim time [s] before which no observation makes this driver act (:meth:`Protocol.quiet_until_s` of the
+        evaluation being measured); None: the next one may (between evaluations, repositioning, a voiding
+        protocol)."""
+        return self._protocol.quiet_until_s() if self._state is _State.MEASURING else None
+
     def result(self) -> Result:
         """Final result once finished, else the optimizer's current snapshot."""
         return self._result if self._result is not None else self._optimizer.result()

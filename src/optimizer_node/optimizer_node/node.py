@@ -34,7 +34,7 @@ from rclpy.node import Node
 from rclpy.task import Future
 from std_msgs.msg import Header
 
-from lab_core.lockstep import OPTIMIZER, Ack, Participant
+from lab_core.lockstep import MAX_FRAME_GAP_TICKS, OPTIMIZER, Ack, Participant
 from lab_core.robot import BODY_LENGTH_M, NS_PER_S, TICK_NS
 from lab_core.ros import (
     LATCHED,
@@ -358,7 +358,18 @@ class OptimizerNode(Node):
     def _ack(self, ack: Ack | None) -> None:
         if ack is not None:
             self._ack_pub.publish(LockstepAck(tick=ack.tick, participant=ack.participant, next_tick=ack.next_tick,
-                                              gait_report=ack.gait_report))
+                                              gait_report=ack.gait_report, horizon_tick=self._horizon_tick(ack.tick)))
+
+    def _horizon_tick(self, tick: int) -> int:
+        """The first tick whose frame may make the driver act (0: the next frame may): the CPG need not wait
+        for this node's acknowledgement of the frames before it (lab_core.lockstep, ``horizon_tick``)."""
+        if self._driver is None or self._queue or self._blocked is not None:
+            return 0
+        quiet_s = self._driver.quiet_until_s()
+        if quiet_s is None:
+            return 0
+        horizon = math.floor(quiet_s * NS_PER_S) // TICK_NS  # every frame before it is at a time < quiet_s
+        return min(horizon, tick + MAX_FRAME_GAP_TICKS) if horizon > tick + 1 else 0
 
     def _on_cpg_gait(self, msg: GaitParameters) -> None:
         """The CPG reports the gait that runs: integrity of the evaluation under way.

@@ -71,6 +71,10 @@ from optimizer_node import validate
 _TIME_EPS_S = 1e-9
 """Slack on window boundaries: sim times like k * (1/15) s carry rounding errors."""
 
+QUIET_MARGIN_S = 0.005
+"""What :meth:`Protocol.quiet_until_s` keeps short of the earliest end: half a control tick, far more than the
+window boundaries' rounding slack."""
+
 
 @dataclass(frozen=True)
 class Outcome:
@@ -255,6 +259,12 @@ class Protocol(ABC):
             return None
         return self._void(t_s, None, reason)
 
+    def quiet_until_s(self) -> float | None:
+        """Sim time [s] before which no observation can end the evaluation under way, whatever it shows; None: any
+        observation may (a protocol that voids on what it sees, or none under way). Lockstep: the optimizer's
+        horizon (``horizon_tick`` on /lockstep/ack), which lets the sim run past the frames before it."""
+        return None
+
     def voided(self, outcome: Outcome, reason: str) -> Outcome:
         """``outcome`` (which ended this protocol's evaluation) voided for ``reason``: the same times
         and positions, no distance, duration or speed."""
@@ -330,6 +340,16 @@ class WindowProtocol(Protocol):
     def settings(self) -> dict[str, Any]:
         """JSON-able settings (``make_protocol(name, **settings)`` rebuilds it)."""
         return asdict(self._settings)
+
+    def quiet_until_s(self) -> float | None:
+        """A protocol that never voids on what it sees (``simulation``) ends an evaluation only where its window
+        has lasted ``measure_s``, or at a gap of more than ``gap_timeout_s`` after the last frame with the robot:
+        the earlier of the two, less :data:`QUIET_MARGIN_S`."""
+        if self.voids or self._phase is _Phase.IDLE:
+            return None
+        s = self._settings
+        end = (self._t_sent + s.settle_s if self._start is None else self._start[0]) + s.measure_s
+        return min(end, self._t_last + self._gap_timeout_s) - QUIET_MARGIN_S
 
     def _settling(self, t_s: float, x_m: float, y_m: float) -> Outcome | None:
         if t_s - self._t_sent >= self._settings.settle_s - _TIME_EPS_S:

@@ -233,3 +233,29 @@ def test_real_robot_protocols_still_void_when_the_robot_leaves():
         protocol.begin(0.0)
         outcome = feed(protocol, 0.0, straight(0.1), in_arena=lambda t: t < 5.0)
         assert outcome.voided and "left the arena" in outcome.reason
+
+
+@pytest.mark.parametrize("blind", [lambda t: True, lambda t: int(t * FPS) % 5 != 2, lambda t: t < 12.0 or t > 13.5])
+def test_simulation_protocol_ends_no_evaluation_before_the_time_it_promised(blind):
+    """quiet_until_s, the optimizer's lockstep horizon: no observation before it ends the evaluation, and the one
+    that ends it comes less than a frame and the gap timeout after the promise (it is not needlessly short)."""
+    protocol = simulation(settle_s=2.0, measure_s=3.0)
+    protocol.begin(0.0)
+    promised, k = protocol.quiet_until_s(), 0
+    while True:
+        t = k / FPS
+        outcome = protocol.observe(t, 0.1 * t, 0.0, blind(t), True)
+        if outcome is not None:
+            break
+        assert promised is not None
+        promised, k = max(promised, protocol.quiet_until_s()), k + 1
+    assert t >= promised, (t, promised)
+    assert t - promised < 1.0 + 1 / FPS
+
+
+def test_protocols_that_void_on_what_they_see_promise_nothing():
+    for protocol in (online(), reset(), swim()):
+        protocol.begin(0.0)
+        assert protocol.quiet_until_s() is None
+    idle = simulation()
+    assert idle.quiet_until_s() is None, "no evaluation under way"

@@ -290,27 +290,36 @@ class SimBridgeNode(Node):
                                       throttle_duration_sec=2.0)
             return
         self._count_subscribers()
+        if self._wait_due_ns is None:  # paced and not due yet: the pace timer steps on
+            self._step_through()
+
+    def _step_through(self) -> None:
+        """Step through every tick we have setpoints for; announce each batch end passed (frames ahead: the
+        CPG sent the next batch before the tracker framed this one), then wait at the first tick without."""
         stepped = False
         while (row := self._buffer.pop(self.sim.tick)) is not None:
             self._command = row
             self.sim.step(row)
             self._publish_state()
             stepped = True
+            if self._buffer.passes_end(self.sim.tick) and not self._paced_wait():
+                return  # paced: announced, and stepped on, once the wall clock has caught up
         if stepped:
             self._stepped_at = time.monotonic()
             self._paced_wait()
 
-    def _paced_wait(self) -> None:
-        """Announce the wait now, or, paced (lockstep_realtime_factor), once the wall clock has caught up."""
+    def _paced_wait(self) -> bool:
+        """Announce the tick now (True), or, paced (lockstep_realtime_factor), once the wall clock has caught up."""
         if self._pacer is None:
             self._wait()
-            return
+            return True
         now = time.monotonic_ns()
         due = self._pacer.due_ns(self.sim.tick, now)
         if due <= now:
             self._wait()
-        else:
-            self._wait_due_ns = due
+            return True
+        self._wait_due_ns = due
+        return False
 
     def _on_pace_timer(self) -> None:
         # one periodic timer, not one per wait: timers made and destroyed in callbacks are unsafe with
@@ -318,6 +327,7 @@ class SimBridgeNode(Node):
         if self._wait_due_ns is not None and time.monotonic_ns() >= self._wait_due_ns:
             self._wait_due_ns = None
             self._wait()
+            self._step_through()  # the next batch may be here already (frames ahead)
 
     def _on_reposition(self, _request, response):
         self.sim.reset()

@@ -11,7 +11,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from lab_core.lockstep import TRACKER, Ack, Participant
+from lab_core.lockstep import MAX_FRAMES_AHEAD, TRACKER, Ack, Participant
 from lab_core.robot import NS_PER_S, TICK_NS, TRACKER_RATE_HZ
 from lab_core.ros import LATCHED, RELIABLE, ns_from_time, spin_node
 from lab_core.worlds import get_world
@@ -177,7 +177,12 @@ class TrackerNode(Node):
 
     def _ack(self, ack: Ack | None) -> None:
         if self._lockstep and ack is not None:
-            self._ack_pub.publish(LockstepAck(tick=ack.tick, participant=ack.participant, next_tick=ack.next_tick))
+            # the frames after the next one too: the CPG may release ticks up to its lockstep_frames_ahead
+            # frames past this one before this tracker frames them (lab_core.lockstep.CpgGate)
+            clock, first = self._tracker.clock, self._tracker.clock.last_index + 2
+            ahead = [clock.first_tick_of_frame(i, TICK_NS) for i in range(first, first + MAX_FRAMES_AHEAD - 1)]
+            self._ack_pub.publish(LockstepAck(tick=ack.tick, participant=ack.participant, next_tick=ack.next_tick,
+                                              ahead_ticks=ahead))
 
     def _reject(self, topic: str, exc: ValueError) -> None:
         self.get_logger().warning(f"rejected {topic}, no frame from it (the frame clock is untouched): {exc}",

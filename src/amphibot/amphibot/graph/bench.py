@@ -8,10 +8,14 @@ Prints one JSON object (with --json) with:
   (``bare_mujoco_steps_per_s``; goal >= 0.8); the median of the ratios of
   ``inprocess_rounds`` interleaved rounds (bare, in-process, wrapper, bare again);
 - ``lockstep_graph_vs_bare_mujoco``: the same for the lockstep graph (sim bridge, CPG,
-  tracker processes; one round of messages per tracker frame), over plain ``mj_step`` on
+  tracker processes; the tracker its only participant, so the CPG releases ticks up to
+  ``lockstep_frames_ahead`` frames past the tracker's last acknowledgement), over plain ``mj_step`` on
   the model the bridge steps, which has no visual-only geoms, bracketing the graph run
   (``bare_mujoco_bridge_model_steps_per_s``); ``bare_mujoco_full_model_steps_per_s`` is
   the model with them, the one on ``/sim/description`` that renderers use;
+  ``lockstep_one_frame_per_round_vs_bare_mujoco``: the same graph with ``lockstep_frames_ahead:=1`` (one round
+  of messages per frame, as with an optimizer in the barrier), right after it; ``lockstep_frames_ahead_speedup``
+  their ratio of ticks per second;
 - ``dds_round_trip_ms`` (and ``_p90``): a ping-pong between two processes spun like the
   graph's nodes (:mod:`amphibot.graph.dds_probe`), the transport's own limit;
   ``lockstep_wall_ms_per_frame``: the lockstep graph's wall time per tracker frame (15 Hz
@@ -43,6 +47,7 @@ import time
 
 import numpy as np
 
+from lab_core.lockstep import FRAMES_AHEAD
 from lab_core.robot import BODY_LENGTH_M, TRACKER_RATE_HZ
 
 BENCH_ROUNDS = 7
@@ -91,10 +96,12 @@ def reference_speeds(sim_seconds: float = 20.0, settle_s: float = 5.0) -> dict:
     return out
 
 
-def _graph_probe(mode: str, seconds: float, topic: str, lines: list[tuple[float, str]] | None = None):
+def _graph_probe(mode: str, seconds: float, topic: str, lines: list[tuple[float, str]] | None = None,
+                 frames_ahead: int = FRAMES_AHEAD):
     """Start the graph (no optimizer), return receive times of ``topic`` and sim time covered.
 
-    ``lines`` collects the nodes' log lines (for the CPG's own timing report).
+    ``lines`` collects the nodes' log lines (for the CPG's own timing report). ``frames_ahead``: the CPG's
+    ``lockstep_frames_ahead`` (lockstep).
     """
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -107,7 +114,8 @@ def _graph_probe(mode: str, seconds: float, topic: str, lines: list[tuple[float,
         if lines is not None:
             lines.append((time.monotonic(), line))
 
-    graph = Graph(graph_specs(mode, "flat", "head", optimizer=False), sink=sink).start()
+    extra = {"cpg_node": {"lockstep_frames_ahead": frames_ahead}} if mode == "lockstep" else None
+    graph = Graph(graph_specs(mode, "flat", "head", optimizer=False, extra=extra), sink=sink).start()
     rclpy.init()
     node = rclpy.create_node("amphibot_bench")
     stamps: list[float] = []
@@ -183,8 +191,13 @@ def run_bench(args: argparse.Namespace) -> int:
     bare_lean = bare_mujoco_steps_per_s("flat", 10.0, visuals=False)
 
     rtt = round_trip_ms()
-    wall, sim = _graph_probe("lockstep", min(20.0, seconds), "/clock")
-    lockstep_ticks_per_s = (sim[-1] - sim[0]) / 0.01 / (wall[-1] - wall[0]) if len(sim) > 1 else 0.0
+
+    def lockstep_ticks_per_s(frames_ahead: int) -> float:
+        wall, sim = _graph_probe("lockstep", min(20.0, seconds), "/clock", frames_ahead=frames_ahead)
+        return (sim[-1] - sim[0]) / 0.01 / (wall[-1] - wall[0]) if len(sim) > 1 else 0.0
+
+    # the CPG's default (FRAMES_AHEAD frames per round at most), then one round of messages per frame
+    lockstep_ticks_per_s, one_round_ticks_per_s = lockstep_ticks_per_s(FRAMES_AHEAD), lockstep_ticks_per_s(1)
     lockstep_steps = lockstep_ticks_per_s * n_substeps
     bare_full_after = bare_mujoco_steps_per_s("flat", 10.0)
     bare_full_mean = 0.5 * (bare_full + bare_full_after)
@@ -211,6 +224,9 @@ def run_bench(args: argparse.Namespace) -> int:
         "bare_mujoco_full_model_steps_per_s": bare_full_mean,
         "bare_mujoco_bridge_model_steps_per_s": bare_lean,
         "lockstep_graph_vs_bare_mujoco": lockstep_steps / bare_lean,
+        "lockstep_frames_ahead": FRAMES_AHEAD,
+        "lockstep_one_frame_per_round_vs_bare_mujoco": one_round_ticks_per_s * n_substeps / bare_lean,
+        "lockstep_frames_ahead_speedup": lockstep_ticks_per_s / one_round_ticks_per_s if one_round_ticks_per_s else math.nan,
         "lockstep_realtime_factor": lockstep_ticks_per_s * 0.01,
         "lockstep_wall_ms_per_frame": frame_ms,
         "lockstep_physics_ms_per_frame": 1e3 * ticks_per_frame * n_substeps / bare_lean,
