@@ -1,4 +1,4 @@
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 package_name = "sim_bridge"
 
@@ -7,6 +7,8 @@ setup(
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
     package_data={package_name: ["presets/*.yaml"]},
+    # A run of control ticks in one C call (Simulation.step_rows): setpoints, wheel law, mj_step per tick.
+    ext_modules=[Extension("sim_bridge._step_c", ["sim_bridge/_step_c.c"])],
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),

@@ -64,7 +64,7 @@ MEMORY_ENTRIES = 20_000
 """Entries kept in memory per process (about 11 kB each at 450 frames)."""
 
 CODE_FILES: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("sim_bridge", ("sim.py", "mjcf.py", "robot.py", "friction.py", "presets.py", "presets/*.yaml")),
+    ("sim_bridge", ("sim.py", "mjcf.py", "robot.py", "friction.py", "presets.py", "presets/*.yaml", "_step_c.c")),
     ("cpg_node", ("mcu.py", "oscillators.py", "fixed_point.py", "model.py", "_mcu_c.c")),
     ("lab_core", ("gait.py", "lockstep.py", "robot.py", "worlds.py", "link.py")),
     ("tracker_node", ("frame_clock.py", "head.py")),

@@ -22,12 +22,14 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
 from amphibot.evaluation_cache import EvaluationCache, Segment, evaluation_key
 from cpg_node.mcu import HeadMcu
 from cpg_node.oscillators import OscillatorConfig
 from lab_core.gait import OPERATOR_GAIT, GaitParams
 from lab_core.link import RadioInbox, RadioLink, apply_time_ns, gait_key
-from lab_core.lockstep import TRACKER, Batch, CpgGate, Participant, SetpointBuffer
+from lab_core.lockstep import MAX_FRAME_GAP_TICKS, TRACKER, Batch, CpgGate, Participant, SetpointBuffer
 from lab_core.robot import NS_PER_S, TICK_NS, TRACKER_RATE_HZ
 from lab_core.worlds import get_world
 from optimizer_node.campaign import Request, gait_of, in_arena, open_driver, point_of
@@ -119,31 +121,57 @@ class InProcessLab:
     def step(self, react: Callable[[Observation], None] | None = None) -> Observation | None:
         """One control tick; where the lab waits (a frame tick), steps 1-4 first. Returns the frame, if any."""
         k = self.sim.tick
-        row = self.buffer.pop(k)
-        obs = None
-        if row is None:
-            for repair in self.gate.on_wait(k):  # step 1 (nothing is ever lost in one process)
-                self.buffer.receive(repair, k)
-            obs = self._frame(k)  # step 2
-            if obs is not None and react is not None:
-                react(obs)  # step 3
-            ticks = self.gate.releasable()  # step 4
-            if not ticks:
-                raise RuntimeError(f"lockstep gate released nothing at tick {k}: no frame was due there")
-            batch = Batch(ticks.start, self.mcu.step_ticks(ticks.start, len(ticks)))
-            self.gate.sent(batch)
-            self.buffer.receive(batch, k)
-            row = self.buffer.pop(k)
+        row, obs, _ = self._setpoints(k, react)
         if self._replay is None:
             self.sim.step(row)  # step 5
         else:
-            # Step 5 of a replayed evaluation: the cache holds what the physics would give. Nothing but physics
-            # happens until the next frame tick, so the clock runs through the whole batch at once.
-            n = 1
-            while self.buffer.pop(k + n) is not None:
-                n += 1
-            self.sim.skip_ticks(n)
+            self._skip_batch(k)
         return obs
+
+    def advance(self, react: Callable[[Observation], None] | None = None, stop_tick: int | None = None) -> Observation | None:
+        """:meth:`step`, and with it the ticks after it whose setpoints are here already (up to the next frame tick,
+        and short of ``stop_tick``), all in one :meth:`Simulation.step_rows` call: the same ticks, bit for bit, for
+        loops that watch the frames only. Returns the frame, if any."""
+        k = self.sim.tick
+        row, obs, batch = self._setpoints(k, react)
+        if self._replay is not None:
+            self._skip_batch(k)
+            return obs
+        stop = k + MAX_FRAME_GAP_TICKS if stop_tick is None else stop_tick
+        rows = [row]
+        while k + len(rows) < stop and (later := self.buffer.pop(k + len(rows))) is not None:
+            rows.append(later)
+        # the batch just computed holds these rows as they are; else (a run from mid-batch) they are stacked
+        self.sim.step_rows(batch.rows[:len(rows)] if batch is not None and batch.first_tick == k else np.stack(rows))
+        return obs
+
+    def _setpoints(self, k: int, react: Callable[[Observation], None] | None) -> tuple[np.ndarray, Observation | None,
+                                                                                      Batch | None]:
+        """Tick ``k``'s setpoints; where the lab waits (a frame tick), steps 1-4 first: (row, frame or None, the
+        batch computed now or None)."""
+        row = self.buffer.pop(k)
+        if row is not None:
+            return row, None, None
+        for repair in self.gate.on_wait(k):  # step 1 (nothing is ever lost in one process)
+            self.buffer.receive(repair, k)
+        obs = self._frame(k)  # step 2
+        if obs is not None and react is not None:
+            react(obs)  # step 3
+        ticks = self.gate.releasable()  # step 4
+        if not ticks:
+            raise RuntimeError(f"lockstep gate released nothing at tick {k}: no frame was due there")
+        batch = Batch(ticks.start, self.mcu.step_ticks(ticks.start, len(ticks)))
+        self.gate.sent(batch)
+        self.buffer.receive(batch, k)
+        return self.buffer.pop(k), obs, batch
+
+    def _skip_batch(self, k: int) -> None:
+        """Step 5 of a replayed evaluation: the cache holds what the physics would give. Nothing but physics
+        happens until the next frame tick, so the clock runs through the whole batch at once."""
+        n = 1
+        while self.buffer.pop(k + n) is not None:
+            n += 1
+        self.sim.skip_ticks(n)
 
     def begin_evaluation(self, key: str, cache: EvaluationCache) -> None:
         """A full-reset evaluation starts at this tick: replay it from ``cache`` if it holds ``key``, else record it."""
@@ -191,8 +219,9 @@ class InProcessLab:
 
     def run(self, seconds: float, on_observation: Callable[[Observation], None] | None = None) -> None:
         """Run ``seconds`` of sim time, calling ``on_observation`` at every frame."""
-        for _ in range(round(seconds * NS_PER_S / TICK_NS)):
-            self.step(on_observation)
+        stop = self.sim.tick + round(seconds * NS_PER_S / TICK_NS)
+        while self.sim.tick < stop:
+            self.advance(on_observation, stop)
 
 
 @dataclass(frozen=True)
@@ -270,7 +299,7 @@ def optimize_inprocess(store: RunStore, request: Request, *, noise_std_m: float 
     while finished is None:
         if lab.tick > max_ticks:
             raise RuntimeError(f"optimization did not finish within {max_sim_s} s of sim time")
-        lab.step(react)
+        lab.advance(react)
     # the run ends with the tick whose frame finished it (a replayed evaluation's step runs on to the next frame)
     sim_s = (lab.last_frame_tick + 1) * TICK_NS / NS_PER_S
     if cache is not None:

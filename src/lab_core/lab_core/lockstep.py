@@ -400,6 +400,17 @@ class SetpointBuffer:
         """The setpoints of ``tick``, if here (the hot path: one dict lookup)."""
         return self._rows.pop(tick, None)
 
+    def pop_run(self, tick: int) -> np.ndarray | None:
+        """The setpoints of ``tick`` and the ticks after it up to the next batch end (exclusive) or the first tick
+        without, popped, as one (n, N_JOINTS) array; None if ``tick`` has none."""
+        rows = []
+        while (row := self._rows.pop(tick, None)) is not None:
+            rows.append(row)
+            tick += 1
+            if tick in self._ends:
+                break
+        return np.stack(rows) if rows else None
+
     def has(self, tick: int) -> bool:
         return tick in self._rows
 

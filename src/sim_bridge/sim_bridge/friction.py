@@ -91,6 +91,10 @@ class WheelFriction:
         self._speeds = memoryview(self._speed)  # its tolist() needs no numpy call
         self._shape = (n,)
         self._regularization = float(regularization_m_s)
+        self.first_actuator = ids[0]
+        """The along damper of the first element; (along, across) per element follow (sim_bridge._step_c)."""
+        self.n_elements = n
+        self.regularization_m_s = self._regularization
 
     def update(self, dry_fraction: NDArray[np.float64] | list[float] | None = None) -> None:
         """Set the dampers' scale from the current element speeds; call once per control tick.

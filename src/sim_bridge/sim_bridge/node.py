@@ -297,10 +297,20 @@ class SimBridgeNode(Node):
         """Step through every tick we have setpoints for; announce each batch end passed (frames ahead: the
         CPG sent the next batch before the tracker framed this one), then wait at the first tick without."""
         stepped = False
-        while (row := self._buffer.pop(self.sim.tick)) is not None:
-            self._command = row
-            self.sim.step(row)
-            self._publish_state()
+        while True:
+            if any(self._subscribed):  # someone watches every tick
+                row = self._buffer.pop(self.sim.tick)
+                if row is None:
+                    break
+                self._command = row
+                self.sim.step(row)
+                self._publish_state()
+            else:  # nobody does: up to the batch's end in one call (Simulation.step_rows, the same ticks)
+                rows = self._buffer.pop_run(self.sim.tick)
+                if rows is None:
+                    break
+                self._command = rows[-1]
+                self.sim.step_rows(rows)
             stepped = True
             if self._buffer.passes_end(self.sim.tick) and not self._paced_wait():
                 return  # paced: announced, and stepped on, once the wall clock has caught up

@@ -52,6 +52,11 @@ _DRY_FLUID_SCALE = 1e-12
 
 # Bound once: the per-tick calls skip the module attribute look-ups.
 _mj_step = mujoco.mj_step
+
+try:  # built with the package (setup.py); without it step_rows steps row by row in Python, the same bits
+    from sim_bridge import _step_c
+except ImportError:  # pragma: no cover - a source tree without its build
+    _step_c = None
 _mj_kinematics = mujoco.mj_kinematics
 _mj_com_pos = mujoco.mj_comPos
 _SETPOINTS_SHAPE = (N_JOINTS,)
@@ -163,6 +168,7 @@ class Simulation:
                                       else round(change.at_s / control_period_s))
         # Damaged modules: their servos get 0 rad whatever the setpoints say.
         self._blocked = tuple(j - 1 for j in self._spec.blocked_joints)
+        self._blocked_mask = bytes(int(j in self._blocked) for j in range(N_JOINTS))
         self._tick = 0
         # The kinematics (mj_kinematics: poses) and the centres of mass (mj_comPos) lag the
         # state until a reader asks for them (see step); the poses alone are enough for most.
@@ -310,6 +316,34 @@ class Simulation:
         # reads them: the tracker samples 15 of 100 ticks per second).
         self._stale = True
         self._tick += 1
+
+    def step_rows(self, rows: NDArray[np.float64]) -> None:
+        """:meth:`step` for each row of ``rows`` ((n, 7) rad, tick by tick) in turn, bit for bit; on dry ground
+        with a fixed floor (no pool, no friction change ahead), in one C call (``sim_bridge._step_c``: the
+        servos' setpoints, the wheel law and ``mj_step`` per row), which leaves bare ``mj_step``'s cost per tick.
+
+        Raises:
+            ValueError: a row that is not 7 finite numbers (the rows before it are stepped, as by :meth:`step`).
+        """
+        rows = np.ascontiguousarray(rows, dtype=np.float64)
+        if rows.ndim != 2 or rows.shape[1] != N_JOINTS:
+            raise ValueError(f"setpoint rows must be (n, {N_JOINTS}) angles (rad), got shape {rows.shape}")
+        n = len(rows)
+        if _step_c is None or self._pool is not None or self._tick + n > self._friction_change_tick:
+            for row in rows:
+                self.step(row)
+            return
+        wheels = self._wheels
+        d = self._data
+        done = _step_c.step_rows(_mj_step, self._model, d, self._n_substeps, d.ctrl, d.actuator_velocity,
+                                 -1 if wheels is None else wheels.first_actuator,
+                                 0 if wheels is None else wheels.n_elements,
+                                 0.0 if wheels is None else wheels.regularization_m_s, self._blocked_mask, rows)
+        if done:
+            self._stale = True
+            self._tick += done
+        if done < n:
+            self.step(rows[done])  # raises step's error for the row
 
     def skip_ticks(self, n: int = 1) -> None:
         """Advance the clock by ``n`` control ticks without any physics, as :meth:`step` advances it (``time`` by

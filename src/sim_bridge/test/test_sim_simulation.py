@@ -220,3 +220,36 @@ def test_two_runs_are_bit_identical() -> None:
 def test_benchmark_helpers_report_positive_rates() -> None:
     assert bare_mujoco_steps_per_s("water", 0.05) > 0.0
     assert simulation_steps_per_s("water", 0.05) > 0.0
+
+
+@pytest.mark.parametrize("world, spec", [("flat", None), ("slope_up", None), ("ground_to_water", None),
+                                         ("friction_change", None), ("flat", "blocked")])
+def test_step_rows_is_step_row_by_row_bit_for_bit(world, spec):
+    """Simulation.step_rows (the C run of ticks: servos, wheel law, mj_step) gives step's state to the bit: on dry
+    ground, with a pool (the Python path), across the friction change at 10 s, with a blocked servo."""
+    from sim_bridge.robot import RobotSpec
+
+    robot = RobotSpec(blocked_joints=(3,)) if spec == "blocked" else None
+    ticks = 1100 if world == "friction_change" else 300  # across its change at tick 1000
+    t = np.arange(ticks)[:, None] * 0.01
+    rows = 0.5 * np.sin(2 * np.pi * (t - np.arange(7)[None, :] / 7))
+    one, run = Simulation(world, robot, visuals=False), Simulation(world, robot, visuals=False)
+    for row in rows:
+        one.step(row)
+    for part in np.array_split(rows, 7):
+        run.step_rows(part)
+    assert run.tick == one.tick == ticks
+    for field in ("qpos", "qvel", "act", "ctrl", "qacc_warmstart"):
+        assert np.array_equal(getattr(run.data, field), getattr(one.data, field)), field
+    assert run.led_position() == one.led_position()
+
+
+def test_step_rows_steps_the_rows_before_a_bad_one_and_refuses_it_as_step_does():
+    sim = Simulation("flat", visuals=False)
+    rows = np.zeros((5, 7))
+    rows[3, 2] = np.nan
+    with pytest.raises(ValueError, match="finite angles"):
+        sim.step_rows(rows)
+    assert sim.tick == 3
+    with pytest.raises(ValueError, match=r"\(n, 7\)"):
+        sim.step_rows(np.zeros((2, 6)))
