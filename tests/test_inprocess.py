@@ -12,7 +12,7 @@ from lab_core.gait import OPERATOR_GAIT
 
 @pytest.mark.parametrize("world", ["flat", "water", "friction_change"])
 def test_advance_gives_the_frames_and_the_state_of_step(world):
-    def run(batched: bool) -> tuple[InProcessLab, list]:
+    def run(how: str) -> tuple[InProcessLab, list]:
         lab = InProcessLab(world)
         frames = []
 
@@ -23,11 +23,16 @@ def test_advance_gives_the_frames_and_the_state_of_step(world):
 
         ticks = 1150  # across friction_change's change at 10 s
         while lab.tick < ticks:
-            lab.advance(react, ticks) if batched else lab.step(react)
+            if how == "step":
+                lab.step(react)
+            else:  # "cut": every batch cut short and resumed from the buffer
+                lab.advance(react, min(ticks, lab.tick + 4) if how == "cut" else ticks)
         return lab, frames
 
-    (one, one_frames), (run_, run_frames) = run(False), run(True)
-    assert run_.tick == one.tick
-    assert run_frames == one_frames and len(one_frames) > 150
-    assert np.array_equal(run_.sim.data.qpos, one.sim.data.qpos)
-    assert np.array_equal(run_.sim.data.qvel, one.sim.data.qvel)
+    one, one_frames = run("step")
+    for how in ("advance", "cut"):
+        lab, frames = run(how)
+        assert lab.tick == one.tick
+        assert frames == one_frames and len(one_frames) > 150
+        assert np.array_equal(lab.sim.data.qpos, one.sim.data.qpos), how
+        assert np.array_equal(lab.sim.data.qvel, one.sim.data.qvel), how

@@ -133,22 +133,28 @@ class InProcessLab:
         and short of ``stop_tick``), all in one :meth:`Simulation.step_rows` call: the same ticks, bit for bit, for
         loops that watch the frames only. Returns the frame, if any."""
         k = self.sim.tick
-        row, obs, batch = self._setpoints(k, react)
+        row, obs, batch = self._setpoints(k, react, whole=True)
         if self._replay is not None:
             self._skip_batch(k)
             return obs
         stop = k + MAX_FRAME_GAP_TICKS if stop_tick is None else stop_tick
+        if batch is not None:  # the batch just computed, not buffered: its rows as they are
+            n = min(len(batch.rows), stop - k)
+            if n < len(batch.rows):
+                self.buffer.receive(Batch(k + n, batch.rows[n:]), k + n)
+            self.sim.step_rows(batch.rows[:n])
+            return obs
         rows = [row]
         while k + len(rows) < stop and (later := self.buffer.pop(k + len(rows))) is not None:
             rows.append(later)
-        # the batch just computed holds these rows as they are; else (a run from mid-batch) they are stacked
-        self.sim.step_rows(batch.rows[:len(rows)] if batch is not None and batch.first_tick == k else np.stack(rows))
+        self.sim.step_rows(np.stack(rows))
         return obs
 
-    def _setpoints(self, k: int, react: Callable[[Observation], None] | None) -> tuple[np.ndarray, Observation | None,
-                                                                                      Batch | None]:
-        """Tick ``k``'s setpoints; where the lab waits (a frame tick), steps 1-4 first: (row, frame or None, the
-        batch computed now or None)."""
+    def _setpoints(self, k: int, react: Callable[[Observation], None] | None,
+                   whole: bool = False) -> tuple[np.ndarray, Observation | None, Batch | None]:
+        """Tick ``k``'s setpoints; where the lab waits (a frame tick), steps 1-4 first: (row, frame or None, None).
+        ``whole``: a batch computed now that starts at ``k`` is returned as the third item instead of going into the
+        setpoint buffer (unless an evaluation is replayed, which steps through the buffer)."""
         row = self.buffer.pop(k)
         if row is not None:
             return row, None, None
@@ -162,8 +168,10 @@ class InProcessLab:
             raise RuntimeError(f"lockstep gate released nothing at tick {k}: no frame was due there")
         batch = Batch(ticks.start, self.mcu.step_ticks(ticks.start, len(ticks)))
         self.gate.sent(batch)
+        if whole and self._replay is None and batch.first_tick == k and not self.buffer.has(k + 1):
+            return batch.rows[0], obs, batch
         self.buffer.receive(batch, k)
-        return self.buffer.pop(k), obs, batch
+        return self.buffer.pop(k), obs, None
 
     def _skip_batch(self, k: int) -> None:
         """Step 5 of a replayed evaluation: the cache holds what the physics would give. Nothing but physics

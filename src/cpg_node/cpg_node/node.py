@@ -53,6 +53,8 @@ REJECT_LOG_S = 2.0
 """At most one log line per this many seconds [s] for rejected /gait messages."""
 LINK_TIMER_S = 0.005
 """Realtime link: the granularity of the wall-clock delays [s]."""
+REALTIME_PRIORITY = 10
+"""Realtime: the 10 ms loop's SCHED_FIFO priority (the ``realtime_priority`` parameter's default)."""
 
 
 def gait_from_values(v: dict[str, float]) -> GaitParams:
@@ -128,7 +130,8 @@ class CpgNode(Node):
         Euler whatever the integrator), lockstep_participants (node
         names that acknowledge every frame tick; the tracker first), lockstep_frames_ahead (8: with the
         tracker the only participant, ticks up to that many frames past its last acknowledged frame are released,
-        a batch per frame, so the sim steps on while the tracker frames what it passed; 1..32), and the
+        a batch per frame, so the sim steps on while the tracker frames what it passed; 1..32),
+        realtime_priority (10: the 10 ms loop's SCHED_FIFO priority where allowed; 0: normal scheduling), and the
         operator's gait:
         frequency_hz, amplitude_deg (A, tail peak angle), turn ((A_L-A_R)/(A_L+A_R)),
         phase_lag_cycles (Φ), amplitude_gain (α_1). Set them at any time
@@ -188,6 +191,12 @@ class CpgNode(Node):
             f"1..{MAX_FRAMES_AHEAD}", read_only=True)).value
         if isinstance(frames_ahead, bool) or not isinstance(frames_ahead, int) or not 1 <= frames_ahead <= MAX_FRAMES_AHEAD:
             raise ValueError(f"lockstep_frames_ahead = {frames_ahead!r}, allowed an integer 1..{MAX_FRAMES_AHEAD}")
+        priority = d("realtime_priority", REALTIME_PRIORITY, ParameterDescriptor(
+            description="realtime: the 10 ms loop's SCHED_FIFO priority where the system allows it (root, "
+            "CAP_SYS_NICE or an RLIMIT_RTPRIO); 0: normal scheduling, 0..99", read_only=True)).value
+        if isinstance(priority, bool) or not isinstance(priority, int) or not 0 <= priority <= 99:
+            raise ValueError(f"realtime_priority = {priority!r}, allowed an integer 0..99")
+        self._priority = priority
         max_lead_s = number("max_gait_lead_s", MAX_GAIT_LEAD_S,
                             "reject a /gait stamped more than this far ahead of the MCU's clock [s]", 0.0, 3600.0)
         ms_max = LATENCY_MAX_S * 1e3
@@ -390,8 +399,10 @@ class CpgNode(Node):
 
     def _realtime_loop(self) -> None:
         try:  # like the MCU's timer interrupt: ask for real-time scheduling of this thread if allowed
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
-            self.get_logger().info("realtime loop runs with SCHED_FIFO priority 10")
+            if not self._priority:
+                raise OSError("realtime_priority = 0")
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self._priority))
+            self.get_logger().info(f"realtime loop runs with SCHED_FIFO priority {self._priority}")
         except (AttributeError, OSError) as exc:
             self.get_logger().info(f"realtime loop runs with normal scheduling ({exc})")
         deadline = time.monotonic_ns()

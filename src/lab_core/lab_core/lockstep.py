@@ -241,13 +241,14 @@ class CpgGate:
             if self._bridge_tick is None or self._bridge_tick < first:
                 return range(first, first)
             return range(first, self._bridge_tick + self.lookahead_ticks)
-        while not self._blocking(self.frame_tick):
+        while self._passable(self.frame_tick):
             later = next((f for f in self._known if f > self.frame_tick), None)
             if later is None:
                 break
             self.frame_tick = later
-        floor = min(first, self._acked.get(TRACKER, first))
-        self._known = [f for f in self._known if f >= floor]
+        if len(self._known) > 2 * MAX_FRAMES_AHEAD:  # the frames behind the tracker and the MCU are history
+            floor = min(first, self._acked.get(TRACKER, first))
+            self._known = [f for f in self._known if f >= floor]
         # one batch per frame: the bridge announces the end of each batch (a frame tick) as it passes it
         stop = next((f for f in self._known if f > first), self.frame_tick)
         return range(first, max(first, min(stop, self.frame_tick)))
@@ -276,6 +277,19 @@ class CpgGate:
         if self.pending_report is not None:
             return sorted(p for p in self.report_readers if self._reports_handled.get(p) != self.pending_report[1])
         return self._blocking(self.frame_tick)
+
+    def _passable(self, frame: int) -> bool:
+        """No participant holds the gate at ``frame`` (:meth:`_blocking` is empty), in fewer steps."""
+        acked = self._acked
+        for p in self._acting:
+            if acked.get(p, -1) < frame and frame >= self._horizon.get(p, 0):
+                return False
+        tracked = acked.get(TRACKER, -1)
+        if TRACKER not in self.participants or tracked >= frame:
+            return True
+        if tracked < 0 or self.frames_ahead == 1:
+            return False
+        return sum(1 for f in self._known if tracked < f <= frame) < self.frames_ahead
 
     def _blocking(self, frame: int) -> list[str]:
         """The participants whose acknowledgement the gate needs before it releases ticks past ``frame``: each

@@ -221,3 +221,14 @@ def test_a_horizon_behind_the_acknowledged_frame_or_too_far_is_refused():
     gate.check_ack(OPTIMIZER, 7, horizon_tick=0)
     with pytest.raises(ValueError, match=r"horizon_tick = 7 from 'optimizer_node' at tick 7, allowed 0 or 8\.\.6007"):
         gate.check_ack(OPTIMIZER, 7, horizon_tick=7)
+
+
+def test_the_gate_s_quick_test_agrees_with_its_list_of_who_holds_it():
+    gate = CpgGate([TRACKER, OPTIMIZER], frames_ahead=3)
+    gate.on_wait(0)
+    for i, horizon in [(0, 0), (1, 27), (2, 0), (3, 60)]:
+        tracker_ack(gate, i)
+        gate.on_ack(OPTIMIZER, FRAME_TICKS[i], horizon_tick=horizon)
+        release_all(gate)
+        for frame in FRAME_TICKS:
+            assert gate._passable(frame) == (not gate._blocking(frame)), (i, frame)

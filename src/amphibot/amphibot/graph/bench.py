@@ -97,11 +97,11 @@ def reference_speeds(sim_seconds: float = 20.0, settle_s: float = 5.0) -> dict:
 
 
 def _graph_probe(mode: str, seconds: float, topic: str, lines: list[tuple[float, str]] | None = None,
-                 frames_ahead: int = FRAMES_AHEAD):
+                 cpg: dict[str, object] | None = None):
     """Start the graph (no optimizer), return receive times of ``topic`` and sim time covered.
 
-    ``lines`` collects the nodes' log lines (for the CPG's own timing report). ``frames_ahead``: the CPG's
-    ``lockstep_frames_ahead`` (lockstep).
+    ``lines`` collects the nodes' log lines (for the CPG's own timing report). ``cpg``: parameters of the CPG
+    node (``lockstep_frames_ahead``, ``realtime_priority``).
     """
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -114,8 +114,7 @@ def _graph_probe(mode: str, seconds: float, topic: str, lines: list[tuple[float,
         if lines is not None:
             lines.append((time.monotonic(), line))
 
-    extra = {"cpg_node": {"lockstep_frames_ahead": frames_ahead}} if mode == "lockstep" else None
-    graph = Graph(graph_specs(mode, "flat", "head", optimizer=False, extra=extra), sink=sink).start()
+    graph = Graph(graph_specs(mode, "flat", "head", optimizer=False, extra={"cpg_node": cpg or {}}), sink=sink).start()
     rclpy.init()
     node = rclpy.create_node("amphibot_bench")
     stamps: list[float] = []
@@ -193,7 +192,7 @@ def run_bench(args: argparse.Namespace) -> int:
     rtt = round_trip_ms()
 
     def lockstep_ticks_per_s(frames_ahead: int) -> float:
-        wall, sim = _graph_probe("lockstep", min(20.0, seconds), "/clock", frames_ahead=frames_ahead)
+        wall, sim = _graph_probe("lockstep", min(20.0, seconds), "/clock", cpg={"lockstep_frames_ahead": frames_ahead})
         return (sim[-1] - sim[0]) / 0.01 / (wall[-1] - wall[0]) if len(sim) > 1 else 0.0
 
     # the CPG's default (FRAMES_AHEAD frames per round at most), then one round of messages per frame
