@@ -16,13 +16,25 @@
  * call; step_rows(rows) does the same for a run of ticks in one call (one row
  * per tick: the lockstep batches between two gait changes). Storage is static,
  * sized for MAX_OSCILLATORS, as on the MCU.
+ *
+ * The MCU's crystal (start_clock): a POSIX thread that never takes Python's lock, as the MCU's timer
+ * interrupt: it sleeps to absolute deadlines on CLOCK_MONOTONIC (clock_nanosleep TIMER_ABSTIME), in
+ * SCHED_FIFO where the system allows it, steps the registers once per period and queues the tick (its
+ * wake-up time and error, the ticks it missed before it, the setpoints) for take_ticks, which the node's
+ * Python thread drains to publish them. A whole period lost (the machine stopped the thread) is counted
+ * as missed and the deadlines start again from now, as the Python loop did. Every method that reads or
+ * writes the registers holds the firmware's mutex, so a gait set from Python applies between two ticks.
  */
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
+#include <errno.h>
+#include <pthread.h>
+#include <sched.h>
 #include <stdint.h>
 #include <string.h>
+#include <time.h>
 
 /* Rounding shifts rely on >> of a negative int64_t flooring (arithmetic shift),
    which C leaves to the implementation: refuse to build where it does not. */
@@ -44,6 +56,30 @@ enum {
 #define GAIN_HALF (INT64_C(1) << (GAIN_BITS - 1))
 #define QUARTER_TURN (UINT32_C(1) << 30)
 #define SETPOINT_SCALE 16777216.0 /* 2^24 raw units per rad: Q8.24 */
+#define MAX_JOINTS (MAX_OSCILLATORS / 2)
+
+typedef struct {
+    int64_t wake_ns;  /* CLOCK_MONOTONIC when the thread woke for this tick */
+    int64_t error_ns; /* wake_ns - its deadline */
+    int64_t missed;   /* whole periods lost just before this tick */
+    double setpoints[MAX_JOINTS];
+} TickEvent;
+
+typedef struct {
+    pthread_t thread;
+    int running;
+    volatile int stop;
+    int64_t period_ns;
+    int priority;      /* asked for; 0: normal scheduling */
+    int sched_error;   /* 0: SCHED_FIFO granted; else the errno of pthread_setschedparam (or -1: not asked) */
+    int started;       /* the thread has set its scheduling (sched_error is valid) */
+    pthread_mutex_t queue_lock;
+    pthread_cond_t queue_cond;
+    TickEvent *ring;
+    TickEvent *taken; /* take_ticks' copy of the queue (one consumer) */
+    int capacity, head, count;
+    int64_t dropped;   /* ticks overwritten before take_ticks took them */
+} Clock;
 
 typedef struct {
     PyObject_HEAD
@@ -61,7 +97,16 @@ typedef struct {
     uint32_t theta[MAX_OSCILLATORS]; /* turn */
     int32_t r[MAX_OSCILLATORS];      /* Q8.24 rad */
     int32_t v[MAX_OSCILLATORS];      /* Q8.24 rad/tick */
+    pthread_mutex_t lock;            /* the registers: the clock thread against Python's calls */
+    Clock clock;
 } Firmware;
+
+#define LOCKED(f, statement)                 \
+    do {                                     \
+        pthread_mutex_lock(&(f)->lock);      \
+        statement;                           \
+        pthread_mutex_unlock(&(f)->lock);    \
+    } while (0)
 
 static int32_t
 sin_q30(const int32_t *sine, uint32_t phase)
@@ -177,6 +222,7 @@ Firmware_new(PyTypeObject *type, PyObject *args, PyObject *kwargs)
     if (f == NULL) {
         return NULL;
     }
+    pthread_mutex_init(&f->lock, NULL);
     f->n_osc = 2 * n_joints;
     f->k_a = (int32_t)k_a;
     f->k_b = (int32_t)k_b;
@@ -226,6 +272,7 @@ Firmware_set_gait(Firmware *f, PyObject *const *args, Py_ssize_t nargs)
         || read_int64(args[2], f->n_osc, INT32_MIN, INT32_MAX, "target", target) < 0) {
         return NULL;
     }
+    pthread_mutex_lock(&f->lock);
     f->frequency = (uint32_t)frequency;
     for (int k = 0; k < f->n_osc * INPUTS; k++) {
         f->bias[k / INPUTS][k % INPUTS] = (uint32_t)bias[k];
@@ -233,6 +280,7 @@ Firmware_set_gait(Firmware *f, PyObject *const *args, Py_ssize_t nargs)
     for (int i = 0; i < f->n_osc; i++) {
         f->target[i] = (int32_t)target[i];
     }
+    pthread_mutex_unlock(&f->lock);
     Py_RETURN_NONE;
 }
 
@@ -248,11 +296,13 @@ Firmware_load(Firmware *f, PyObject *const *args, Py_ssize_t nargs)
         || read_int64(args[2], f->n_osc, INT32_MIN, INT32_MAX, "v", v) < 0) {
         return NULL;
     }
+    pthread_mutex_lock(&f->lock);
     for (int i = 0; i < f->n_osc; i++) {
         f->theta[i] = (uint32_t)theta[i];
         f->r[i] = (int32_t)r[i];
         f->v[i] = (int32_t)v[i];
     }
+    pthread_mutex_unlock(&f->lock);
     Py_RETURN_NONE;
 }
 
@@ -273,11 +323,13 @@ Firmware_read_state(Firmware *f, PyObject *const *args, Py_ssize_t nargs)
         }
     }
     int64_t *theta = view[0].buf, *r = view[1].buf, *v = view[2].buf;
+    pthread_mutex_lock(&f->lock);
     for (int i = 0; i < f->n_osc; i++) {
         theta[i] = f->theta[i];
         r[i] = f->r[i];
         v[i] = f->v[i];
     }
+    pthread_mutex_unlock(&f->lock);
     for (int k = 0; k < 3; k++) {
         PyBuffer_Release(&view[k]);
     }
@@ -292,9 +344,11 @@ Firmware_read_setpoints(Firmware *f, PyObject *raw)
         return NULL;
     }
     int64_t *out = view.buf;
+    pthread_mutex_lock(&f->lock);
     for (int i = 0; i < f->n_osc / 2; i++) {
         out[i] = setpoint_raw(f, i);
     }
+    pthread_mutex_unlock(&f->lock);
     PyBuffer_Release(&view);
     Py_RETURN_NONE;
 }
@@ -316,7 +370,7 @@ Firmware_step(Firmware *f, PyObject *setpoints_rad)
     if (get_buffer(setpoints_rad, f->n_osc / 2, "d", 1, "setpoints_rad", &view) < 0) {
         return NULL;
     }
-    step_into(f, view.buf);
+    LOCKED(f, step_into(f, view.buf));
     PyBuffer_Release(&view);
     Py_RETURN_NONE;
 }
@@ -341,11 +395,235 @@ Firmware_step_rows(Firmware *f, PyObject *rows)
                             f->n_osc / 2);
     }
     double *out = view.buf;
+    pthread_mutex_lock(&f->lock);
     for (Py_ssize_t k = 0, n = view.shape[0]; k < n; k++) {
         step_into(f, out + k * (f->n_osc / 2));
     }
+    pthread_mutex_unlock(&f->lock);
     PyBuffer_Release(&view);
     Py_RETURN_NONE;
+}
+
+
+/* --- the crystal: a 10 ms timer thread that never takes Python's lock -------------------------------- */
+
+static int64_t
+monotonic_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static void *
+clock_main(void *arg)
+{
+    Firmware *f = arg;
+    Clock *c = &f->clock;
+    int error = -1;
+    if (c->priority > 0) {
+        struct sched_param param = {.sched_priority = c->priority};
+        error = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+    }
+    pthread_mutex_lock(&c->queue_lock);
+    c->sched_error = error;
+    c->started = 1;
+    pthread_cond_broadcast(&c->queue_cond);
+    pthread_mutex_unlock(&c->queue_lock);
+    int64_t deadline = monotonic_ns();
+    while (!c->stop) {
+        deadline += c->period_ns;
+        int64_t missed = 0, delay = deadline - monotonic_ns();
+        if (delay > 0) {
+            struct timespec ts = {.tv_sec = deadline / 1000000000, .tv_nsec = deadline % 1000000000};
+            while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR && !c->stop) {
+            }
+        } else if (delay < -c->period_ns) { /* a whole period lost: resynchronize */
+            missed = -delay / c->period_ns;
+            deadline = monotonic_ns();
+        }
+        if (c->stop) {
+            break;
+        }
+        TickEvent event;
+        event.wake_ns = monotonic_ns();
+        event.error_ns = event.wake_ns - deadline;
+        event.missed = missed;
+        pthread_mutex_lock(&f->lock);
+        step_into(f, event.setpoints);
+        pthread_mutex_unlock(&f->lock);
+        pthread_mutex_lock(&c->queue_lock);
+        if (c->count == c->capacity) { /* nobody took them: the oldest goes */
+            c->head = (c->head + 1) % c->capacity;
+            c->count--;
+            c->dropped++;
+        }
+        c->ring[(c->head + c->count) % c->capacity] = event;
+        c->count++;
+        pthread_cond_signal(&c->queue_cond);
+        pthread_mutex_unlock(&c->queue_lock);
+    }
+    return NULL;
+}
+
+static void
+clock_stop(Firmware *f)
+{
+    Clock *c = &f->clock;
+    if (!c->running) {
+        return;
+    }
+    c->stop = 1;
+    pthread_join(c->thread, NULL);
+    c->running = 0;
+    pthread_mutex_destroy(&c->queue_lock);
+    pthread_cond_destroy(&c->queue_cond);
+    PyMem_RawFree(c->ring);
+    PyMem_RawFree(c->taken);
+    c->ring = c->taken = NULL;
+}
+
+static PyObject *
+Firmware_start_clock(Firmware *f, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (check_nargs(nargs, 3, "start_clock") < 0) {
+        return NULL;
+    }
+    long long period = PyLong_AsLongLong(args[0]);
+    long priority = PyLong_AsLong(args[1]);
+    long capacity = PyLong_AsLong(args[2]);
+    if (PyErr_Occurred()) {
+        return NULL;
+    }
+    if (period < 1000 || period > 1000000000LL || priority < 0 || priority > 99 || capacity < 1 || capacity > 1000000) {
+        return PyErr_Format(PyExc_ValueError, "start_clock(period_ns = %lld, priority = %ld, capacity = %ld): allowed "
+                            "1e3..1e9 ns, 0..99, 1..1e6", period, priority, capacity);
+    }
+    Clock *c = &f->clock;
+    if (c->running) {
+        return PyErr_Format(PyExc_RuntimeError, "start_clock: the clock runs already");
+    }
+    c->ring = PyMem_RawMalloc(sizeof(TickEvent) * (size_t)capacity);
+    c->taken = PyMem_RawMalloc(sizeof(TickEvent) * (size_t)capacity);
+    if (c->ring == NULL || c->taken == NULL) {
+        PyMem_RawFree(c->ring);
+        PyMem_RawFree(c->taken);
+        c->ring = c->taken = NULL;
+        return PyErr_NoMemory();
+    }
+    c->capacity = (int)capacity;
+    c->head = c->count = 0;
+    c->dropped = 0;
+    c->period_ns = period;
+    c->priority = (int)priority;
+    c->stop = c->started = 0;
+    pthread_mutex_init(&c->queue_lock, NULL);
+    pthread_cond_init(&c->queue_cond, NULL);
+    int error = pthread_create(&c->thread, NULL, clock_main, f);
+    if (error) {
+        pthread_mutex_destroy(&c->queue_lock);
+        pthread_cond_destroy(&c->queue_cond);
+        PyMem_RawFree(c->ring);
+        PyMem_RawFree(c->taken);
+        c->ring = c->taken = NULL;
+        errno = error;
+        return PyErr_SetFromErrno(PyExc_OSError);
+    }
+    c->running = 1;
+    Py_INCREF(f); /* the thread steps these registers: they live until stop_clock */
+    int sched_error;
+    Py_BEGIN_ALLOW_THREADS
+    pthread_mutex_lock(&c->queue_lock);
+    while (!c->started) {
+        pthread_cond_wait(&c->queue_cond, &c->queue_lock);
+    }
+    sched_error = c->sched_error;
+    pthread_mutex_unlock(&c->queue_lock);
+    Py_END_ALLOW_THREADS
+    if (sched_error == 0) {
+        return PyUnicode_FromFormat("SCHED_FIFO priority %d", c->priority);
+    }
+    if (sched_error < 0) {
+        return PyUnicode_FromString("normal scheduling (realtime_priority = 0)");
+    }
+    return PyUnicode_FromFormat("normal scheduling (SCHED_FIFO refused: %s)", strerror(sched_error));
+}
+
+static PyObject *
+Firmware_stop_clock(Firmware *f, PyObject *Py_UNUSED(ignored))
+{
+    if (f->clock.running) {
+        Py_BEGIN_ALLOW_THREADS
+        clock_stop(f);
+        Py_END_ALLOW_THREADS
+        Py_DECREF(f);
+    }
+    Py_RETURN_NONE;
+}
+
+static PyObject *
+Firmware_take_ticks(Firmware *f, PyObject *timeout_s)
+{
+    double timeout = PyFloat_AsDouble(timeout_s);
+    if (timeout == -1.0 && PyErr_Occurred()) {
+        return NULL;
+    }
+    Clock *c = &f->clock;
+    if (!c->running) {
+        return PyErr_Format(PyExc_RuntimeError, "take_ticks: the clock is not running (start_clock)");
+    }
+    TickEvent *events = c->taken;
+    int n = 0;
+    int64_t dropped;
+    Py_BEGIN_ALLOW_THREADS
+    struct timespec until;
+    clock_gettime(CLOCK_REALTIME, &until); /* pthread_cond_timedwait's clock */
+    int64_t end = (int64_t)until.tv_sec * 1000000000 + until.tv_nsec + (int64_t)(timeout * 1e9);
+    until.tv_sec = end / 1000000000;
+    until.tv_nsec = end % 1000000000;
+    pthread_mutex_lock(&c->queue_lock);
+    while (c->count == 0 && !c->stop) {
+        if (pthread_cond_timedwait(&c->queue_cond, &c->queue_lock, &until) == ETIMEDOUT) {
+            break;
+        }
+    }
+    for (; c->count > 0; n++) {
+        events[n] = c->ring[c->head];
+        c->head = (c->head + 1) % c->capacity;
+        c->count--;
+    }
+    dropped = c->dropped;
+    c->dropped = 0;
+    pthread_mutex_unlock(&c->queue_lock);
+    Py_END_ALLOW_THREADS
+    int joints = f->n_osc / 2;
+    PyObject *list = PyList_New(n);
+    for (int k = 0; list != NULL && k < n; k++) {
+        PyObject *setpoints = PyTuple_New(joints);
+        for (int j = 0; setpoints != NULL && j < joints; j++) {
+            PyTuple_SET_ITEM(setpoints, j, PyFloat_FromDouble(events[k].setpoints[j]));
+        }
+        PyObject *item = setpoints == NULL ? NULL : Py_BuildValue("(LLLN)", (long long)events[k].wake_ns,
+                                                                  (long long)events[k].error_ns,
+                                                                  (long long)events[k].missed, setpoints);
+        if (item == NULL) {
+            Py_CLEAR(list);
+            break;
+        }
+        PyList_SET_ITEM(list, k, item);
+    }
+    if (list == NULL) {
+        return NULL;
+    }
+    return Py_BuildValue("(NL)", list, (long long)dropped);
+}
+
+static void
+Firmware_dealloc(Firmware *f)
+{
+    /* a running clock holds a reference: it has stopped by the time the count reaches 0 */
+    pthread_mutex_destroy(&f->lock);
+    Py_TYPE(f)->tp_free((PyObject *)f);
 }
 
 static PyMethodDef Firmware_methods[] = {
@@ -364,6 +642,15 @@ static PyMethodDef Firmware_methods[] = {
     {"step_rows", (PyCFunction)Firmware_step_rows, METH_O,
      "step_rows(rows): as step, once per row of a float64 array of shape (n, N): row k gets the setpoints [rad] "
      "after k + 1 steps (n = 0: nothing)."},
+    {"start_clock", (PyCFunction)(void (*)(void))Firmware_start_clock, METH_FASTCALL,
+     "start_clock(period_ns, priority, capacity) -> str: the crystal, a thread that steps the registers every "
+     "period_ns on CLOCK_MONOTONIC's absolute deadlines without Python's lock (SCHED_FIFO at priority if "
+     "allowed, 0: normal scheduling) and keeps up to capacity ticks for take_ticks; returns the scheduling it got."},
+    {"stop_clock", (PyCFunction)Firmware_stop_clock, METH_NOARGS, "stop_clock(): stop the crystal and join it."},
+    {"take_ticks", (PyCFunction)Firmware_take_ticks, METH_O,
+     "take_ticks(timeout_s) -> (ticks, dropped): the ticks since the last call, waiting up to timeout_s for one "
+     "without Python's lock; each (wake_ns CLOCK_MONOTONIC, wake error ns, periods missed before it, setpoints "
+     "[rad]); dropped: ticks lost since the last call because nobody took them."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -377,6 +664,7 @@ static PyTypeObject FirmwareType = {
     .tp_basicsize = sizeof(Firmware),
     .tp_flags = Py_TPFLAGS_DEFAULT,
     .tp_new = Firmware_new,
+    .tp_dealloc = (destructor)Firmware_dealloc,
     .tp_methods = Firmware_methods,
 };
 

@@ -278,6 +278,12 @@ class FixedPointCpg:
         self.reset()
 
     @property
+    def firmware(self):
+        """The registers and program: the C extension's ``Firmware`` (backend ``c``: it also has the crystal,
+        ``start_clock``) or :class:`NumpyFirmware`."""
+        return self._firmware
+
+    @property
     def dt_s(self) -> float:
         """Integration period [s], always 0.01."""
         return CONTROL_PERIOD_S

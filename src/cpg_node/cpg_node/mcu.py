@@ -152,12 +152,24 @@ class HeadMcu:
         restart = not self._booted or any(r for _, r in applied)
         return Change(tick, gait, restart, ticks[1] if len(ticks) > 1 else stop)
 
-    def step(self, now_ns: int) -> np.ndarray:
-        """Apply the gaits that are due at sim time ``now_ns``, integrate 10 ms, return setpoints [rad]."""
+    def crystal(self):
+        """The C firmware, whose crystal (``start_clock``: a timer thread without Python's lock) can step this MCU in
+        real time; None where the MCU is not the C fixed-point program (float64, seed 001's models, numpy)."""
+        cpg = self._cpg
+        firmware = cpg.firmware if isinstance(cpg, FixedPointCpg) else None
+        return firmware if hasattr(firmware, "start_clock") else None
+
+    def prepare(self, now_ns: int) -> None:
+        """What :meth:`step` does before it integrates: power on, then apply the gaits due at sim time ``now_ns``,
+        so that the next step (the crystal's) runs them."""
         if not self._booted:
             self._boot(now_ns)
         if now_ns >= self._next_due:
             self._apply_due(now_ns)
+
+    def step(self, now_ns: int) -> np.ndarray:
+        """Apply the gaits that are due at sim time ``now_ns``, integrate 10 ms, return setpoints [rad]."""
+        self.prepare(now_ns)
         return self._advance()
 
     def step_ticks(self, first_tick: int, n_ticks: int) -> np.ndarray:

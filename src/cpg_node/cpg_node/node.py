@@ -55,6 +55,8 @@ LINK_TIMER_S = 0.005
 """Realtime link: the granularity of the wall-clock delays [s]."""
 REALTIME_PRIORITY = 10
 """Realtime: the 10 ms loop's SCHED_FIFO priority (the ``realtime_priority`` parameter's default)."""
+CRYSTAL_QUEUE_TICKS = 1000
+"""Realtime: the crystal keeps this many ticks (10 s) for the publishing thread before it drops the oldest."""
 
 
 def gait_from_values(v: dict[str, float]) -> GaitParams:
@@ -392,12 +394,49 @@ class CpgNode(Node):
             self._in_flight.push(time.monotonic_ns() + fate.delay_ns, lambda: self._ack_pub.publish(msg))
 
     # --- control ticks ------------------------------------------------------------
-    def _publish(self, stamp_ns: int, positions) -> None:
-        msg = JointState(name=list(JOINT_NAMES), position=positions.tolist())
+    def _publish(self, stamp_ns: int, positions: list[float]) -> None:
+        msg = JointState(name=list(JOINT_NAMES), position=positions)
         msg.header.stamp = time_from_ns(stamp_ns)
         self._pub.publish(msg)
 
     def _realtime_loop(self) -> None:
+        crystal = self._mcu.crystal()
+        if crystal is None:
+            self._python_loop()
+            return
+        # The MCU's crystal: the C firmware's own timer thread steps the registers every 10 ms without Python's
+        # lock (a Python thread waits on it whenever another holds the lock: a GC pass, a callback); this thread
+        # publishes what it computed and applies the gaits that became due between two of its ticks.
+        with self._lock:
+            self._mcu.prepare(self.get_clock().now().nanoseconds)  # the power-on gait runs from the first tick
+        how = crystal.start_clock(TICK_NS, self._priority, CRYSTAL_QUEUE_TICKS)
+        self.get_logger().info(f"realtime loop: the MCU's crystal (a C thread without Python's lock) runs with {how}")
+        try:
+            while not self._stop.is_set():
+                ticks, dropped = crystal.take_ticks(0.1)
+                if not self.context.ok():  # SIGINT/SIGTERM shut the context down: the loop ends with it
+                    return
+                if dropped:
+                    self.get_logger().warning(f"{dropped} ticks computed but not published (this thread fell "
+                                              f"{CRYSTAL_QUEUE_TICKS} ticks behind the crystal)")
+                if not ticks:
+                    continue
+                ros_ns, mono_ns = self.get_clock().now().nanoseconds, time.monotonic_ns()
+                for wake_ns, error_ns, missed, setpoints in ticks:
+                    self._record_tick(error_ns, missed)
+                    try:  # stamped with the node's clock at its wake-up
+                        self._publish(ros_ns - (mono_ns - wake_ns), list(setpoints))
+                    except Exception:
+                        if self.context.ok():
+                            raise
+                        return  # the context went away between the check and the publication
+                with self._lock:
+                    self._mcu.prepare(ros_ns)  # due gaits run from the crystal's next tick
+        finally:
+            crystal.stop_clock()
+
+    def _python_loop(self) -> None:
+        """The MCU's period in a Python thread (the float64 integrator, seed 001's models)."""
         try:  # like the MCU's timer interrupt: ask for real-time scheduling of this thread if allowed
             if not self._priority:
                 raise OSError("realtime_priority = 0")
@@ -409,28 +448,35 @@ class CpgNode(Node):
         while not self._stop.is_set():
             deadline += TICK_NS
             delay = deadline - time.monotonic_ns()
+            missed = 0
             if delay > 0:
                 self._stop.wait(delay / 1e9)
             elif delay < -TICK_NS:  # a whole period lost (machine suspended, overloaded): resynchronize
-                self._missed += -delay // TICK_NS
+                missed = -delay // TICK_NS
                 deadline = time.monotonic_ns()
-                self.get_logger().warning(f"realtime loop missed {self._missed} ticks so far", throttle_duration_sec=5.0)
-            self._wake_error_ns.append(time.monotonic_ns() - deadline)
-            if len(self._wake_error_ns) % REPORT_TICKS == 0:  # a report per 10 s window, for benchmarks
-                window = list(self._wake_error_ns)[-REPORT_TICKS:]
-                self.get_logger().info(timing_report(window, self._missed - self._reported_missed, "last 10 s"))
-                self._reported_missed = self._missed
+            self._record_tick(time.monotonic_ns() - deadline, missed)
             if not self.context.ok():  # SIGINT/SIGTERM shut the context down: the loop ends with it
                 return
             now_ns = self.get_clock().now().nanoseconds
             with self._lock:
                 setpoints = self._mcu.step(now_ns)
             try:
-                self._publish(now_ns, setpoints)
+                self._publish(now_ns, setpoints.tolist())
             except Exception:
                 if self.context.ok():
                     raise
                 return  # the context went away between the check and the publication
+
+    def _record_tick(self, wake_error_ns: int, missed: int) -> None:
+        """One tick of the realtime loop: its wake-up error [ns] and the periods missed before it; a report per 10 s."""
+        if missed:
+            self._missed += missed
+            self.get_logger().warning(f"realtime loop missed {self._missed} ticks so far", throttle_duration_sec=5.0)
+        self._wake_error_ns.append(wake_error_ns)
+        if len(self._wake_error_ns) % REPORT_TICKS == 0:  # a report per 10 s window, for benchmarks
+            window = list(self._wake_error_ns)[-REPORT_TICKS:]
+            self.get_logger().info(timing_report(window, self._missed - self._reported_missed, "last 10 s"))
+            self._reported_missed = self._missed
 
     def destroy_node(self) -> None:
         self._stop.set()
@@ -495,7 +541,7 @@ class CpgNode(Node):
             self._batch_pub.publish(batch_to_msg(action))
             if self._pub.get_subscription_count():  # someone watches /cpg/setpoints: one message per tick
                 for tick, row in zip(action.ticks, action.rows, strict=True):
-                    self._publish(tick * TICK_NS, row)
+                    self._publish(tick * TICK_NS, row.tolist())
 
 
 NODES = {"amphibot": "cpg_node.node:CpgNode", "hr18": "cpg_node.hr18_node:Hr18BoardNode",
