@@ -25,7 +25,8 @@ Prints one JSON object (with --json) with:
 - ``realtime_period_p99_error_ms`` and ``realtime_missed_ticks``: the realtime CPG's
   10 ms period, as the wake-up error of its loop after each deadline: the worst p99
   and the sum of missed ticks of the CPG's own 10 s reports that fall inside the
-  ``--seconds`` measuring window (goal < 1 ms, zero missed); ``realtime_received_*``: the same
+  ``--seconds`` measuring window (goal < 1 ms, zero missed); ``realtime_normal_scheduling_*``: the same for
+  30 s with the CPG's ``realtime_priority:=0``, as where the system refuses SCHED_FIFO; ``realtime_received_*``: the same
   period as a subscriber in another process receives the setpoints (adds DDS
   delivery and the subscriber's own scheduling);
 - ``fixed_point_max_error_deg``: the MCU's fixed-point setpoints against the float64
@@ -50,6 +51,8 @@ import numpy as np
 from lab_core.lockstep import FRAMES_AHEAD
 from lab_core.robot import BODY_LENGTH_M, TRACKER_RATE_HZ
 
+NORMAL_SCHEDULING_S = 30.0
+"""The realtime graph again with the CPG's ``realtime_priority:=0`` (normal scheduling): 30 s, its 10 s reports."""
 BENCH_ROUNDS = 7
 ROUND_SIM_S = 3.0
 """In-process against bare MuJoCo: 7 interleaved rounds of 3 s of sim time each."""
@@ -148,6 +151,13 @@ def _graph_probe(mode: str, seconds: float, topic: str, lines: list[tuple[float,
         graph.stop()
 
 
+def _timing_windows(lines: list[tuple[float, str]]) -> list[re.Match]:
+    """The CPG's own 10 s window reports (p99, max, missed) among the log lines of a measuring window."""
+    found = [re.search(r"p99 ([0-9.]+) ms, max ([0-9.]+) ms, missed (\d+)", line)
+             for _t, line in lines if "realtime loop (last 10 s)" in line]
+    return [m for m in found if m]
+
+
 def reproduce_floor() -> dict:
     """``amphibot reproduce --no-cache`` in a child process, on this machine now: its wall time, its physics floor
     (``amphibot.studies.floor``: its physics steps at bare MuJoCo's cost, over its cores) and their ratio."""
@@ -206,10 +216,10 @@ def run_bench(args: argparse.Namespace) -> int:
 
     lines: list[tuple[float, str]] = []
     recv, _ = _graph_probe("realtime", seconds, "/cpg/setpoints", lines)
-    # the CPG's own 10 s window reports that fall inside the measuring window
-    windows = [re.search(r"p99 ([0-9.]+) ms, max ([0-9.]+) ms, missed (\d+)", line)
-               for _t, line in lines if "realtime loop (last 10 s)" in line]
-    windows = [m for m in windows if m]
+    windows = _timing_windows(lines)
+    normal: list[tuple[float, str]] = []  # the same without SCHED_FIFO, as where the system refuses it
+    _graph_probe("realtime", NORMAL_SCHEDULING_S, "/cpg/setpoints", normal, cpg={"realtime_priority": 0})
+    normal_windows = _timing_windows(normal)
     periods = np.diff(recv) * 1e3
     err = np.abs(periods - 10.0)
     expected = round((recv[-1] - recv[0]) / 0.01) if len(recv) > 1 else 0
@@ -237,6 +247,9 @@ def run_bench(args: argparse.Namespace) -> int:
         "realtime_period_p99_error_ms": max((float(m.group(1)) for m in windows), default=math.nan),
         "realtime_period_max_error_ms": max((float(m.group(2)) for m in windows), default=math.nan),
         "realtime_missed_ticks": sum(int(m.group(3)) for m in windows) if windows else -1,
+        "realtime_normal_scheduling_p99_error_ms": max((float(m.group(1)) for m in normal_windows), default=math.nan),
+        "realtime_normal_scheduling_max_error_ms": max((float(m.group(2)) for m in normal_windows), default=math.nan),
+        "realtime_normal_scheduling_missed_ticks": sum(int(m.group(3)) for m in normal_windows) if normal_windows else -1,
         "realtime_received_period_mean_ms": float(periods.mean()) if len(periods) else math.nan,
         "realtime_received_period_p99_error_ms": float(np.percentile(err, 99)) if len(err) else math.nan,
         "realtime_received_missing_messages": int(max(0, expected - (len(recv) - 1))),
