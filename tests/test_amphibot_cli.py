@@ -117,6 +117,8 @@ def test_optimize_json_schema_and_run_folder(tmp_path):
     assert json.loads((folder / "summary.json").read_text()) == summary
     assert (folder / "store.sqlite").stat().st_size > 0
     assert (folder / "evaluations.png").read_bytes()[:4] == b"\x89PNG"
+    assert (folder / "best_snapshots.png").read_bytes()[:4] == b"\x89PNG"  # the one run here that renders them
+    assert (folder / "best.mp4").read_bytes()[4:8] == b"ftyp"
 
 
 def test_bad_arguments_get_a_clear_error():
@@ -128,7 +130,7 @@ def test_bad_arguments_get_a_clear_error():
 def test_realtime_optimization_with_the_camera_tracker(tmp_path):
     """The realtime graph end to end, speed measured from rendered 800 x 600 camera images."""
     out = run_cli(["amphibot", "optimize", "--mode", "realtime", "--tracker", "camera", "--budget", "1", "--json",
-                   "--out", str(tmp_path), "--run-id", "rt-camera"], timeout=240)
+                   "--no-video", "--out", str(tmp_path), "--run-id", "rt-camera"], timeout=240)
     assert out.returncode == 0, out.stderr[-3000:]
     summary = json.loads(out.stdout)
     assert summary["mode"] == "realtime" and summary["evaluations"] == 1

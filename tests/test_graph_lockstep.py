@@ -103,8 +103,8 @@ def test_lockstep_optimization_equals_inprocess(tmp_path, protocol):
     window's end), so the CPG runs frames ahead mid-evaluation: the same evaluations, bit for bit."""
     runs = {}
     for mode in ("inprocess", "lockstep"):
-        out = run_cli(["amphibot", "optimize", "--mode", mode, "--budget", "2", "--json", "--out", str(tmp_path),
-                       "--run-id", f"eq-{mode}", *protocol], timeout=300)
+        out = run_cli(["amphibot", "optimize", "--mode", mode, "--budget", "2", "--json", "--no-video", "--out",
+                       str(tmp_path), "--run-id", f"eq-{mode}", *protocol], timeout=300)
         assert out.returncode == 0, out.stderr[-3000:]
         runs[mode] = json.loads(out.stdout)
     a, b = runs["inprocess"], runs["lockstep"]
