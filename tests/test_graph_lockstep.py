@@ -20,6 +20,16 @@ pytestmark = pytest.mark.graph
 TICKS = 400
 
 
+def _start_graph(procs, participants: str) -> None:
+    """Bridge, CPG and tracker in lockstep via `ros2 run`; the CPG waits for ``participants`` at every frame and
+    runs its power-on gait from tick 0, as the in-process lab does (nobody sends a gait here; a held MCU would
+    stand still: cpg_node.mcu, hold_until_gait)."""
+    procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "mode:=lockstep"])
+    procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "mode:=lockstep",
+                             "-p", f"lockstep_participants:={participants}", "-p", "hold_until_gait:=false"])
+    procs.start("tracker_node", ["ros2", "run", "tracker_node", "tracker_node", "--ros-args", "-p", "lockstep:=true"])
+
+
 def _record_lockstep_led(tmp_path, ticks: int = TICKS) -> dict[int, tuple[float, float, float]]:
     """LED (x, y, z) for ticks 0..ticks-1 of a fresh lockstep graph (bridge, CPG, tracker via `ros2 run`).
 
@@ -30,13 +40,7 @@ def _record_lockstep_led(tmp_path, ticks: int = TICKS) -> dict[int, tuple[float,
     waits at.)
     """
     with processes(tmp_path) as procs:
-        procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "mode:=lockstep"])
-        # the power-on gait from tick 0, as the in-process lab runs it (nobody sends a gait here; a
-        # held MCU would stand still: cpg_node.mcu, hold_until_gait)
-        procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "mode:=lockstep",
-                                 "-p", "lockstep_participants:=[tracker_node, recorder]", "-p", "hold_until_gait:=false"])
-        procs.start("tracker_node", ["ros2", "run", "tracker_node", "tracker_node", "--ros-args",
-                                     "-p", "lockstep:=true"])
+        _start_graph(procs, "[tracker_node, recorder]")
         rclpy.init()
         node = rclpy.create_node("led_recorder")
         got: dict[int, tuple[float, float, float]] = {}
@@ -167,11 +171,7 @@ def test_frames_ahead_give_the_same_frames_and_states_as_the_inprocess_runner(tm
     from amphibot_msgs.msg import SimTick
 
     with processes(tmp_path) as procs:
-        procs.start("sim_bridge", ["ros2", "run", "sim_bridge", "sim_bridge", "--ros-args", "-p", "mode:=lockstep"])
-        procs.start("cpg_node", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-p", "mode:=lockstep",
-                                 "-p", "lockstep_participants:=[tracker_node]", "-p", "hold_until_gait:=false"])
-        procs.start("tracker_node", ["ros2", "run", "tracker_node", "tracker_node", "--ros-args",
-                                     "-p", "lockstep:=true"])
+        _start_graph(procs, "[tracker_node]")
         rclpy.init()
         node = rclpy.create_node("frames_recorder")
         qos = QoSProfile(depth=10_000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
