@@ -176,7 +176,7 @@ BAD_PARAMETERS = [
     ("cpg_node", "link_loss:=1.5", ["link_loss", "0..1"]),
     ("cpg_node", "link_latency_ms:=abc", ["link_latency_ms", "0..10000"]),
     ("cpg_node", "amplitude_deg:=400.0", ["amplitude_deg"]),
-    ("cpg_node", "lockstep_frames_ahead:=0", ["lockstep_frames_ahead = 0", "an integer 1..32"]),
+    ("cpg_node", "lockstep_frames_ahead:=0", ["lockstep_frames_ahead = 0", "an integer 1..16"]),
     ("tracker_node", "source:=lidar", ["source", "head, camera"]),
     ("tracker_node", "mode:=camera", ["parameter 'mode' is now 'source' (head|camera)"]),
     ("tracker_node", "tcp_idle_timeout_s:=-1.0", ["tcp_idle_timeout_s", "> 0"]),

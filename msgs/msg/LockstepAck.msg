@@ -12,7 +12,7 @@
 uint64 tick                      # the control tick that was fully processed
 string participant               # node name, e.g. "tracker_node", "optimizer_node"
 uint64 next_tick                 # tracker: its next frame tick, where the bridge waits again; others: 0
-uint64[] ahead_ticks             # tracker: the frame ticks after next_tick, ascending (up to 31): how far the
+uint64[] ahead_ticks             # tracker: the frame ticks after next_tick, ascending (up to 15): how far the
                                  # CPG may release ticks (its lockstep_frames_ahead) before this tracker frames
                                  # them; others: empty
 uint64 horizon_tick 0            # optimizer: it acts on no frame before this tick, whatever it observes (the

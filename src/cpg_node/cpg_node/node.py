@@ -132,7 +132,7 @@ class CpgNode(Node):
         Euler whatever the integrator), lockstep_participants (node
         names that acknowledge every frame tick; the tracker first), lockstep_frames_ahead (8: with the
         tracker the only participant, ticks up to that many frames past its last acknowledged frame are released,
-        a batch per frame, so the sim steps on while the tracker frames what it passed; 1..32),
+        a batch per frame, so the sim steps on while the tracker frames what it passed; 1..16),
         realtime_priority (10: the 10 ms loop's SCHED_FIFO priority where allowed; 0: normal scheduling), and the
         operator's gait:
         frequency_hz, amplitude_deg (A, tail peak angle), turn ((A_L-A_R)/(A_L+A_R)),

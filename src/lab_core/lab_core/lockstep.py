@@ -68,7 +68,7 @@ FRAMES_AHEAD = 8
 must acknowledge them (its observation is a pure function of the frame: nothing it does changes a tick).
 The CPG's ``lockstep_frames_ahead`` parameter; 1 is one round of messages per frame."""
 
-MAX_FRAMES_AHEAD = 32
+MAX_FRAMES_AHEAD = 16
 """The most ``frames_ahead`` may be: the tracker names its next frame tick and the ``MAX_FRAMES_AHEAD - 1`` after it
 in each acknowledgement."""
 

@@ -197,9 +197,9 @@ def test_the_tracker_may_not_name_frames_out_of_order_or_too_many():
     gate = CpgGate([TRACKER], frames_ahead=8)
     with pytest.raises(ValueError, match=r"ahead_ticks\[1\] = 9 .* allowed 15\.\."):
         gate.check_ack(TRACKER, 0, 7, [14, 9])
-    with pytest.raises(ValueError, match="ahead_ticks has 32 ticks .* at most 31"):
-        gate.check_ack(TRACKER, 0, 7, range(8, 40))
-    with pytest.raises(ValueError, match=r"frames_ahead = 0, allowed 1\.\.32"):
+    with pytest.raises(ValueError, match="ahead_ticks has 16 ticks .* at most 15"):
+        gate.check_ack(TRACKER, 0, 7, range(8, 24))
+    with pytest.raises(ValueError, match=r"frames_ahead = 0, allowed 1\.\.16"):
         CpgGate([TRACKER], frames_ahead=0)
 
 

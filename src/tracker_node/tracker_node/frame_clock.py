@@ -78,6 +78,11 @@ class FrameClock:
         den = tick_ns * self._rate.numerator
         return -(-num // den)
 
+    def first_ticks_of_frames(self, index: int, count: int, tick_ns: int) -> list[int]:
+        """:meth:`first_tick_of_frame` of frames ``index`` .. ``index + count - 1``, in one pass."""
+        step, den = _NS_PER_S * self._rate.denominator, tick_ns * self._rate.numerator
+        return [-(-(i * step) // den) for i in range(index, index + count)]
+
     def reset(self) -> None:
         """Forget past frames, so the next call to :meth:`due` yields a frame."""
         self._last_index = -1

@@ -179,8 +179,8 @@ class TrackerNode(Node):
         if self._lockstep and ack is not None:
             # the frames after the next one too: the CPG may release ticks up to its lockstep_frames_ahead
             # frames past this one before this tracker frames them (lab_core.lockstep.CpgGate)
-            clock, first = self._tracker.clock, self._tracker.clock.last_index + 2
-            ahead = [clock.first_tick_of_frame(i, TICK_NS) for i in range(first, first + MAX_FRAMES_AHEAD - 1)]
+            clock = self._tracker.clock
+            ahead = clock.first_ticks_of_frames(clock.last_index + 2, MAX_FRAMES_AHEAD - 1, TICK_NS)
             self._ack_pub.publish(LockstepAck(tick=ack.tick, participant=ack.participant, next_tick=ack.next_tick,
                                               ahead_ticks=ahead))
 
