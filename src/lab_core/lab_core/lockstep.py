@@ -279,29 +279,30 @@ class CpgGate:
         return self._blocking(self.frame_tick)
 
     def _passable(self, frame: int) -> bool:
-        """No participant holds the gate at ``frame`` (:meth:`_blocking` is empty), in fewer steps."""
-        acked = self._acked
-        for p in self._acting:
-            if acked.get(p, -1) < frame and frame >= self._horizon.get(p, 0):
-                return False
-        tracked = acked.get(TRACKER, -1)
-        if TRACKER not in self.participants or tracked >= frame:
-            return True
-        if tracked < 0 or self.frames_ahead == 1:
-            return False
-        return sum(1 for f in self._known if tracked < f <= frame) < self.frames_ahead
+        """No participant holds the gate at ``frame`` (:meth:`_blocking` is empty), without building the list."""
+        return not self._tracker_holds(frame) and not any(self._holds(p, frame) for p in self._acting)
 
     def _blocking(self, frame: int) -> list[str]:
-        """The participants whose acknowledgement the gate needs before it releases ticks past ``frame``: each
-        acting participant's of that frame, unless it said it acts on no frame before a later tick; the
-        tracker's of that frame, or with ``frames_ahead`` > 1, of one at
-        most ``frames_ahead`` - 1 frames before it."""
-        out = [p for p in self._acting if self._acked.get(p, -1) < frame and frame >= self._horizon.get(p, 0)]
+        """The participants whose acknowledgement the gate needs before it releases ticks past ``frame``."""
+        return sorted([p for p in self._acting if self._holds(p, frame)]
+                      + ([TRACKER] if self._tracker_holds(frame) else []))
+
+    def _holds(self, participant: str, frame: int) -> bool:
+        """An acting participant holds ``frame`` until it acknowledged it, unless it said it acts on no frame before
+        a later tick (its horizon)."""
+        return self._acked.get(participant, -1) < frame and frame >= self._horizon.get(participant, 0)
+
+    def _tracker_holds(self, frame: int) -> bool:
+        """The tracker holds ``frame`` until it acknowledged it, or with ``frames_ahead`` > 1 one at most
+        ``frames_ahead`` - 1 frames before it."""
+        if TRACKER not in self.participants:
+            return False
         tracked = self._acked.get(TRACKER, -1)
-        if TRACKER in self.participants and tracked < frame and (
-                tracked < 0 or sum(1 for f in self._known if tracked < f <= frame) >= self.frames_ahead):
-            out.append(TRACKER)
-        return sorted(out)
+        if tracked >= frame:
+            return False
+        if tracked < 0 or self.frames_ahead == 1:
+            return True
+        return sum(1 for f in self._known if tracked < f <= frame) >= self.frames_ahead
 
 
 @dataclass(frozen=True)
