@@ -11,7 +11,8 @@ import pytest
 from lab_core.worlds import WORLDS
 from sim_bridge import robot as sim_robot
 from sim_bridge.mjcf import wheel_regularization_m_s
-from sim_bridge.sim import Simulation, bare_mujoco_steps_per_s, compute_n_substeps, simulation_steps_per_s
+from sim_bridge.sim import Simulation, compute_n_substeps
+from sim_bridge.speed import bare_mujoco_steps_per_s, simulation_steps_per_s
 
 
 def _wave(t_s: float) -> np.ndarray:

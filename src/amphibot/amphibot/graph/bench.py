@@ -179,7 +179,8 @@ def reproduce_floor() -> dict:
 def run_bench(args: argparse.Namespace) -> int:
     from amphibot.graph.dds_probe import round_trip_ms
     from amphibot.studies.fixed_point_error import fixed_point_max_error_deg
-    from sim_bridge.sim import Simulation, bare_mujoco_steps_per_s, simulation_steps_per_s
+    from sim_bridge.sim import Simulation
+    from sim_bridge.speed import bare_mujoco_steps_per_s, simulation_steps_per_s
 
     seconds = args.seconds
     n_substeps = Simulation("flat").n_substeps

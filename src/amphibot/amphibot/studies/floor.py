@@ -4,7 +4,7 @@ A study's units report the sim time they ran (``sim_s``: a grid cell's whole in-
 optimization run's first send to its last evaluation's end). At MuJoCo's step of
 :data:`sim_bridge.mjcf.PHYSICS_DT_S` that is a count of physics steps per world and preset. Their
 cost is measured here, on this machine, in the same command, before and after the study (their
-mean): plain ``mj_step`` on the same physics-only model (``sim_bridge.sim.bare_mujoco_steps_per_s``,
+mean): plain ``mj_step`` on the same physics-only model (``sim_bridge.speed.bare_mujoco_steps_per_s``,
 the best of :data:`FLOOR_ROUNDS` rounds of :data:`FLOOR_SIM_S` s of sim time: the least disturbed
 one). The
 floor is the steps' bare CPU time divided by the cores the study ran on (its workers, at most the
@@ -35,7 +35,7 @@ FLOOR_SIM_S = 10.0
 def bare_step_s(world: str, preset: str) -> float:
     """Wall seconds per plain ``mj_step`` of ``world``'s physics-only model on robot ``preset``, one core."""
     from amphibot.studies.reproduce import preset_spec
-    from sim_bridge.sim import bare_mujoco_steps_per_s
+    from sim_bridge.speed import bare_mujoco_steps_per_s
 
     spec = preset_spec(preset)
     return 1.0 / max(bare_mujoco_steps_per_s(world, FLOOR_SIM_S, spec=spec, visuals=False) for _ in range(FLOOR_ROUNDS))
