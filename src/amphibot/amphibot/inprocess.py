@@ -29,7 +29,7 @@ from cpg_node.mcu import HeadMcu
 from cpg_node.oscillators import OscillatorConfig
 from lab_core.gait import OPERATOR_GAIT, GaitParams
 from lab_core.link import RadioInbox, RadioLink, apply_time_ns, gait_key
-from lab_core.lockstep import MAX_FRAME_GAP_TICKS, TRACKER, Batch, CpgGate, Participant, SetpointBuffer
+from lab_core.lockstep import MAX_FRAME_GAP_TICKS, TRACKER, Batch, CpgGate, SetpointBuffer
 from lab_core.robot import NS_PER_S, TICK_NS, TRACKER_RATE_HZ
 from lab_core.worlds import get_world
 from optimizer_node.campaign import Request, gait_of, in_arena, open_driver, point_of
@@ -74,7 +74,7 @@ class InProcessLab:
         # In one process the reaction (step 3) is done before step 4 starts: the tracker is the
         # only participant that must acknowledge, as the optimizer's acknowledgement is implied.
         self.gate = CpgGate([TRACKER])
-        self._tracker_side = Participant(TRACKER)
+        self._clock = self.tracker.clock
         self.buffer = SetpointBuffer()
         self.radio = RadioInbox(link or RadioLink(), lockstep=True)
 
@@ -208,7 +208,8 @@ class InProcessLab:
     def _frame(self, k: int) -> Observation | None:
         """Step 2: the tracker's frame of tick ``k`` if one is due, acknowledged with the next frame tick."""
         t_s = k * TICK_NS / NS_PER_S
-        if not self.tracker.due(t_s):
+        clock = self._clock
+        if not clock.due(t_s):
             return None
         self.last_frame_tick = k
         if self._replay is not None:
@@ -219,10 +220,9 @@ class InProcessLab:
             if self._record is not None:
                 self._record.frames.append((float(k - self._record.start_tick), float(x), float(y)))
         obs = self.tracker.observe(t_s, float(x), float(y))
-        if obs is not None:
-            clock = self.tracker.clock
-            ack = self._tracker_side.handled(k, clock.first_tick_of_frame(clock.last_index + 1, TICK_NS))
-            self.gate.on_ack(ack.participant, ack.tick, ack.next_tick, ack.gait_report)
+        # the tracker's acknowledgement as its lockstep Participant gives it (a frame handled at once; the tracker
+        # reads no gait reports), with the next frame tick
+        self.gate.on_ack(TRACKER, k, clock.first_tick_of_frame(clock.last_index + 1, TICK_NS))
         return obs
 
     def run(self, seconds: float, on_observation: Callable[[Observation], None] | None = None) -> None:

@@ -42,6 +42,7 @@ the gate re-sends what it already computed (:meth:`CpgGate.on_wait`).
 from __future__ import annotations
 
 import hashlib
+from bisect import bisect_left, bisect_right
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -102,6 +103,11 @@ class Batch:
     @property
     def ticks(self) -> range:
         return range(self.first_tick, self.first_tick + len(self.rows))
+
+    @property
+    def stop(self) -> int:
+        """The tick after the last row (``ticks.stop``, without building the range)."""
+        return self.first_tick + len(self.rows)
 
 
 class CpgGate:
@@ -204,7 +210,7 @@ class CpgGate:
                 if int(t) <= later[-1]:
                     break
                 later.append(int(t))
-            self._known = [f for f in self._known if f < tick] + later
+            self._known = self._known[:bisect_left(self._known, tick)] + later  # ascending: the frames before tick
         self._acked[participant] = max(self._acked.get(participant, -1), tick)
 
     def on_wait(self, tick: int) -> tuple[Batch, ...]:
@@ -217,7 +223,7 @@ class CpgGate:
         """
         repeat, self._last_wait = tick == self._last_wait, tick
         self._bridge_tick = tick
-        self._sent = [b for b in self._sent if b.ticks.stop > tick]
+        self._sent = [b for b in self._sent if b.first_tick + len(b.rows) > tick]  # b.stop, inlined (a hot path)
         covered = bool(self._sent) and self._sent[0].first_tick <= tick
         self.restarted = tick != self.computed_through + 1 and not covered
         if self.restarted:
@@ -241,16 +247,18 @@ class CpgGate:
             if self._bridge_tick is None or self._bridge_tick < first:
                 return range(first, first)
             return range(first, self._bridge_tick + self.lookahead_ticks)
+        known = self._known  # ascending, so the first frame after a tick is one bisection away
         while self._passable(self.frame_tick):
-            later = next((f for f in self._known if f > self.frame_tick), None)
-            if later is None:
+            i = bisect_right(known, self.frame_tick)
+            if i == len(known):
                 break
-            self.frame_tick = later
-        if len(self._known) > 2 * MAX_FRAMES_AHEAD:  # the frames behind the tracker and the MCU are history
+            self.frame_tick = known[i]
+        if len(known) > 2 * MAX_FRAMES_AHEAD:  # the frames behind the tracker and the MCU are history
             floor = min(first, self._acked.get(TRACKER, first))
-            self._known = [f for f in self._known if f >= floor]
+            known = self._known = known[bisect_left(known, floor):]
         # one batch per frame: the bridge announces the end of each batch (a frame tick) as it passes it
-        stop = next((f for f in self._known if f > first), self.frame_tick)
+        i = bisect_right(known, first)
+        stop = known[i] if i < len(known) else self.frame_tick
         return range(first, max(first, min(stop, self.frame_tick)))
 
     def may_run_change(self, tick: int, key: int) -> bool:
@@ -269,7 +277,7 @@ class CpgGate:
         """The MCU computed ``batch`` (the range :meth:`releasable` gave, or its start) and it went out."""
         if batch.first_tick != self.computed_through + 1:
             raise ValueError(f"batch starts at tick {batch.first_tick}, expected {self.computed_through + 1}")
-        self.computed_through = batch.ticks.stop - 1
+        self.computed_through = batch.stop - 1
         self._sent.append(batch)
 
     def waiting_for(self) -> list[str]:
@@ -280,7 +288,7 @@ class CpgGate:
 
     def _passable(self, frame: int) -> bool:
         """No participant holds the gate at ``frame`` (:meth:`_blocking` is empty), without building the list."""
-        return not self._tracker_holds(frame) and not any(self._holds(p, frame) for p in self._acting)
+        return not self._tracker_holds(frame) and not (self._acting and any(self._holds(p, frame) for p in self._acting))
 
     def _blocking(self, frame: int) -> list[str]:
         """The participants whose acknowledgement the gate needs before it releases ticks past ``frame``."""
@@ -302,7 +310,7 @@ class CpgGate:
             return False
         if tracked < 0 or self.frames_ahead == 1:
             return True
-        return sum(1 for f in self._known if tracked < f <= frame) >= self.frames_ahead
+        return bisect_right(self._known, frame) - bisect_right(self._known, tracked) >= self.frames_ahead  # ascending
 
 
 @dataclass(frozen=True)
@@ -407,9 +415,9 @@ class SetpointBuffer:
         for stale in [t for t in self._rows if t < current_tick]:
             del self._rows[stale]
         self._ends = {t for t in self._ends if t >= current_tick}
-        self._ends.add(batch.ticks.stop)
+        self._ends.add(batch.stop)
         first = max(batch.first_tick, current_tick)
-        self._rows.update(zip(range(first, batch.ticks.stop), batch.rows[first - batch.first_tick:], strict=True))
+        self._rows.update(zip(range(first, batch.stop), batch.rows[first - batch.first_tick:], strict=True))
 
     def pop(self, tick: int) -> np.ndarray | None:
         """The setpoints of ``tick``, if here (the hot path: one dict lookup)."""

@@ -168,6 +168,13 @@ class Simulation:
         # Damaged modules: their servos get 0 rad whatever the setpoints say.
         self._blocked = tuple(j - 1 for j in self._spec.blocked_joints)
         self._blocked_mask = bytes(int(j in self._blocked) for j in range(N_JOINTS))
+        # step_rows' C call takes these before the rows, the same on every call (MuJoCo keeps its buffers): built
+        # once, as each read of d.ctrl makes a new array. None where the C path does not apply (water on the way).
+        wheels = self._wheels
+        self._step_c_args = None if _step_c is None or self._pool is not None else (
+            _mj_step, m, d, self._n_substeps, d.ctrl, d.actuator_velocity,
+            -1 if wheels is None else wheels.first_actuator, 0 if wheels is None else wheels.n_elements,
+            0.0 if wheels is None else wheels.regularization_m_s, self._blocked_mask)
         self._tick = 0
         # The kinematics (mj_kinematics: poses) and the centres of mass (mj_comPos) lag the
         # state until a reader asks for them (see step); the poses alone are enough for most.
@@ -328,16 +335,11 @@ class Simulation:
         if rows.ndim != 2 or rows.shape[1] != N_JOINTS:
             raise ValueError(f"setpoint rows must be (n, {N_JOINTS}) angles (rad), got shape {rows.shape}")
         n = len(rows)
-        if _step_c is None or self._pool is not None or self._tick + n > self._friction_change_tick:
+        if self._step_c_args is None or self._tick + n > self._friction_change_tick:
             for row in rows:
                 self.step(row)
             return
-        wheels = self._wheels
-        d = self._data
-        done = _step_c.step_rows(_mj_step, self._model, d, self._n_substeps, d.ctrl, d.actuator_velocity,
-                                 -1 if wheels is None else wheels.first_actuator,
-                                 0 if wheels is None else wheels.n_elements,
-                                 0.0 if wheels is None else wheels.regularization_m_s, self._blocked_mask, rows)
+        done = _step_c.step_rows(*self._step_c_args, rows)
         if done:
             self._stale = True
             self._tick += done

@@ -36,6 +36,8 @@ class FrameClock:
         self._rate_hz = float(rate_hz)
         # Fraction(float) is exact, so 15.0 stays 15/1 and the index is exact.
         self._rate = Fraction(self._rate_hz)
+        # its numerator and denominator as plain ints: Fraction's properties cost a Python call each
+        self._num, self._den = self._rate.numerator, self._rate.denominator
         self._last_index = -1
 
     @property
@@ -53,7 +55,7 @@ class FrameClock:
         if not (math.isfinite(t_s) and t_s >= 0.0):
             raise ValueError(f"t_s must be finite and >= 0 s, got {t_s!r}")
         t_ns = round(t_s * _NS_PER_S)
-        return (t_ns * self._rate.numerator) // (_NS_PER_S * self._rate.denominator)
+        return (t_ns * self._num) // (_NS_PER_S * self._den)
 
     def frame_time_s(self, index: int) -> float:
         """Nominal sim time of frame ``index``, s."""
@@ -74,13 +76,11 @@ class FrameClock:
         whose frame index reaches it: the smallest k with
         k * tick_ns * rate >= index * 1e9, in exact integers.
         """
-        num = index * _NS_PER_S * self._rate.denominator
-        den = tick_ns * self._rate.numerator
-        return -(-num // den)
+        return -(-(index * _NS_PER_S * self._den) // (tick_ns * self._num))
 
     def first_ticks_of_frames(self, index: int, count: int, tick_ns: int) -> list[int]:
         """:meth:`first_tick_of_frame` of frames ``index`` .. ``index + count - 1``, in one pass."""
-        step, den = _NS_PER_S * self._rate.denominator, tick_ns * self._rate.numerator
+        step, den = _NS_PER_S * self._den, tick_ns * self._num
         return [-(-(i * step) // den) for i in range(index, index + count)]
 
     def reset(self) -> None:
