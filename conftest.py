@@ -14,7 +14,13 @@ import tempfile
 
 # Linux-safe DDS domain ids are 0-101 (higher ids collide with ephemeral ports);
 # 0 is the user's default, so tests use 1-101.
-_domain = os.environ.get("AMPHIBOT_TEST_DOMAIN_ID") or str(1 + os.getpid() % 101)
+# Under pytest-xdist (ros_ws/test.sh: two workers) each worker is a session of its own: the controller's pid
+# decides, and the workers' domains are 50 apart. Tests that use more domains (graph_util.private_domain_env)
+# are marked serial and never run on a worker.
+_worker = os.environ.get("PYTEST_XDIST_WORKER")
+_session_pid, _offset = (os.getppid(), 50 * int(_worker[2:])) if _worker else (os.getpid(), 0)
+_given = os.environ.get("AMPHIBOT_TEST_DOMAIN_ID")
+_domain = str(1 + (int(_given) - 1 + _offset) % 101) if _given else str(1 + (_session_pid + _offset) % 101)
 os.environ["ROS_DOMAIN_ID"] = _domain
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_LOCALHOST_ONLY", None)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The README's test command: set up (or update) the workspace, then run every
 # package's tests and tests/ with pytest. Extra arguments go to pytest.
-# Exit status is pytest's; no collected tests (exit 5) is a failure.
+# Exit status is pytest's (the first failing pass's); no test collected by either pass (exit 5) is a failure.
 set -eo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bash "$ROOT/ros_ws/bootstrap.sh"
@@ -17,4 +17,16 @@ need_tool tmux
 # shellcheck disable=SC1091
 source "$ROOT/ros_ws/install/setup.bash"
 cd "$ROOT"
-exec python -m pytest -ra "$@"
+# Two passes. First every test that does not time the wall clock, on two pytest-xdist workers (each its own
+# DDS domain): the graph tests mostly wait on processes and DDS, so two run in the time of about one. Then the
+# tests marked serial (rates, periods, realtime pacing, kill points, extra DDS domains) alone on the machine,
+# as their timings mean. A pass that collects nothing (exit 5) is fine if the other ran tests.
+status=0
+python -m pytest -ra -n 2 -m "not serial" "$@" || status=$?
+python -m pytest -ra -m serial "$@" || serial_status=$?
+serial_status=${serial_status:-0}
+if [ "$status" = 5 ] && [ "$serial_status" = 5 ]; then exit 5; fi
+[ "$status" = 5 ] && status=0
+[ "$serial_status" = 5 ] && serial_status=0
+[ "$status" != 0 ] && exit "$status"
+exit "$serial_status"

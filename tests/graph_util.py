@@ -65,7 +65,10 @@ def processes(log_dir: Path) -> Iterator[Processes]:
 
 def private_domain_env(k: int) -> dict[str, str]:
     """The environment with DDS domain number ``k`` of this test session's own (k = 0..98, none equal to
-    the session's ROS_DOMAIN_ID): for a process that must not see the session's other graphs."""
+    the session's ROS_DOMAIN_ID): for a process that must not see the session's other graphs. Only in a test marked
+    serial: on a pytest-xdist worker another worker's session may be on that domain."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        raise RuntimeError("private_domain_env on a pytest-xdist worker: mark the test @pytest.mark.serial")
     base = int(os.environ["ROS_DOMAIN_ID"])
     return {**os.environ, "ROS_DOMAIN_ID": str((base + k) % 101 + 1)}
 

@@ -79,6 +79,7 @@ def test_launch_exits_nonzero_naming_a_node_that_died(tmp_path):
     assert "CPG ready" in (logs / "cpg_node.log").read_text(), "the node's own output, not only the prefixed copy"
 
 
+@pytest.mark.serial
 @pytest.mark.graph
 def test_launch_refuses_a_domain_where_a_graph_runs_naming_a_free_one(tmp_path):
     """Regression (issue 23): a second graph in the domain of a running one talked to it (~180 'bridge waits
@@ -126,6 +127,7 @@ def test_bad_arguments_get_a_clear_error():
     assert out.returncode == 2 and "--frequency '9'" in out.stderr and "3 Hz" in out.stderr  # the flag the user typed
 
 
+@pytest.mark.serial
 @pytest.mark.graph
 def test_realtime_optimization_with_the_camera_tracker(tmp_path):
     """The realtime graph end to end, speed measured from rendered 800 x 600 camera images."""

@@ -30,6 +30,8 @@ from lab_core.gait import GaitParams
 from lab_core.robot import JOINT_NAMES
 from lab_core.ros import gait_to_msg
 
+pytestmark = pytest.mark.serial
+
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 NS = 1_000_000_000
 

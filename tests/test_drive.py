@@ -18,7 +18,7 @@ import pytest
 from amphibot.library import gaits_from_reproduce
 from optimizer_node.library import GaitLibrary
 
-pytestmark = pytest.mark.graph
+pytestmark = [pytest.mark.graph, pytest.mark.serial]
 REPO = Path(__file__).resolve().parents[1]
 
 

@@ -419,6 +419,7 @@ def test_a_restarted_cpg_whose_report_comes_seconds_late_never_gives_a_valid_rec
     assert set(voided) == {1, 2, 3} and all("cpg_node" in reason for reason in voided.values()), rows
 
 
+@pytest.mark.serial
 def test_a_realtime_tracker_that_dies_voids_the_evaluation_and_the_bound_ends_the_run(tmp_path):
     """Regression (issue 10): a realtime optimization whose tracker died waited forever, with no record,
     no void and no message (the driver's sim-clock check was never called)."""

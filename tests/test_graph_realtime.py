@@ -16,7 +16,7 @@ from sensor_msgs.msg import JointState
 from graph_util import processes, run_cli, wait_for
 from graph_util import spin_until as wait_spinning
 
-pytestmark = pytest.mark.graph
+pytestmark = [pytest.mark.graph, pytest.mark.serial]
 
 
 @pytest.fixture(scope="module")

@@ -33,6 +33,7 @@ def _marker(env=None) -> tuple[float, float, float]:
     return x, y, z
 
 
+@pytest.mark.serial
 @pytest.mark.graph
 def test_the_hr18_graph_walks_a_metre_at_100_hz(tmp_path):
     log = open(tmp_path / "launch.log", "w")  # noqa: SIM115

@@ -242,6 +242,7 @@ def test_the_library_modes_and_read_only_add(tmp_path):
         os.chmod(path, 0o644)
 
 
+@pytest.mark.serial
 @pytest.mark.graph
 def test_drive_that_runs_out_of_its_wall_limit_says_so_in_one_line(tmp_path):
     """Regression (issue 22): a node that died under `amphibot drive --headless`, or its --wall-limit running

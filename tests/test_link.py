@@ -128,6 +128,7 @@ def test_lockstep_latency_delays_the_apply_time_in_sim_time(tmp_path):
             rclpy.try_shutdown()
 
 
+@pytest.mark.serial
 def test_realtime_link_delays_both_directions_and_a_dead_link_acknowledges_nothing(tmp_path):
     with processes(tmp_path) as procs:
         procs.start("slow", ["ros2", "run", "cpg_node", "cpg_node", "--ros-args", "-r", "__node:=cpg_slow",

@@ -116,6 +116,7 @@ def test_the_nao_lockstep_graph_is_the_inprocess_walk_to_the_bit(tmp_path, kind)
     assert reference[ticks - 1][0][0] - reference[0][0][0] > 0.3  # it walked: the comparison is of a moving robot
 
 
+@pytest.mark.serial
 @pytest.mark.graph
 def test_the_nao_graph_walks_forward_in_realtime(tmp_path):
     import rclpy

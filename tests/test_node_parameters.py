@@ -21,6 +21,8 @@ import pytest
 from graph_util import private_domain_env
 from lab_core.gait import AMPLITUDE_SIDE_MAX_RAD
 
+pytestmark = pytest.mark.serial
+
 A_MAX = f"0..{math.degrees(2 * AMPLITUDE_SIDE_MAX_RAD):g}"
 CASES = [
     ("cpg_node", "amplitude_deg:=abc", ["amplitude_deg = 'abc'", f"allowed a number {A_MAX}", "[deg]"]),

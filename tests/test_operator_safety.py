@@ -21,6 +21,8 @@ from graph_util import private_domain_env
 from optimizer_node.library import LibraryError
 from optimizer_node.operator_core import environment_functions
 
+pytestmark = pytest.mark.serial
+
 _DOMAINS = 70  # private_domain_env offsets of this module: clear of test_boundaries' and test_node_parameters'
 
 

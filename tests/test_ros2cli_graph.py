@@ -327,6 +327,7 @@ def test_echo_streams_until_interrupted(demo):
     assert "Traceback" not in err
 
 
+@pytest.mark.serial
 def test_hz_measures_20_hz(calls):
     # After the batch: the other calls' start-up load would starve the 20 Hz publisher on 2 cores.
     for result in calls.values():
@@ -343,6 +344,7 @@ def test_hz_measures_20_hz(calls):
     assert int(window) == 40
 
 
+@pytest.mark.serial
 @pytest.mark.graph
 def test_node_list_shows_nodes_that_share_a_name_and_warns_as_ros2node_does(tmp_path):
     """Regression (issue 23): two graphs in one domain showed 4 names; ros2cli lists each node and warns."""

@@ -200,6 +200,7 @@ def _reproduce(out: Path) -> subprocess.CompletedProcess:
     return subprocess.run([*CLI, "reproduce", *TINY, "--out", str(out)], capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.serial
 def test_a_study_killed_at_a_random_unit_resumes_to_the_uninterrupted_report(tmp_path):
     whole = _reproduce(tmp_path / "whole")
     assert whole.returncode == 0, whole.stderr[-2000:]

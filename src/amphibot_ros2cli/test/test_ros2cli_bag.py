@@ -165,6 +165,7 @@ def test_topic_selection():
     assert regex.wants("/sim/tick") and not regex.wants("/sim/led") and not regex.wants("/clock")
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("rate", [0.5, 1.0, 4.0])
 def test_playback_timing(rate):
     origin, start = 1_700_000_000_000_000_000, 5_000_000_000

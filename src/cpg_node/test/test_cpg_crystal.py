@@ -12,6 +12,8 @@ from cpg_node.mcu import HeadMcu
 from lab_core.gait import OPERATOR_GAIT
 from lab_core.robot import TICK_NS
 
+pytestmark = pytest.mark.serial
+
 
 def take(crystal, n: int) -> list:
     got: list = []
