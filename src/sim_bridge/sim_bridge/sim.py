@@ -31,7 +31,9 @@ Units: m, rad, s, Nm.
 from __future__ import annotations
 
 import math
+import os
 from array import array as _array
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -56,6 +58,20 @@ try:  # built with the package (setup.py); without it step_rows steps row by row
     from sim_bridge import _step_c
 except ImportError:  # pragma: no cover - a source tree without its build
     _step_c = None
+
+
+def _bind_libmujoco() -> bool:
+    """Let ``_step_c`` call the loaded libmujoco's ``mj_step`` itself (``AMPHIBOT_DIRECT_MJ_STEP=0``: never)."""
+    if _step_c is None or os.environ.get("AMPHIBOT_DIRECT_MJ_STEP", "1") == "0":
+        return False
+    libraries = sorted(Path(mujoco.__file__).parent.glob("libmujoco.so*"))
+    return bool(libraries) and bool(_step_c.bind(str(libraries[0]), mujoco.FatalError))
+
+
+DIRECT_MJ_STEP = _bind_libmujoco()
+"""``Simulation.step_rows`` calls libmujoco's ``mj_step`` from C, without the Python binding (``sim_bridge._step_c``:
+the same function on the same state, MuJoCo's errors intercepted as the binding does), rather than
+``mujoco.mj_step`` once per row."""
 _mj_kinematics = mujoco.mj_kinematics
 _mj_com_pos = mujoco.mj_comPos
 _SETPOINTS_SHAPE = (N_JOINTS,)
@@ -172,7 +188,8 @@ class Simulation:
         # once, as each read of d.ctrl makes a new array. None where the C path does not apply (water on the way).
         wheels = self._wheels
         self._step_c_args = None if _step_c is None or self._pool is not None else (
-            _mj_step, m, d, self._n_substeps, d.ctrl, d.actuator_velocity,
+            *((None, m._address, d._address) if DIRECT_MJ_STEP else (_mj_step, m, d)), self._n_substeps, d.ctrl,
+            d.actuator_velocity,
             -1 if wheels is None else wheels.first_actuator, 0 if wheels is None else wheels.n_elements,
             0.0 if wheels is None else wheels.regularization_m_s, self._blocked_mask)
         self._tick = 0
