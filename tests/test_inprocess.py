@@ -36,3 +36,14 @@ def test_advance_gives_the_frames_and_the_state_of_step(world):
         assert frames == one_frames and len(one_frames) > 150
         assert np.array_equal(lab.sim.data.qpos, one.sim.data.qpos), how
         assert np.array_equal(lab.sim.data.qvel, one.sim.data.qvel), how
+
+
+def test_the_benchs_physics_share_times_the_c_run_of_ticks_and_puts_the_module_back():
+    """amphibot bench's optimization_physics_share: a share of the run's CPU, the timed module restored after it."""
+    import sim_bridge.sim as sim_module
+    from amphibot.graph.bench import optimization_physics_share
+
+    before = sim_module._step_c
+    share = optimization_physics_share(budget=3)
+    assert sim_module._step_c is before
+    assert 0.3 < share < 1.0, share

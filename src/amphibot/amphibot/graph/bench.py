@@ -29,6 +29,10 @@ Prints one JSON object (with --json) with:
   30 s with the CPG's ``realtime_priority:=0``, as where the system refuses SCHED_FIFO; ``realtime_received_*``: the same
   period as a subscriber in another process receives the setpoints (adds DDS
   delivery and the subscriber's own scheduling);
+- ``optimization_physics_share``: of the CPU time of one in-process optimization run as the studies run them
+  (flat ground, 1 Hz, ``simulation`` protocol, Powell, 12 evaluations, 1 cm tracker noise), the share spent in the
+  C run of ticks (``sim_bridge._step_c.step_rows``: servos, wheel law, MuJoCo's step): what no change that computes
+  the same steps can save;
 - ``fixed_point_max_error_deg``: the MCU's fixed-point setpoints against the float64
   reference over ``--seconds`` with parameter jumps (goal < 0.5 deg);
 - with ``--reproduce``: ``reproduce_vs_floor``, the wall time of ``amphibot reproduce --no-cache`` run now over
@@ -56,6 +60,46 @@ NORMAL_SCHEDULING_S = 30.0
 BENCH_ROUNDS = 7
 ROUND_SIM_S = 3.0
 """In-process against bare MuJoCo: 7 interleaved rounds of 3 s of sim time each."""
+
+
+def optimization_physics_share(budget: int = 12) -> float:
+    """See the module docstring: CPU seconds inside ``_step_c.step_rows`` over the run's CPU seconds. The module's
+    ``step_rows`` is wrapped by a timer for the run (one call per batch: the wrapper adds well under 1 %)."""
+    import tempfile
+    from pathlib import Path
+
+    import sim_bridge.sim as sim_module
+    from amphibot.inprocess import optimize_inprocess
+    from optimizer_node.campaign import Request
+    from optimizer_node.store import RunStore
+
+    inside = [0.0]
+    real = sim_module._step_c
+    if real is None:
+        return math.nan
+
+    class _Timed:
+        bind = real.bind
+
+        @staticmethod
+        def step_rows(*args):
+            start = time.process_time()
+            try:
+                return real.step_rows(*args)
+            finally:
+                inside[0] += time.process_time() - start
+
+    sim_module._step_c = _Timed  # type: ignore[assignment]
+    try:
+        with tempfile.TemporaryDirectory(prefix="bench-share-") as tmp:
+            start = time.process_time()
+            optimize_inprocess(RunStore(Path(tmp) / "store.sqlite"),
+                               Request(world="flat", frequency_hz=1.0, protocol="simulation", budget=budget),
+                               noise_std_m=0.01)
+            total = time.process_time() - start
+    finally:
+        sim_module._step_c = real
+    return inside[0] / total
 
 
 def inprocess_steps_per_s(world: str = "flat", sim_seconds: float = 10.0) -> float:
@@ -254,6 +298,7 @@ def run_bench(args: argparse.Namespace) -> int:
         "realtime_received_period_mean_ms": float(periods.mean()) if len(periods) else math.nan,
         "realtime_received_period_p99_error_ms": float(np.percentile(err, 99)) if len(err) else math.nan,
         "realtime_received_missing_messages": int(max(0, expected - (len(recv) - 1))),
+        "optimization_physics_share": optimization_physics_share(),
         "fixed_point_max_error_deg": fixed_point_max_error_deg(seconds),
         "speeds": reference_speeds(),
     }
