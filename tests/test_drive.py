@@ -51,8 +51,10 @@ def test_drive_steers_the_robot_from_the_keyboard(tmp_path):
     subprocess.run(["tmux", "-L", socket, "new-session", "-d", "-x", "130", "-y", "30", cmd], check=True, timeout=10)
     try:
         _screen_until(socket, r"state driving", 60.0)
-        # Regression (issue 23): lockstep ran ~10x real time, too fast to steer; now paced to the wall clock
-        t0, w0 = float(_screen_until(socket, r"sim time (\d+\.\d) s", 5.0).group(1)), time.monotonic()
+        # Regression (issue 23): lockstep ran ~10x real time, too fast to steer; now paced to the wall clock. The
+        # pace is timed from a sim time past 0 s: the screen can be up before DDS discovery lets the sim run (it
+        # showed 0.0 s for over 2 s in 1 of 3 runs).
+        t0, w0 = float(_screen_until(socket, r"sim time ((?!0\.0 )\d+\.\d) s", 30.0).group(1)), time.monotonic()
         time.sleep(3.0)
         t1, w1 = float(_screen_until(socket, r"sim time (\d+\.\d) s", 5.0).group(1)), time.monotonic()
         assert 0.5 < (t1 - t0) / (w1 - w0) < 1.3, (t0, t1, w1 - w0)

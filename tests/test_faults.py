@@ -338,12 +338,12 @@ def test_kill_9_of_every_node_at_several_points_changes_nothing_in_the_result(un
             graph.kill("tracker_node")
             graph.start("tracker_node")
 
-            def at_reset_of_3() -> bool:  # the restart report of its reset has arrived: still settling
+            def at_reset_of_3() -> bool:  # a frame after evaluation 2's end: evaluation 3's reset, still settling
                 rows = _rows(store, "d")
-                # Anywhere in the settling (not only its first 0.5 s: on a slow machine the report can arrive
-                # that late, and the predicate then never saw it true).
-                return (len(_valid(rows)) == 3 and graph.reset_t >= rows[-1][8]
-                        and graph.obs_t < graph.reset_t + SETTLE_S - 0.1)
+                # The optimizer acknowledges evaluation 2's last frame only once it has sent the reset, so every
+                # later frame is past it. Anywhere in the settling, and not keyed to the CPG's restart report: with
+                # another graph on the machine that report reached this node after the settling's frames.
+                return len(_valid(rows)) == 3 and rows[-1][8] < graph.obs_t < rows[-1][8] + SETTLE_S - 0.1
 
             _spin_until(node, graph, at_reset_of_3, 120, "the reset of evaluation 3")
             graph.kill("sim_bridge")
