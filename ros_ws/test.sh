@@ -21,12 +21,11 @@ cd "$ROOT"
 # DDS domain): the graph tests mostly wait on processes and DDS, so two run in the time of about one. Then the
 # tests marked serial (rates, periods, realtime pacing, kill points, extra DDS domains) alone on the machine,
 # as their timings mean. A pass that collects nothing (exit 5) is fine if the other ran tests.
-status=0
-python -m pytest -ra -n 2 -m "not serial" "$@" || status=$?
-python -m pytest -ra -m serial "$@" || serial_status=$?
-serial_status=${serial_status:-0}
-if [ "$status" = 5 ] && [ "$serial_status" = 5 ]; then exit 5; fi
-[ "$status" = 5 ] && status=0
-[ "$serial_status" = 5 ] && serial_status=0
-[ "$status" != 0 ] && exit "$status"
-exit "$serial_status"
+parallel=0 serial=0
+python -m pytest -ra -n 2 -m "not serial" "$@" || parallel=$?
+python -m pytest -ra -m serial "$@" || serial=$?
+for status in "$parallel" "$serial"; do
+  [ "$status" = 0 ] || [ "$status" = 5 ] || exit "$status"
+done
+[ "$parallel" = 5 ] && [ "$serial" = 5 ] && exit 5
+exit 0

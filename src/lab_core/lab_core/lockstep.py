@@ -223,7 +223,7 @@ class CpgGate:
         """
         repeat, self._last_wait = tick == self._last_wait, tick
         self._bridge_tick = tick
-        self._sent = [b for b in self._sent if b.first_tick + len(b.rows) > tick]  # b.stop, inlined (a hot path)
+        self._sent = [b for b in self._sent if b.stop > tick]
         covered = bool(self._sent) and self._sent[0].first_tick <= tick
         self.restarted = tick != self.computed_through + 1 and not covered
         if self.restarted:

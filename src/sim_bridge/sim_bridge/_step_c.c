@@ -100,6 +100,39 @@ prepare_row(const double *row, double *ctrl, const double *vel, const char *bloc
     return 1;
 }
 
+#ifdef HAVE_MUJOCO_H
+/* The direct run: rows stepped (up to the first non-finite row), or -1 with mujoco.FatalError set. */
+static Py_ssize_t
+step_direct(const mjModel *m, mjData *d, long nstep, const double *rows, Py_ssize_t n_rows, double *ctrl,
+            const double *vel, const char *blocked, Py_ssize_t wheel_first, Py_ssize_t n_elements, double reg)
+{
+    volatile Py_ssize_t done_rows = 0;
+    volatile int failed = 0;
+    Py_BEGIN_ALLOW_THREADS
+    mjfLogHandler prev_handler = set_tls_log_handler(on_log);
+    mjfLogHandler old_forward = forward_handler;
+    forward_handler = prev_handler != NULL ? prev_handler : get_global_log_handler();
+    if (setjmp(error_jmp) == 0) {
+        for (Py_ssize_t r = 0; r < n_rows && prepare_row(rows + r * N_JOINTS, ctrl, vel, blocked, wheel_first,
+                                                         n_elements, reg); r++) {
+            for (long k = 0; k < nstep; k++)
+                direct_mj_step(m, d);
+            done_rows = r + 1;
+        }
+    } else {
+        failed = 1;
+    }
+    forward_handler = old_forward;
+    set_tls_log_handler(prev_handler);
+    Py_END_ALLOW_THREADS
+    if (failed) {
+        PyErr_SetString(fatal_error != NULL ? fatal_error : PyExc_RuntimeError, error_msg);
+        return -1;
+    }
+    return done_rows;
+}
+#endif
+
 /* bind(library_path, fatal_error) -> bool: find mj_step and the log-handler functions in libmujoco, the copy the
  * process has loaded already (RTLD_NOLOAD: never a second copy); fatal_error: the exception to raise (mujoco.FatalError).
  * False (and the Python path stays) where the library or a symbol is missing, or the module was built without
@@ -204,30 +237,9 @@ step_rows(PyObject *Py_UNUSED(module), PyObject *const *args, Py_ssize_t nargs)
             PyErr_SetString(PyExc_ValueError, "step_rows: direct needs the model's and data's addresses, nstep >= 1");
             goto done;
         }
-        volatile Py_ssize_t done_rows = 0;
-        volatile int failed = 0;
-        Py_BEGIN_ALLOW_THREADS
-        mjfLogHandler prev_handler = set_tls_log_handler(on_log);
-        mjfLogHandler old_forward = forward_handler;
-        forward_handler = prev_handler != NULL ? prev_handler : get_global_log_handler();
-        if (setjmp(error_jmp) == 0) {
-            for (Py_ssize_t r = 0; r < n_rows && prepare_row(rows + r * N_JOINTS, ctrl, vel, blocked, wheel_first,
-                                                             n_elements, reg); r++) {
-                for (long k = 0; k < nstep; k++)
-                    direct_mj_step(m, d);
-                done_rows = r + 1;
-            }
-        } else {
-            failed = 1;
-        }
-        forward_handler = old_forward;
-        set_tls_log_handler(prev_handler);
-        Py_END_ALLOW_THREADS
-        if (failed) {
-            PyErr_SetString(fatal_error != NULL ? fatal_error : PyExc_RuntimeError, error_msg);
+        stepped = step_direct(m, d, nstep, rows, n_rows, ctrl, vel, blocked, wheel_first, n_elements, reg);
+        if (stepped < 0)
             goto done;
-        }
-        stepped = done_rows;
 #else
         PyErr_SetString(PyExc_RuntimeError, "step_rows: built without MuJoCo's headers, mj_step must be given");
         goto done;

@@ -187,11 +187,11 @@ class Simulation:
         # step_rows' C call takes these before the rows, the same on every call (MuJoCo keeps its buffers): built
         # once, as each read of d.ctrl makes a new array. None where the C path does not apply (water on the way).
         wheels = self._wheels
+        stepper = (None, m._address, d._address) if DIRECT_MJ_STEP else (_mj_step, m, d)
+        wheel_law = ((-1, 0, 0.0) if wheels is None
+                     else (wheels.first_actuator, wheels.n_elements, wheels.regularization_m_s))
         self._step_c_args = None if _step_c is None or self._pool is not None else (
-            *((None, m._address, d._address) if DIRECT_MJ_STEP else (_mj_step, m, d)), self._n_substeps, d.ctrl,
-            d.actuator_velocity,
-            -1 if wheels is None else wheels.first_actuator, 0 if wheels is None else wheels.n_elements,
-            0.0 if wheels is None else wheels.regularization_m_s, self._blocked_mask)
+            *stepper, self._n_substeps, d.ctrl, d.actuator_velocity, *wheel_law, self._blocked_mask)
         self._tick = 0
         # The kinematics (mj_kinematics: poses) and the centres of mass (mj_comPos) lag the
         # state until a reader asks for them (see step); the poses alone are enough for most.
