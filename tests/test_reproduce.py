@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -100,6 +101,36 @@ def test_small_reproduce_writes_the_report_beside_the_seed(small_study):
     bounds = summary["sim_down_bounds"]
     assert round(bounds["frictionless_mps"], 1) == 50.8 and round(bounds["with_mu_parallel_mps"], 1) == 41.3
     assert bounds["seed_beyond_both"] and "## sim_down as the seed's protocol makes it" in report
+
+
+def test_reproduce_with_powell_settings_runs_them_says_so_and_guards_its_folder(small_study, tmp_path):
+    summary, out = _reproduce(tmp_path, "symlog", "--conditions", "sim_down_1.0", *SMALL,
+                              "--powell", "transform=symlog,ftol=0.005")
+    assert summary["powell"] == [["transform", "symlog"], ["ftol", 0.005]]
+    assert "Powell with transform=symlog, ftol=0.005" in (out / "report.md").read_text()
+    units = [u for u in read_units(out / "units.jsonl")[0] if u["kind"] == "run"]
+    assert len(units) == 2 and all(u["settings"] == [["transform", "symlog"], ["ftol", 0.005]] for u in units)
+    default_runs = small_study[0]["conditions"][0]["runs"]
+    # the same start points (the optimizer tests show that the transform changes the search)
+    assert [r["start"] for r in summary["conditions"][0]["runs"]] == [r["start"] for r in default_runs]
+    assert small_study[0]["powell"] == [] and "Powell with" not in (small_study[1] / "report.md").read_text()
+    resumed = subprocess.run([sys.executable, "-m", "amphibot.cli", "reproduce", "--out", str(out), "--conditions",
+                              "sim_down_1.0", *SMALL], capture_output=True, text=True, timeout=120)
+    assert resumed.returncode == 2 and "--powell" in resumed.stderr and "unset now" in resumed.stderr
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("xtol=0.9", r"--powell xtol=0.9: xtol must be a finite number in \[0.0, 0.5\]"),
+    ("transform=rank", r"--powell transform=rank: transform must be one of \['signed', 'symlog'\]"),
+    ("xtol", r"--powell: 'xtol' is not name=value"),
+    ("ftol=0.1;ftol=0.2", r"one set of settings"),
+    ("colour=red", r"colour"),
+])
+def test_reproduce_refuses_bad_powell_settings_naming_them(tmp_path, text, message):
+    bad = subprocess.run([sys.executable, "-m", "amphibot.cli", "reproduce", "--powell", text, "--out",
+                          str(tmp_path / "x")], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and re.search(message, bad.stderr), bad.stderr
+    assert not (tmp_path / "x").exists()
 
 
 def test_reproduce_on_a_local_dask_cluster_gives_the_same_numbers(small_study, tmp_path):

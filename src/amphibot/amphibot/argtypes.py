@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Callable
+from typing import Any
 
 from lab_core.gait import FREQUENCY_MAX_HZ
 
@@ -171,3 +172,46 @@ def run_robots_own(table: dict[str, str], args: argparse.Namespace) -> int:
         raise ValueError(f"--robot {args.robot}: this command has no {args.robot} yet (it has {', '.join(table)})")
     module, function = table[args.robot].split(":")
     return getattr(importlib.import_module(module), function)(args)
+
+
+def optimizer_settings(flag: str, optimizer: str, text: str) -> list[dict[str, Any]]:
+    """Settings of ``optimizer`` typed as ``name=value,...`` sets, ``;`` between sets (``amphibot tune --candidates``,
+    ``amphibot reproduce --powell``): values read as true/false, integers, numbers or text; each set checked by
+    building the optimizer, so a ValueError names ``flag``, the set and the field with its range."""
+    from optimizer_node.optimizers import make_optimizer
+
+    found: list[dict[str, Any]] = []
+    for part in (p.strip() for p in text.split(";") if p.strip()):
+        settings: dict[str, Any] = {}
+        for pair in (q.strip() for q in part.split(",") if q.strip()):
+            name, sep, value = pair.partition("=")
+            if not sep:
+                raise ValueError(f"{flag}: {pair!r} is not name=value")
+            settings[name.strip()] = _setting_value(value.strip())
+        found.append(settings)
+    if not found:
+        raise ValueError(f"{flag}: name at least one setting (name=value,...)")
+    for settings in found:
+        try:
+            make_optimizer(optimizer, **settings)
+        except ValueError as exc:
+            raise ValueError(f"{flag} {settings_text(settings)}: {exc}") from None
+    return found
+
+
+def settings_text(settings: dict[str, Any]) -> str:
+    """``name=value,...`` of optimizer settings, ``(defaults)`` for none."""
+    return ",".join(f"{k}={v}" for k, v in settings.items()) or "(defaults)"
+
+
+def _setting_value(text: str) -> Any:
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text

@@ -79,6 +79,7 @@ import numpy as np
 from optimizer_node import validate
 from optimizer_node.ask_tell import AskTellOptimizer, Status
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, UnitBox
+from optimizer_node.transforms import check_pointwise, transformed_value
 
 _HUGE = 2.0**100
 """pdfo's HUGEFUN (``pdfo.gethuge.gethuge("fun")``): its Fortran treats larger values as infinite."""
@@ -132,6 +133,10 @@ class DfoSettings:
     - ``npt``: interpolation points, in [n + 2, (n + 1)(n + 2) / 2]; ``None`` (the
       default) stands for 2n + 1 = 7 for three parameters, Powell's recommendation,
       and is written out resolved.
+    - ``transform``: what the solver's quadratic model is fitted to (the negative of;
+      :data:`~optimizer_node.transforms.POINTWISE`): ``signed``, the told value as it is; ``symlog``, sign and
+      order kept, logarithmic beyond 1 cm/s, so that slides down a slope do not shape the model
+      (:mod:`~optimizer_node.transforms`).
     - ``max_evaluations``: hard budget; 40 is the issue's limit.
     """
 
@@ -141,10 +146,12 @@ class DfoSettings:
     rhobeg: float = 0.2
     rhoend: float = 0.05
     npt: int | None = None
+    transform: str = "signed"
     max_evaluations: int = 40
 
     def __post_init__(self) -> None:
         validate.box_and_start(self)
+        object.__setattr__(self, "transform", check_pointwise(self.transform))
         n = len(self.lower)
         if n < 2:
             raise ValueError(f"lower, upper and x0 must have at least 2 parameters (BOBYQA and NEWUOA need n >= 2), got {n}")
@@ -211,7 +218,8 @@ class _PdfoOptimizer(AskTellOptimizer):
         return self._advance()
 
     def _next_point(self, value: float) -> np.ndarray | None:
-        self._told.append(min(max(-value, -_VALUE_LIMIT), _VALUE_LIMIT))
+        minimized = -transformed_value(value, self._settings.transform)
+        self._told.append(min(max(minimized, -_VALUE_LIMIT), _VALUE_LIMIT))
         return self._advance()
 
     def _advance(self) -> np.ndarray | None:

@@ -35,6 +35,7 @@ import numpy as np
 from optimizer_node import validate
 from optimizer_node.ask_tell import AskTellOptimizer, Status
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, UnitBox
+from optimizer_node.transforms import check_pointwise, transformed_value
 
 _GOLDEN_GROWTH = 1.618034
 """Bracket expansion factor (golden ratio), as Numerical Recipes ``mnbrak``."""
@@ -80,6 +81,12 @@ class PowellSettings:
       the line once, the later ones confirm a point near their optimum in two or
       three evaluations. False: every line search starts with ``initial_step``.
 
+    - ``transform``: what the search minimizes the negative of (:data:`~optimizer_node.transforms.POINTWISE`):
+      ``signed``, the told value as it is (the seed's); ``symlog``, sign and order kept, logarithmic beyond
+      1 cm/s, so that a slide down a slope is not the iteration's "largest decrease" (whose direction the
+      iteration's move replaces), Brent's parabolas are fitted to walks rather than to slides, and ``ftol``
+      compares the transformed values (:mod:`~optimizer_node.transforms`). ``amphibot tune`` at 0.25, 0.7
+      and 1.2 Hz measured both (the README's tuning section); the default stays ``signed``.
     - ``max_evaluations``: hard budget; 40 is the issue's limit (the seed used 9 to
       32 evaluations per run).
 
@@ -95,10 +102,12 @@ class PowellSettings:
     ftol: float = 0.2
     initial_step: float = 0.5
     adaptive_step: bool = True
+    transform: str = "signed"
     max_evaluations: int = 40
 
     def __post_init__(self) -> None:
         validate.box_and_start(self)
+        object.__setattr__(self, "transform", check_pointwise(self.transform))
         object.__setattr__(self, "xtol", validate.number("xtol", self.xtol, 0.0, 0.5))
         if self.xtol == 0.0:
             raise ValueError("xtol must be in (0, 0.5], got 0")
@@ -148,8 +157,9 @@ class PowellOptimizer(AskTellOptimizer):
 
     def _next_point(self, value: float) -> np.ndarray | None:
         assert self._pending_u is not None
-        self._cache[self._pending_u.tobytes()] = -value
-        return self._resume(lambda: self._search.send(-value))
+        minimized = -transformed_value(value, self._settings.transform)
+        self._cache[self._pending_u.tobytes()] = minimized
+        return self._resume(lambda: self._search.send(minimized))
 
     def _resume(self, step: Callable[[], np.ndarray]) -> np.ndarray | None:
         """Run the search to its next uncached point; map it to physical units."""

@@ -41,6 +41,7 @@ from optimizer_node import validate
 from optimizer_node.ask_tell import AskTellOptimizer, Status
 from optimizer_node.dace import DaceModel, fit_dace
 from optimizer_node.space import DEFAULT_LOWER, DEFAULT_UPPER, SEED_START, UnitBox
+from optimizer_node.transforms import TRANSFORMS, transformed
 
 BEST_STARTS = 3
 """The best evaluated points (by told value) that start the predictor's SQP besides the seeded set."""
@@ -50,32 +51,6 @@ _SNAP = 1e-9
 
 _SQP_OPTIONS = {"ftol": 1e-10, "maxiter": 100}
 """SLSQP stopping rule; the maximized functions are of order 1 (standardized values)."""
-
-
-TRANSFORMS: tuple[str, ...] = ("signed", "clip", "rank", "symlog")
-"""The objective transforms the surrogate can be fitted to (``SurrogateSettings.transform``)."""
-
-
-SYMLOG_SCALE = 0.01
-"""Where ``symlog`` turns from linear to logarithmic [units of the told value; m/s for a speed]: 1 cm/s, ten times
-the error of a measured speed (0.7 mm/s over 20 s), a hundredth of the slides down a slope (tens of m/s)."""
-
-
-def transformed(values: np.ndarray, transform: str) -> np.ndarray:
-    """The told ``values`` as the model sees them: ``signed`` as they are, ``clip`` ``max(v, 0)``, ``rank`` their
-    ranks (ties averaged) scaled to [0, 1] (all 0 for a single value), ``symlog``
-    ``sign(v) log(1 + |v| / SYMLOG_SCALE)`` (order and sign kept, a slide of 40 m/s no longer dwarfs the
-    0.1 m/s that tell the climbing gaits apart)."""
-    if transform == "symlog":
-        return np.sign(values) * np.log1p(np.abs(values) / SYMLOG_SCALE)
-    if transform == "clip":
-        return np.maximum(values, 0.0)
-    if transform == "rank":
-        from scipy.stats import rankdata
-
-        ranks = rankdata(values) - 1.0
-        return ranks / max(len(values) - 1, 1)
-    return values
 
 
 def maximize_in_box(function: Callable[[np.ndarray], tuple[float, np.ndarray]], starts: np.ndarray) -> np.ndarray:

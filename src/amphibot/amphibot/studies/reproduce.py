@@ -45,7 +45,15 @@ from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from amphibot.argtypes import bounded, numbers, preset_name, refuse_amphibot_flags, run_robots_own, seed
+from amphibot.argtypes import (
+    bounded,
+    numbers,
+    optimizer_settings,
+    preset_name,
+    refuse_amphibot_flags,
+    run_robots_own,
+    seed,
+)
 from amphibot.studies.conditions import CONDITIONS, get_conditions
 from amphibot.studies.floor import COST_KEYS, bare_step_costs, floor_words, study_costs
 from amphibot.studies.study_folder import read_units
@@ -217,14 +225,16 @@ def grid_units(label: str, world: str, frequency_hz: float, protocol: str,
 def plan(conditions: list, runs: int, noise_std_m: float, seed: int, budget: int, store_dir: Path,
          amplitudes_deg: tuple[float, ...] = GRID_AMPLITUDES_DEG,
          phase_lags: tuple[float, ...] = GRID_PHASE_LAGS, preset: str | None = None,
-         start_spread: float = 0.0) -> list[Unit]:
+         start_spread: float = 0.0, powell: tuple[tuple[str, Any], ...] = ()) -> list[Unit]:
     """Every unit of the study, longest first (so the pool's last units are short); each condition on its own
-    preset (:attr:`Condition.preset`) unless ``preset`` names one for all."""
+    preset (:attr:`Condition.preset`) unless ``preset`` names one for all; ``powell``: Powell's settings over its
+    defaults, as (name, value) pairs."""
     units = []
     for c in conditions:
         on = preset or c.preset
         units += [Unit(c.name, c.world, c.frequency_hz, c.protocol, "run", run=k, noise_std_m=noise_std_m,
-                       seed=seed + k, budget=budget, store_dir=str(store_dir), preset=on, start_spread=start_spread)
+                       seed=seed + k, budget=budget, store_dir=str(store_dir), preset=on, start_spread=start_spread,
+                       settings=powell)
                   for k in range(runs)]
         units += grid_units(c.name, c.world, c.frequency_hz, c.protocol, amplitudes_deg, phase_lags, on)
     return sorted(units, key=lambda u: -u.cost)
@@ -294,6 +304,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=seed, default=0,
                    help="noise seed of run 0 (run k: seed + k)")
     add_worker_arguments(p)
+    p.add_argument("--powell", default=None, metavar="NAME=V,...",
+                   help="Powell's settings over its defaults, e.g. transform=symlog,ftol=0.005 (default: the defaults, "
+                        "amphibot tune's choice at 0.7 Hz)")
     p.add_argument("--mode", choices=("inprocess", "lockstep"), default="inprocess",
                    help="lockstep: the Powell runs go through the four-node lockstep graph")
     p.add_argument("--preset", type=preset_name, default=None,
@@ -328,7 +341,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
     refuse_amphibot_flags(args.robot, {"--conditions": bool(args.conditions), "--preset": bool(args.preset),
                                        "--rebuild": bool(args.rebuild), "--readme": bool(args.readme),
                                        "--scheduler": bool(args.scheduler) and args.robot != "nao", "--list": args.list,
-                                       "--mode": args.mode != "inprocess",
+                                       "--mode": args.mode != "inprocess", "--powell": bool(args.powell),
                                        "--start-spread": args.start_spread != START_SPREAD}, "study")
     return run_robots_own(ROBOT_STUDIES, args)
 
@@ -337,6 +350,14 @@ ROBOT_STUDIES: dict[str, str] = {"amphibot": "amphibot.studies.reproduce:run_see
                                  "hr18": "amphibot.studies.hr18_walk:run_hr18",
                                  "nao": "amphibot.studies.nao_walk:run_nao"}
 """Each robot's reproduction of its seed (``module:function``, imported when it runs)."""
+
+
+def powell_settings(text: str) -> tuple[tuple[str, Any], ...]:
+    """``--powell``: one set of Powell's settings (``name=value,...``), checked by building the optimizer."""
+    found = optimizer_settings("--powell", "powell", text)
+    if len(found) != 1:
+        raise ValueError(f"--powell {text!r}: one set of settings (name=value,...), not {len(found)}")
+    return tuple(found[0].items())
 
 
 def run_seed000(args: argparse.Namespace) -> int:
@@ -361,8 +382,9 @@ def run_seed000(args: argparse.Namespace) -> int:
     jobs = args.jobs or os.cpu_count() or 1
     out = Path(args.out or time.strftime("runs/reproduce-%Y%m%d-%H%M%S"))
     store_dir = out / "stores"
+    powell = () if args.powell is None else powell_settings(args.powell)
     units = plan(conditions, args.runs, args.noise, args.seed, args.budget, store_dir,
-                 args.grid_amplitudes, args.grid_phase_lags, args.preset, args.start_spread)
+                 args.grid_amplitudes, args.grid_phase_lags, args.preset, args.start_spread, powell)
     units = with_cache(units, args)
     # What decides the study's units and numbers, by flag (study.json: a resume must match it).
     settings = {"--conditions": ",".join(c.name for c in conditions), "--runs": args.runs, "--budget": args.budget,
@@ -370,6 +392,8 @@ def run_seed000(args: argparse.Namespace) -> int:
                 "--grid-amplitudes": list(args.grid_amplitudes), "--grid-phase-lags": list(args.grid_phase_lags)}
     if args.preset:  # (a study folder from before presets has no such setting)
         settings["--preset"] = args.preset
+    if powell:  # (nor one from before --powell)
+        settings["--powell"] = [[name, value] for name, value in powell]
     before = bare_step_costs(units)
     t0 = time.monotonic()
     console = Console(stderr=True)
@@ -391,6 +415,7 @@ def run_seed000(args: argparse.Namespace) -> int:
     summary = write_report(out, conditions, results, {
         "wall_s": wall_s, "jobs": jobs, "scheduler": args.scheduler or "process pool", "mode": args.mode,
         "runs": args.runs, "budget": args.budget, "noise_std_m": args.noise, "seed": args.seed,
+        "powell": [[name, value] for name, value in powell],
         **study_costs(units, results, jobs, wall_s, measured, before, cache_dir(args))})
     return _finish(summary, args.readme, args.json, len(results), out, study.resumed)
 
@@ -410,7 +435,7 @@ def _rebuild(folder: Path, conditions: list, readme: str | None, as_json: bool) 
     meta = {k: v for k, v in json.loads(previous.read_text()).items() if k in meta_keys} if previous.is_file() else {}
     if set(meta) != set(meta_keys):
         raise ValueError(f"--rebuild {folder}: summary.json is missing or lacks {sorted(set(meta_keys) - set(meta))}")
-    meta.update({k: v for k, v in json.loads(previous.read_text()).items() if k in COST_KEYS})
+    meta.update({k: v for k, v in json.loads(previous.read_text()).items() if k in (*COST_KEYS, "powell")})
     present = {r["condition"] for r in results}
     summary = write_report(folder, [c for c in conditions if c.name in present], results, meta)
     return _finish(summary, readme, as_json, len(results), folder)

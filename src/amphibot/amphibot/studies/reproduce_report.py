@@ -194,11 +194,17 @@ def _num(v: Any, fmt: str = ".3f") -> str:
     return "–" if v is None else format(v, fmt)
 
 
+def _powell_text(out: dict) -> str:
+    """``, Powell with name=value, ...`` for a study run with ``--powell``; nothing for the defaults."""
+    given = out.get("powell") or []
+    return "" if not given else ", Powell with " + ", ".join(f"{name}={value}" for name, value in given)
+
+
 def _markdown(out: dict) -> str:
     lines = ["# Seed 000 reproduced: every condition, this emulator beside the seed", "",
              f"`amphibot reproduce`: {len(out['conditions'])} conditions, {out['runs']} Powell runs each (budget "
              f"{out['budget']} evaluations, tracker noise {out['noise_std_m']} m per axis, seeds {out['seed']}.."
-             f"{out['seed'] + out['runs'] - 1}), grid at alpha_1 = 1 without noise; {out['wall_s']:.0f} s wall on "
+             f"{out['seed'] + out['runs'] - 1}{_powell_text(out)}), grid at alpha_1 = 1 without noise; {out['wall_s']:.0f} s wall on "
              f"{out['jobs']} workers ({out['scheduler']}, {out['mode']}){_floor_text(out)}.", "",
              "Emulator rows: *best* is the best measured gait of the runs, *median* the median of the runs' best "
              "speeds. Seed rows: the optimum the text gives (see `optimum_is` in `seed_results.yaml`).", ""]
@@ -275,7 +281,8 @@ README_END = "<!-- amphibot reproduce: end -->"
 def readme_block(out: dict) -> str:
     """The README's measured table of a whole study: per condition, grid maximum, Powell median, seed."""
     lines = [README_BEGIN, "",
-             f"`amphibot reproduce` ({len(out['conditions'])} conditions × (grid + {out['runs']} Powell runs), "
+             f"`amphibot reproduce` ({len(out['conditions'])} conditions × (grid + {out['runs']} Powell runs"
+             f"{_powell_text(out)}), "
              f"{out['jobs']} workers, {out['scheduler']}): **{out['wall_s']:.0f} s wall**{_floor_text(out)}.", "",
              "| condition | preset | grid max [m/s] | Powell median best [m/s] (/ grid) | median evaluations | "
              "best gait A°, Φ, α₁ | seed: optimum [m/s], grid max [m/s], evaluations | target |",

@@ -31,7 +31,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from amphibot.argtypes import bounded, numbers
+from amphibot.argtypes import bounded, numbers, optimizer_settings, settings_text
 from amphibot.studies.compare import best_so_far, evals_to_reach
 from amphibot.studies.conditions import FREQUENCIES_HZ
 from amphibot.studies.reproduce import (
@@ -44,7 +44,6 @@ from amphibot.studies.reproduce import (
 )
 from amphibot.studies.workers import add_worker_arguments, measure_study
 from lab_core.gait import FREQUENCY_MAX_HZ
-from optimizer_node.optimizers import make_optimizer
 from optimizer_node.space import START_SPREAD
 
 TUNING_FREQUENCIES_HZ: tuple[float, ...] = (0.7,)
@@ -86,46 +85,12 @@ CANDIDATES: dict[str, tuple[dict[str, Any], ...]] = {
 def candidate_list(optimizer: str, text: str | None) -> list[dict[str, Any]]:
     """``--candidates`` (``name=value,...;name=value,...``) or the optimizer's :data:`CANDIDATES`; each checked by
     building the optimizer (``ValueError`` naming the field and its range)."""
-    if text is None:
-        if optimizer not in CANDIDATES:
-            raise ValueError(f"--optimizer {optimizer}: no default candidates; give --candidates "
-                             f"(default candidates exist for {', '.join(CANDIDATES)})")
-        found = [dict(c) for c in CANDIDATES[optimizer]]
-    else:
-        found = []
-        for part in (p.strip() for p in text.split(";") if p.strip()):
-            candidate: dict[str, Any] = {}
-            for pair in (q.strip() for q in part.split(",") if q.strip()):
-                name, sep, value = pair.partition("=")
-                if not sep:
-                    raise ValueError(f"--candidates: {pair!r} is not name=value")
-                candidate[name.strip()] = _value(value.strip())
-            found.append(candidate)
-        if not found:
-            raise ValueError("--candidates: name at least one candidate (name=value,...;...)")
-    for candidate in found:
-        try:
-            make_optimizer(optimizer, **candidate)
-        except ValueError as exc:
-            raise ValueError(f"--candidates {_text(candidate)}: {exc}") from None
-    return found
-
-
-def _value(text: str) -> Any:
-    if text.lower() in ("true", "false"):
-        return text.lower() == "true"
-    try:
-        return int(text)
-    except ValueError:
-        pass
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
-def _text(candidate: dict[str, Any]) -> str:
-    return ",".join(f"{k}={v}" for k, v in candidate.items()) or "(defaults)"
+    if text is not None:
+        return optimizer_settings("--candidates", optimizer, text)
+    if optimizer not in CANDIDATES:
+        raise ValueError(f"--optimizer {optimizer}: no default candidates; give --candidates "
+                         f"(default candidates exist for {', '.join(CANDIDATES)})")
+    return [dict(c) for c in CANDIDATES[optimizer]]
 
 
 def _label(world: str, protocol: str, frequency_hz: float) -> str:
@@ -195,7 +160,7 @@ def score(optimizer: str, candidates: list[dict[str, Any]], results: list[dict],
         fractions = [c["median_fraction"] for c in per_condition.values()]
         to_95 = [n for c in per_condition.values() for n in c.pop("evals_to_95")]
         median_to_95 = statistics.median(to_95) if to_95 else math.inf
-        rows.append({"settings": candidate, "text": _text(candidate), "runs": len(mine),
+        rows.append({"settings": candidate, "text": settings_text(candidate), "runs": len(mine),
                      "median_evaluations": statistics.median(evaluations) if evaluations else None,
                      "median_evals_to_95": None if math.isinf(median_to_95) else median_to_95,
                      "worst_median_fraction": min(fractions) if fractions else None,
@@ -223,7 +188,7 @@ def markdown(summary: dict[str, Any]) -> str:
     lines = [f"# Tuning {summary['optimizer']} at {at} Hz", "",
              f"Each candidate's runs on the tuning conditions (never judged: the studies run at 0.4 and 1.0 Hz); "
              f"qualifies = the median run reaches {summary['keep_fraction']:.0%} of the grid maximum everywhere. "
-             f"Chosen: **{_text(summary['chosen']) if summary['chosen'] is not None else 'none qualifies'}**.", "",
+             f"Chosen: **{settings_text(summary['chosen']) if summary['chosen'] is not None else 'none qualifies'}**.", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in summary["candidates"]:
         cells = []
@@ -266,7 +231,7 @@ def run_tune(args: argparse.Namespace) -> int:
     out = Path(args.out or time.strftime(f"runs/tune-%Y%m%d-%H%M%S-{args.optimizer}"))
     units = with_cache(plan(args.optimizer, candidates, args.runs, args.budget, args.noise, args.start_spread,
                             out / "stores", args.frequencies), args)
-    settings = {"--optimizer": args.optimizer, "--candidates": [_text(c) for c in candidates],
+    settings = {"--optimizer": args.optimizer, "--candidates": [settings_text(c) for c in candidates],
                 "--frequencies": list(args.frequencies), "--runs": args.runs,
                 "--budget": args.budget, "--noise": args.noise, "--start-spread": args.start_spread}
     jobs = args.jobs or os.cpu_count() or 1
@@ -275,7 +240,7 @@ def run_tune(args: argparse.Namespace) -> int:
                             f"tune {args.optimizer}: {len(candidates)} candidates")
     summary = {**score(args.optimizer, candidates, results, args.frequencies), "runs": args.runs, "budget": args.budget,
                "wall_s": time.monotonic() - t0, "out": str(out.resolve())}
-    (out / "tune.json").write_text(json.dumps(summary, indent=1) + "\n")
-    (out / "tune.md").write_text(markdown(summary))
+    (out / "tune.json").writesettings_text(json.dumps(summary, indent=1) + "\n")
+    (out / "tune.md").writesettings_text(markdown(summary))
     print(json.dumps(summary) if args.json else markdown(summary))
     return 0
