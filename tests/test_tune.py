@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 
 import pytest
 
@@ -104,3 +105,27 @@ def test_budget_bound_candidates_are_told_apart_by_how_soon_they_reach_95_percen
     summary = score("powell", [{"xtol": 0.1}, {"xtol": 0.15}], results)
     assert [r["median_evals_to_95"] for r in summary["candidates"]] == [6, 1]
     assert summary["chosen"] == {"xtol": 0.15}
+
+
+def test_run_tune_writes_the_table_and_the_json_of_what_it_measured(tmp_path, monkeypatch, capsys):
+    from amphibot.cli import main
+    from amphibot.studies import tune
+
+    n = len(TUNING_CONDITIONS)
+    measured = _results({"xtol=0.1": [1.0] * n, "xtol=0.2": [0.9] * n}, {"xtol=0.1": 20, "xtol=0.2": 12})
+    seen = {}
+
+    def study(out, command, settings, units, *rest):
+        seen.update(command=command, settings=settings, units=len(units))
+        return measured
+
+    monkeypatch.setattr(tune, "measure_study", study)
+    out = tmp_path / "tune"
+    out.mkdir()
+    assert main(["tune", "--candidates", "xtol=0.1;xtol=0.2", "--runs", "1", "--no-cache", "--out", str(out),
+                 "--json"]) == 0
+    assert seen["command"] == "tune" and seen["settings"]["--candidates"] == ["xtol=0.1", "xtol=0.2"]
+    summary = json.loads((out / "tune.json").read_text())
+    assert summary["chosen"] == {"xtol": 0.1} and json.loads(capsys.readouterr().out)["chosen"] == {"xtol": 0.1}
+    table = (out / "tune.md").read_text()
+    assert "Chosen: **xtol=0.1**" in table and "| xtol=0.2 | 12 |" in table

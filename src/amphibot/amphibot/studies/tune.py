@@ -240,7 +240,7 @@ def run_tune(args: argparse.Namespace) -> int:
                             f"tune {args.optimizer}: {len(candidates)} candidates")
     summary = {**score(args.optimizer, candidates, results, args.frequencies), "runs": args.runs, "budget": args.budget,
                "wall_s": time.monotonic() - t0, "out": str(out.resolve())}
-    (out / "tune.json").writesettings_text(json.dumps(summary, indent=1) + "\n")
-    (out / "tune.md").writesettings_text(markdown(summary))
+    (out / "tune.json").write_text(json.dumps(summary, indent=1) + "\n")
+    (out / "tune.md").write_text(markdown(summary))
     print(json.dumps(summary) if args.json else markdown(summary))
     return 0
