@@ -6,6 +6,7 @@ import json
 import math
 import sys
 import time
+import uuid
 from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
@@ -64,6 +65,38 @@ class OptimizeOptions:
 
 SERVER_TIMEOUT_S = 60.0
 """Wall time [s] the client waits for the optimizer node's action server (to appear, answer, come back)."""
+
+ACCEPTANCE_GRACE_S = 5.0
+"""Wall time [s] after sending a goal whose feedback already arrives that the client still waits for the goal's
+acceptance before it takes the goal as accepted (:func:`accepted_handle`)."""
+
+
+def accepted_handle(send, goal_id, fed_back, client, response_type, spin, check, clock=time.monotonic):
+    """The goal handle of a sent goal: ``send``'s result, or, when the server's feedback for ``goal_id`` arrives
+    (``fed_back()``) but its acceptance has not come ``ACCEPTANCE_GRACE_S`` after the send, a handle built from
+    the goal's id, accepted.
+
+    The server answers a goal request once; under load (a busy 2-core machine, a new client) that one response
+    can be lost, as a service response sent before the server has matched the client's response reader is
+    (DDS discovery), while the goal runs and its feedback, a topic, arrives. Its result is then asked for by the
+    goal's id (the result requests are repeated every few seconds anyway). ``spin()`` runs the client's callbacks
+    once, ``check()`` raises when the graph died; ``GraphFailure`` after ``SERVER_TIMEOUT_S`` with neither.
+    """
+    from rclpy.action.client import ClientGoalHandle
+
+    sent = clock()
+    while not send.done():
+        spin()
+        check()
+        waited = clock() - sent
+        if fed_back() and waited > ACCEPTANCE_GRACE_S:
+            print(f"amphibot: the optimizer node runs the goal (its feedback arrives) but its acceptance did not "
+                  f"come within {ACCEPTANCE_GRACE_S:g} s (a lost service response); asking for its result by "
+                  "the goal's id", file=sys.stderr)
+            return ClientGoalHandle(client, goal_id, response_type(accepted=True))
+        if waited > SERVER_TIMEOUT_S:
+            raise GraphFailure(f"the optimizer node did not answer the goal within {SERVER_TIMEOUT_S:g} s")
+    return send.result()
 
 
 def check_resume(folder: Path, store_path: Path, run_id: str) -> bool:
@@ -275,6 +308,7 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
     from action_msgs.msg import GoalStatus
     from amphibot_msgs.action import Optimize
     from rclpy.action import ActionClient
+    from unique_identifier_msgs.msg import UUID
 
     from amphibot.graph.launch import Graph, graph_specs
     from optimizer_node.operator_node import optimize_goal
@@ -302,7 +336,10 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
             raise GraphFailure(f"node {name} exited with code {code}" + (f" ({last})" if last else "")
                                + f"; its log: {log_dir / (name + '.log')}")
 
+    fed_back: set[bytes] = set()  # the goals whose feedback arrived (by id)
+
     def feedback(fb) -> None:
+        fed_back.add(bytes(fb.goal_id.uuid))
         f = fb.feedback
         speed = None if f.evaluation.voided or math.isnan(f.evaluation.speed_mps) else f.evaluation.speed_mps
         on_status(f.evaluations_used, _status(speed, f.best_speed_mps))
@@ -321,14 +358,11 @@ def optimize_graph(request, *, mode: str, tracker: str, noise_std_m: float, seed
                 on_status(-1, "waiting for the bag recorder")
                 before_goal(node, nodes=[spec.name for spec in graph.specs] if graph else [], check=check_graph)
                 before_goal = None
-            send = client.send_goal_async(goal, feedback_callback=feedback)
-            waited = time.monotonic()
-            while not send.done():
-                rclpy.spin_once(node, timeout_sec=0.1)
-                check_graph()
-                if time.monotonic() - waited > SERVER_TIMEOUT_S:
-                    raise GraphFailure(f"the optimizer node did not answer the goal within {SERVER_TIMEOUT_S:g} s")
-            handle = send.result()
+            goal_id = UUID(uuid=list(uuid.uuid4().bytes))
+            send = client.send_goal_async(goal, feedback_callback=feedback, goal_uuid=goal_id)
+            handle = accepted_handle(send, goal_id, lambda key=bytes(goal_id.uuid): key in fed_back, client,
+                                     Optimize.Impl.SendGoalService.Response,
+                                     lambda: rclpy.spin_once(node, timeout_sec=0.1), check_graph)
             if not handle.accepted:
                 raise GraphFailure(f"the optimizer node rejected the goal; its log: {log_dir / 'optimizer_node.log'}")
             # Ask for the result again every few seconds: a restarted optimizer node answers
