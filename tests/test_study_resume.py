@@ -29,7 +29,9 @@ from amphibot.studies.workers import environment_error
 CLI = [sys.executable, "-m", "amphibot.cli"]
 # One slope condition: 4 Powell runs and 6 grid cells, about 0.3 s each.
 TINY = ["--conditions", "sim_down_1.0", "--runs", "4", "--budget", "4", "--grid-amplitudes", "10,30,50",
-        "--grid-phase-lags", "0.5,1.0", "--jobs", "2"]
+        "--grid-phase-lags", "0.5,1.0", "--jobs", "2", "--no-cache"]
+"""(``--no-cache``: replayed from the evaluation cache, the ten units log in a burst of milliseconds, and a kill
+point read from the log can come after the last one.)"""
 TINY_UNITS = 10
 
 
