@@ -195,7 +195,10 @@ def test_frames_ahead_give_the_same_frames_and_states_as_the_inprocess_runner(tm
     led: dict[int, tuple[float, float, float]] = {}
     frames: dict[tuple[int, int], tuple[float, float, bool]] = {}
     last = max(t for t, _ in announced)
-    while lab.tick <= last:
+    # The observation of a frame can arrive before the frame's announcement (two topics): the recording may end
+    # with an observation past the last announcement, so the in-process runner goes as far as either.
+    seen_last = max((s * 1_000_000_000 + n) // 10_000_000 for s, n, *_ in observed)
+    while lab.tick <= max(last, seen_last):
         led[lab.tick] = lab.sim.led_position()
         obs = lab.step()
         if obs is not None:
@@ -205,7 +208,7 @@ def test_frames_ahead_give_the_same_frames_and_states_as_the_inprocess_runner(tm
     while len(announced) > 1 and announced[1][0] == first:  # re-announced until the tracker matched
         announced.pop(0)
     ticks = [t for t, _ in announced]
-    frame_ticks = sorted(t for t in ((s * 1_000_000_000 + n) // 10_000_000 for s, n in frames) if t >= first)
+    frame_ticks = sorted(t for t in ((s * 1_000_000_000 + n) // 10_000_000 for s, n in frames) if first <= t <= last)
     assert ticks == frame_ticks, "one announcement per frame tick, in order, none missing or repeated"
     assert all(led[t] == xyz for t, xyz in announced)
     mine = [(s, n, *frames[(s, n)]) for s, n, *_ in observed]
