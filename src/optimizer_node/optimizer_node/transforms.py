@@ -49,10 +49,8 @@ def transformed(values: np.ndarray, transform: str) -> np.ndarray:
 
 
 def transformed_value(value: float, transform: str) -> float:
-    """One told ``value`` under a :data:`POINTWISE` transform (``ValueError`` for another)."""
-    if transform not in POINTWISE:
-        raise ValueError(f"transform must be one of {list(POINTWISE)} for one value at a time, got {transform!r}")
-    return float(transformed(np.array([value], dtype=float), transform)[0])
+    """One told ``value`` under a :data:`POINTWISE` transform (``ValueError`` for another, :func:`check_pointwise`)."""
+    return float(transformed(np.array([value], dtype=float), check_pointwise(transform))[0])
 
 
 def check_pointwise(transform: object) -> str:

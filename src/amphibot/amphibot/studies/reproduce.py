@@ -383,6 +383,7 @@ def run_seed000(args: argparse.Namespace) -> int:
     out = Path(args.out or time.strftime("runs/reproduce-%Y%m%d-%H%M%S"))
     store_dir = out / "stores"
     powell = () if args.powell is None else powell_settings(args.powell)
+    powell_pairs = [[name, value] for name, value in powell]  # as JSON keeps them
     units = plan(conditions, args.runs, args.noise, args.seed, args.budget, store_dir,
                  args.grid_amplitudes, args.grid_phase_lags, args.preset, args.start_spread, powell)
     units = with_cache(units, args)
@@ -393,7 +394,7 @@ def run_seed000(args: argparse.Namespace) -> int:
     if args.preset:  # (a study folder from before presets has no such setting)
         settings["--preset"] = args.preset
     if powell:  # (nor one from before --powell)
-        settings["--powell"] = [[name, value] for name, value in powell]
+        settings["--powell"] = powell_pairs
     before = bare_step_costs(units)
     t0 = time.monotonic()
     console = Console(stderr=True)
@@ -415,7 +416,7 @@ def run_seed000(args: argparse.Namespace) -> int:
     summary = write_report(out, conditions, results, {
         "wall_s": wall_s, "jobs": jobs, "scheduler": args.scheduler or "process pool", "mode": args.mode,
         "runs": args.runs, "budget": args.budget, "noise_std_m": args.noise, "seed": args.seed,
-        "powell": [[name, value] for name, value in powell],
+        "powell": powell_pairs,
         **study_costs(units, results, jobs, wall_s, measured, before, cache_dir(args))})
     return _finish(summary, args.readme, args.json, len(results), out, study.resumed)
 
